@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.25)
+project(wingflock VERSION 0.1.0 LANGUAGES CXX)
+
+option(WINGFLOCK_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(WINGFLOCK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
+option(WINGFLOCK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Every dependency comes from Debian's packages (see scripts/install-deps).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Warnings on; no fused multiply-add contraction, so that results are bitwise reproducible
+# whatever the optimiser chooses.
+set(WINGFLOCK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion)
+add_compile_options(-ffp-contract=off)
+if(WINGFLOCK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_library(wingflock
+  src/avoidance.cpp
+  src/flocking.cpp
+  src/leader.cpp
+  src/metrics.cpp
+  src/neighbors.cpp
+  src/obstacles.cpp
+  src/potentials.cpp
+  src/run.cpp
+  src/run_folder.cpp
+  src/scenario.cpp
+  src/scenario_io.cpp
+  src/simulation.cpp
+  src/vehicle.cpp
+)
+add_library(wingflock::wingflock ALIAS wingflock)
+target_include_directories(wingflock PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_compile_options(wingflock PRIVATE ${WINGFLOCK_WARNINGS})
+target_link_libraries(wingflock
+  PUBLIC Eigen3::Eigen
+  PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json)
+
+add_executable(wingflock_cli apps/main.cpp apps/table3.cpp)
+set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
+target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
+target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt)
+
+if(WINGFLOCK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(WINGFLOCK_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,194 @@
+// wingflock: command-line front end. Thin: parses flags, calls the library, reports.
+
+#include "cli.hpp"
+
+#include "wingflock/run_folder.hpp"
+#include "wingflock/scenario_io.hpp"
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <optional>
+
+namespace {
+
+using namespace wingflock;
+using cli::Exit;
+
+/// Options shared by `run` and `check`: the scenario and what overrides it.
+struct ScenarioOptions {
+  std::string file;
+  std::string method;
+  std::string flocking;
+  std::string avoidance;
+  std::optional<unsigned long long> seed;
+  std::vector<std::string> sets;
+
+  void add_to(CLI::App& app) {
+    app.add_option("SCENARIO", file, "Scenario file (YAML), e.g. scenarios/paper/case1.yaml")
+        ->required();
+    app.add_option("--method", method,
+                   "Paper pairing: normal (normal flocking + basic APF) or proposed (altitude "
+                   "consensus + improved APF)")
+        ->check(CLI::IsMember({"normal", "proposed"}));
+    app.add_option("--flocking", flocking, "Flocking law, overrides --method's half")
+        ->check(CLI::IsMember({"normal", "altitude-consensus"}));
+    app.add_option("--avoidance", avoidance, "Obstacle avoidance, overrides --method's half")
+        ->check(CLI::IsMember({"apf", "lm-apf"}));
+    app.add_option("--seed", seed, "Seed of the initial draw (default: the scenario's)");
+    app.add_option("--set", sets,
+                   "Override a scenario key: key.path=value (YAML value), repeatable; e.g. "
+                   "--set swarm.n_uav=50 --set obstacles.0.radius=10");
+  }
+
+  /// The overrides in the order they apply: the method flags, the seed, then every --set.
+  std::vector<Override> overrides() const {
+    std::vector<Override> out;
+    if (method == "normal") {
+      out.push_back({"control.flocking", "normal"});
+      out.push_back({"control.avoidance", "apf"});
+    } else if (method == "proposed") {
+      out.push_back({"control.flocking", "altitude-consensus"});
+      out.push_back({"control.avoidance", "lm-apf"});
+    }
+    if (!flocking.empty()) out.push_back({"control.flocking", flocking});
+    if (!avoidance.empty()) out.push_back({"control.avoidance", avoidance});
+    if (seed) out.push_back({"simulation.seed", std::to_string(*seed)});
+    for (const std::string& s : sets) out.push_back(parse_override(s));
+    return out;
+  }
+
+  Scenario load() const { return load_scenario_file(file, overrides()); }
+};
+
+/// Progress on stderr, only when it is a terminal and the run has taken over a second.
+class Progress {
+ public:
+  Progress() : enabled_(isatty(STDERR_FILENO) != 0), start_(std::chrono::steady_clock::now()) {}
+  void operator()(std::int64_t done, std::int64_t total) {
+    if (!enabled_) return;
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (elapsed < 1.0) return;
+    shown_ = true;
+    const double eta = elapsed * static_cast<double>(total - done) / static_cast<double>(done);
+    fmt::print(stderr, "\r  step {}/{} ({:.0f}%), {:.1f} s elapsed, ~{:.1f} s left   ", done,
+               total, 100.0 * static_cast<double>(done) / static_cast<double>(total), elapsed, eta);
+    std::fflush(stderr);
+  }
+  ~Progress() {
+    if (shown_) fmt::print(stderr, "\n");
+  }
+
+ private:
+  bool enabled_;
+  bool shown_ = false;
+  std::chrono::steady_clock::time_point start_;
+};
+
+void print_metrics(const Scenario& sc, const RunResult& r) {
+  const RunMetrics& m = r.metrics;
+  fmt::print("{} | {} flocking + {} | seed {} | {} UAVs | {} steps of {} s | {:.3f} s wall\n",
+             sc.name, to_string(sc.control.flocking), to_string(sc.control.avoidance),
+             sc.simulation.seed, sc.swarm.n_uav, sc.simulation.steps(), sc.simulation.dt,
+             r.wall_time_s);
+  fmt::print("  kappa_bar {:.4f}   e_q_bar {:.3f} m   e_h_bar {:.3f} m   Lambda {:.2f}%\n",
+             m.kappa_bar, m.e_q_bar, m.e_h_bar, 100.0 * m.Lambda);
+  fmt::print("  lambda2 min {:.4f} mean {:.4f}   max components {}   mean neighbours {:.2f}\n",
+             m.lambda2_min, m.lambda2_mean, m.max_components, m.mean_neighbors);
+  fmt::print("  min separation {:.3f} m   collisions {} (pairs closer than {} m)\n",
+             m.min_separation, m.collisions, sc.metrics.collision_radius);
+  fmt::print("  min obstacle clearance {:.3f} m   UAV-steps inside obstacles {}\n",
+             m.min_obstacle_clearance, m.steps_inside_obstacles);
+  fmt::print("  clamps (UAV-steps): speed command {}, speed state {}, turn rate {}, climb rate {}\n",
+             m.clamps.speed_command, m.clamps.speed_state, m.clamps.turn_rate,
+             m.clamps.climb_rate);
+}
+
+int cmd_run(const ScenarioOptions& opts, const std::string& out) {
+  const Scenario sc = opts.load();
+  const std::filesystem::path folder =
+      out.empty() ? default_run_folder("runs", sc) : std::filesystem::path(out);
+  RunResult result;
+  {
+    Progress progress;
+    result = run_to_folder(sc, folder, std::ref(progress));
+  }
+  print_metrics(sc, result);
+  fmt::print("  run folder: {}\n", folder.string());
+  return cli::exit_ok;
+}
+
+int cmd_check(const ScenarioOptions& opts) {
+  const Scenario sc = opts.load();
+  fmt::print("{}: ok: scenario `{}`, {} UAVs, {} steps of {} s, {} flocking + {}, {} obstacle(s)\n",
+             opts.file, sc.name, sc.swarm.n_uav, sc.simulation.steps(), sc.simulation.dt,
+             to_string(sc.control.flocking), to_string(sc.control.avoidance),
+             sc.obstacles.size());
+  return cli::exit_ok;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "wingflock: fixed-wing UAV swarm flocking with altitude consensus (Zhang & Duan, 2016).\n"
+      "Exit codes: 0 ok, 1 internal error, 2 usage, 3 bad scenario, 4 I/O error, "
+      "5 numerical failure."};
+  app.require_subcommand(1);
+
+  ScenarioOptions run_opts;
+  std::string out;
+  CLI::App* run = app.add_subcommand("run", "Run one simulation and write its run folder");
+  run_opts.add_to(*run);
+  run->add_option("--out", out,
+                  "Run folder to create (must not exist; default: a new folder under runs/ named "
+                  "after the scenario, method and seed)");
+
+  ScenarioOptions check_opts;
+  CLI::App* check = app.add_subcommand("check", "Validate a scenario without running it");
+  check_opts.add_to(*check);
+
+  cli::Table3Options table3_opts;
+  CLI::App* table3 = app.add_subcommand(
+      "table3", "Run both paper cases with both methods over several seeds and print Table 3 "
+                "beside the paper's values");
+  table3->add_option("--scenarios", table3_opts.scenarios,
+                     "Folder holding case1.yaml and case2.yaml")
+      ->capture_default_str();
+  table3->add_option("--seeds", table3_opts.seeds, "Seeds per cell")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  table3->add_option("--first-seed", table3_opts.first_seed, "First seed")->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? cli::exit_ok : cli::exit_usage;
+  }
+
+  try {
+    if (*run) return cmd_run(run_opts, out);
+    if (*check) return cmd_check(check_opts);
+    if (*table3) return cli::run_table3(table3_opts);
+  } catch (const ScenarioError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return cli::exit_data;
+  } catch (const OutputError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return cli::exit_io;
+  } catch (const NumericalError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return cli::exit_numerical;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "internal error: {}\n", e.what());
+    return cli::exit_internal;
+  }
+  return cli::exit_usage;
+}

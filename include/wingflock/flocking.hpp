@@ -1,0 +1,80 @@
+#pragma once
+/// Flocking control laws: normal 3D flocking (eq. 8-13, SPEC 2) and altitude-consensus
+/// flocking (eq. 17-21, SPEC 3), with the obstacle-avoidance term of either APF.
+
+#include "wingflock/avoidance.hpp"
+#include "wingflock/leader.hpp"
+#include "wingflock/neighbors.hpp"
+
+#include <span>
+
+namespace wingflock {
+
+/// Which flocking law computes the acceleration.
+enum class FlockingMethod {
+  normal,              ///< Olfati-Saber-style 3D flocking, eq. 8-13 (the paper's baseline)
+  altitude_consensus,  ///< horizontal flocking + altitude consensus, eq. 18-21 (the paper's)
+};
+
+/// Which obstacle-avoidance term is added.
+enum class AvoidanceMethod {
+  apf,     ///< basic APF, eq. 12
+  lm_apf,  ///< Levenberg-Marquardt-damped Newton APF, eq. 22 and Algorithm 1
+};
+
+/// Gains of normal 3D flocking (eq. 9 and 13). Defaults are Table 2.
+struct NormalFlockingParams {
+  double c1 = 1.0;  ///< velocity-consensus gain c_1 [1/s] (eq. 9)
+  double c2 = 4.0;  ///< pair-potential gain c_2 [m^2/s^2] (eq. 9)
+  double c4 = 1.0;  ///< leader velocity gain c_4 [1/s] (eq. 13)
+  double c5 = 2.0;  ///< leader position gain c_5 [1/s^2] (eq. 13)
+};
+
+/// Gains of altitude-consensus flocking (eq. 18 and 21). Defaults follow SPEC 3: Table 2
+/// prints c_q^l and c_p^l with the same symbol; position gain 2 and velocity gain 1 as in eq. 13.
+struct AltitudeConsensusParams {
+  double c_p = 1.0;    ///< horizontal velocity-consensus gain c_p [1/s] (eq. 18)
+  double c_q = 4.0;    ///< horizontal pair-potential gain c_q [m^2/s^2] (eq. 18)
+  double c_ql = 2.0;   ///< local-average position tracking gain c_q^l [1/s^2] (eq. 18)
+  double c_pl = 1.0;   ///< local-average velocity tracking gain c_p^l [1/s] (eq. 18)
+  double c_hd = 1.0;   ///< climb-rate consensus gain c_hdot [1/s] (eq. 21)
+  double c_h = 2.0;    ///< altitude consensus gain c_h [1/s^2] (eq. 21)
+  double c_hdl = 1.0;  ///< leader climb-rate gain c_hdot^l [1/s] (eq. 21)
+  double c_hl = 2.0;   ///< leader altitude gain c_h^l [1/s^2] (eq. 21)
+};
+
+/// Everything the controller of one UAV needs besides the snapshot. Both flocking gain sets
+/// and both avoidance parameter sets are kept, so a scenario holds all of Table 2 and a method
+/// switch needs no other edit; `flocking` and `avoidance` pick the active ones.
+struct ControlParams {
+  FlockingMethod flocking = FlockingMethod::altitude_consensus;  ///< active flocking law
+  AvoidanceMethod avoidance = AvoidanceMethod::lm_apf;           ///< active avoidance term
+  double r = 25.0;     ///< interaction (communication) radius r [m] (eq. 6)
+  double d = 20.0;     ///< desired inter-UAV distance d [m] (eq. 7, 10)
+  double s_min = 0.5;  ///< pair-potential singularity guard s_min [m] (SPEC 3)
+  NormalFlockingParams normal;                  ///< gains of eq. 9 and 13
+  AltitudeConsensusParams altitude_consensus;   ///< gains of eq. 18 and 21
+  ObstaclePotentialParams potential;            ///< U_o of eq. 11 (both APFs)
+  ApfParams apf;                                ///< basic APF gain (eq. 12)
+  LmApfParams lm_apf;                           ///< improved APF (eq. 22, Algorithm 1)
+};
+
+/// Read-only kinematic snapshot of the swarm at time t in double-integrator form (SPEC 2).
+struct Kinematics {
+  std::span<const Vec3> q;  ///< (n_uav) positions [x, y, h] [m]
+  std::span<const Vec3> p;  ///< (n_uav) velocities [V cos psi, V sin psi, hdot] [m/s]
+};
+
+/// Flocking part of UAV i's acceleration (everything but the obstacle term) [m/s^2]:
+/// f_f + f_n of eq. 8 for normal flocking, eq. 18 and 21 without f_o for altitude consensus.
+[[nodiscard]] Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
+                                         const NeighborGraph& graph, const LeaderSample& leader,
+                                         std::size_t i);
+
+/// Obstacle-avoidance part f_o of the acceleration of a UAV at q [m/s^2], by the active APF.
+/// nu is the UAV's Levenberg-Marquardt damping (controller memory), updated in place.
+[[nodiscard]] Vec3 avoidance_acceleration(const ControlParams& params,
+                                          std::span<const Obstacle> obstacles, const Vec3& q,
+                                          double& nu);
+
+}  // namespace wingflock

@@ -1,0 +1,24 @@
+#pragma once
+/// Small vector types and angle helpers shared by every stage.
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <numbers>
+
+namespace wingflock {
+
+using Vec2 = Eigen::Vector2d;  ///< horizontal vector [x, y] (inertial frame)
+using Vec3 = Eigen::Vector3d;  ///< 3D vector [x, y, h] (inertial frame, h up)
+using Mat3 = Eigen::Matrix3d;  ///< 3x3 matrix in the [x, y, h] frame
+
+/// Wraps an angle to (-pi, pi] [rad]. Headings are wrapped wherever they are compared or
+/// differenced (SPEC 1).
+inline double wrap_angle(double a) {
+  constexpr double two_pi = 2.0 * std::numbers::pi;
+  double w = std::remainder(a, two_pi);  // in [-pi, pi]
+  if (w <= -std::numbers::pi) w += two_pi;
+  return w;
+}
+
+}  // namespace wingflock

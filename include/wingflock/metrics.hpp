@@ -1,0 +1,90 @@
+#pragma once
+/// Metrics of SPEC 6: pure functions of snapshots, called outside the step.
+
+#include "wingflock/neighbors.hpp"
+#include "wingflock/scenario.hpp"
+#include "wingflock/simulation.hpp"
+
+#include <cstdint>
+#include <set>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace wingflock {
+
+/// Second-smallest eigenvalue lambda_2 of the graph Laplacian L = D - A (eq. 23-25), by a
+/// dense symmetric eigen-solver; 0 for fewer than two vertices.
+[[nodiscard]] double algebraic_connectivity(const NeighborGraph& graph);
+
+/// Number of connected components, by breadth-first search (exact, no tolerance).
+[[nodiscard]] std::size_t connected_components(const NeighborGraph& graph);
+
+/// Maneuvering index kappa(t) over one step (SPEC 6, eq. 26 with the 1/N):
+/// (1/N) sum_i |wrap(psi_i(t+dt) - psi_i(t))| / ((n_max g / V_i(t)) dt)
+///           + |h_i(t+dt) - h_i(t)| / (climb_max dt).
+[[nodiscard]] double maneuvering_index(const VehicleParams& vehicle, double dt,
+                                       std::span<const VehicleState> now,
+                                       std::span<const VehicleState> next);
+
+/// Everything measured at one step k (time t_k).
+struct StepMetrics {
+  double t = 0.0;               ///< t_k [s]
+  double e_q = 0.0;             ///< ||mean_i [x_i, y_i] - [x_L, y_L]|| [m]
+  double e_h = 0.0;             ///< |mean_i h_i - h_L| [m]
+  double kappa = 0.0;           ///< maneuvering index over [t_k, t_k + dt] [-]
+  double lambda2 = 0.0;         ///< algebraic connectivity of the neighbour graph [-]
+  bool connected = false;       ///< the graph is connected (graph search)
+  std::int64_t components = 0;  ///< number of connected components
+  double min_separation = 0.0;  ///< smallest 3D distance between two UAVs [m]; +inf if N = 1
+  double min_clearance = 0.0;   ///< smallest signed obstacle distance [m]; +inf, no obstacle
+  std::int64_t inside = 0;      ///< UAVs inside an obstacle (rho <= 0)
+  std::int64_t degree_sum = 0;  ///< sum of neighbour counts over UAVs (2 x edges)
+  Vec3 leader = Vec3::Zero();   ///< q_L(t_k) [m]
+};
+
+/// Measures the snapshot `now` at t_k, with its neighbour graph and leader sample, and the
+/// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
+/// appended to `collisions` as (i, j) with i < j.
+[[nodiscard]] StepMetrics measure_step(
+    const Scenario& scenario, double t, std::span<const VehicleState> now,
+    const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
+    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions);
+
+/// Run-level metrics (Table 3 and beyond), accumulated step by step.
+struct RunMetrics {
+  std::int64_t steps = 0;          ///< steps measured
+  double kappa_bar = 0.0;          ///< mean of kappa(t) over the steps
+  double e_q_bar = 0.0;            ///< mean of e_q(t)
+  double e_h_bar = 0.0;            ///< mean of e_h(t)
+  double Lambda = 0.0;             ///< fraction of steps with a connected graph, in [0, 1]
+  double lambda2_min = 0.0;        ///< smallest lambda2(t)
+  double lambda2_mean = 0.0;       ///< mean lambda2(t)
+  double min_separation = 0.0;     ///< smallest pairwise 3D distance over the run [m]
+  std::int64_t collisions = 0;     ///< distinct pairs that ever came closer than the radius
+  std::int64_t collision_steps = 0;   ///< steps with at least one such pair
+  double min_obstacle_clearance = 0.0;  ///< smallest signed obstacle distance [m]
+  std::int64_t steps_inside_obstacles = 0;  ///< UAV-steps with rho <= 0
+  std::int64_t max_components = 0; ///< largest number of connected components
+  double mean_neighbors = 0.0;     ///< mean number of neighbours per UAV over the run
+  ClampCounts clamps;              ///< clamps that bit, per kind, in UAV-steps
+};
+
+/// Accumulates StepMetrics into RunMetrics; sums are in step order, so results are exact
+/// functions of the run.
+class RunMetricsAccumulator {
+ public:
+  explicit RunMetricsAccumulator(std::size_t n_uav) : n_uav_(n_uav) {}
+  void add(const StepMetrics& m, std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
+           const ClampCounts& clamps);
+  [[nodiscard]] RunMetrics result() const;
+
+ private:
+  std::size_t n_uav_;
+  RunMetrics sum_;
+  double degree_sum_ = 0.0;
+  std::int64_t connected_steps_ = 0;
+  std::set<std::pair<std::int32_t, std::int32_t>> pairs_;
+};
+
+}  // namespace wingflock

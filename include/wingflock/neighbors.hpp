@@ -1,0 +1,34 @@
+#pragma once
+/// The neighbour graph N_i(t) (eq. 6), computed once per step from the snapshot.
+
+#include "wingflock/math.hpp"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace wingflock {
+
+/// Undirected neighbour graph in compressed-row form: the neighbours of UAV i are
+/// indices[offsets[i] .. offsets[i+1]), ascending.
+struct NeighborGraph {
+  std::vector<std::int64_t> offsets;  ///< (n_uav + 1) row offsets into indices
+  std::vector<std::int32_t> indices;  ///< (2 x edges) neighbour indices, ascending per row
+
+  [[nodiscard]] std::size_t size() const { return offsets.empty() ? 0 : offsets.size() - 1; }
+  [[nodiscard]] std::span<const std::int32_t> of(std::size_t i) const {
+    const auto b = static_cast<std::size_t>(offsets[i]);
+    const auto e = static_cast<std::size_t>(offsets[i + 1]);
+    return {indices.data() + b, e - b};
+  }
+  [[nodiscard]] std::size_t degree(std::size_t i) const {
+    return static_cast<std::size_t>(offsets[i + 1] - offsets[i]);
+  }
+  [[nodiscard]] std::size_t edge_count() const { return indices.size() / 2; }
+};
+
+/// N_i = { j != i : ||q_i - q_j|| <= r } (eq. 6) by testing every pair: O(n^2), the reference.
+/// The test compares squared distances, which is symmetric in i and j bit for bit.
+void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph& graph);
+
+}  // namespace wingflock

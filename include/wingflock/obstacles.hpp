@@ -1,0 +1,66 @@
+#pragma once
+/// Obstacles and the repulsive potential around them (eq. 11-12, SPEC 4).
+
+#include "wingflock/math.hpp"
+
+#include <optional>
+#include <span>
+#include <variant>
+
+namespace wingflock {
+
+/// A solid ball.
+struct Sphere {
+  Vec3 center = Vec3::Zero();  ///< centre [x, y, h] [m]
+  double radius = 1.0;         ///< radius [m], > 0
+};
+
+/// A solid vertical cylinder, unbounded in height unless bottom or top is given.
+struct Cylinder {
+  Vec2 axis = Vec2::Zero();       ///< axis position [x, y] [m]
+  double radius = 1.0;            ///< radius [m], > 0
+  std::optional<double> bottom;   ///< altitude of the bottom face [m]; none: unbounded below
+  std::optional<double> top;      ///< altitude of the top face [m]; none: unbounded above
+};
+
+using Obstacle = std::variant<Sphere, Cylinder>;
+
+/// Signed distance rho from a point to an obstacle's surface [m] (negative inside), with its
+/// gradient and Hessian with respect to the point.
+struct SurfaceDistance {
+  double rho = 0.0;           ///< signed distance to the surface [m]
+  Vec3 grad = Vec3::Zero();   ///< d rho / d q (unit outward direction outside) [-]
+  Mat3 hess = Mat3::Zero();   ///< d^2 rho / d q^2 [1/m]
+};
+
+[[nodiscard]] SurfaceDistance surface_distance(const Obstacle& obstacle, const Vec3& q);
+
+/// Parameters of the repulsive potential U_o (eq. 11). Defaults are Table 2.
+struct ObstaclePotentialParams {
+  double eta = 100.0;    ///< scaling factor eta [m^4/s^2] (eq. 11)
+  double rho0 = 20.0;    ///< detection range rho_0 [m]: U_o = 0 beyond it (eq. 11)
+  double rho_min = 0.1;  ///< guard [m]: below it U_o continues linearly (never infinite)
+};
+
+/// Value, gradient and Hessian of a potential at a point.
+struct PotentialValue {
+  double value = 0.0;        ///< U [m^2/s^2]
+  Vec3 grad = Vec3::Zero();  ///< dU/dq [m/s^2]
+  Mat3 hess = Mat3::Zero();  ///< d^2U/dq^2 [1/s^2]
+  bool active = false;       ///< some obstacle is within rho_0, so the field is nonzero here
+};
+
+/// U_o of one obstacle at q (eq. 11). Below rho_min (and inside the obstacle) U_o continues
+/// along its tangent at rho_min, so the push outward stays finite and the derivatives stay
+/// consistent; the UAV still counts as inside when rho <= 0.
+[[nodiscard]] PotentialValue obstacle_potential(const ObstaclePotentialParams& params,
+                                                const Obstacle& obstacle, const Vec3& q);
+
+/// U_o = sum over obstacles of U_o_k at q, with its analytic gradient and Hessian G (SPEC 4).
+[[nodiscard]] PotentialValue obstacle_field(const ObstaclePotentialParams& params,
+                                            std::span<const Obstacle> obstacles, const Vec3& q);
+
+/// Smallest signed surface distance from q to any obstacle [m]; +inf without obstacles.
+[[nodiscard]] double obstacle_clearance(std::span<const Obstacle> obstacles, const Vec3& q);
+
+}  // namespace wingflock

@@ -1,0 +1,21 @@
+#pragma once
+/// The flocking pair potential U_f (eq. 10) and its derivatives.
+
+#include "wingflock/math.hpp"
+
+namespace wingflock {
+
+/// U_f(s) = d^2 / s^2 + ln s^2 (eq. 10): minimum at s = d [m], repulsive below, attractive above.
+[[nodiscard]] double pair_potential(double d, double s);
+
+/// Gradient with respect to q_i of U_f(||delta||), delta = q_i - q_j [m] (eq. 9 and 18).
+/// Singularity guard (SPEC 3): the derivative dU_f/ds is evaluated at max(s, s_min), so the
+/// force stays finite for coincident or nearly coincident pairs; its direction is still
+/// delta / s. At s = 0 there is no direction and the gradient is zero. For the horizontal
+/// channel pass delta with a zero third component.
+[[nodiscard]] Vec3 pair_gradient(double d, double s_min, const Vec3& delta);
+
+/// Hessian with respect to q_i of the guarded U_f(||delta||), consistent with pair_gradient.
+[[nodiscard]] Mat3 pair_hessian(double d, double s_min, const Vec3& delta);
+
+}  // namespace wingflock

@@ -1,0 +1,38 @@
+#pragma once
+/// A whole run: the initial draw, the step loop, the metrics of every step.
+
+#include "wingflock/metrics.hpp"
+#include "wingflock/scenario.hpp"
+#include "wingflock/simulation.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace wingflock {
+
+/// Called with every snapshot k = 0 .. steps and the workspace whose commands were computed
+/// on it (the last snapshot's commands are computed but never applied).
+using SnapshotSink = std::function<void(const SwarmState&, const Workspace&)>;
+
+/// Called now and then with the number of steps done and the total.
+using ProgressSink = std::function<void(std::int64_t done, std::int64_t total)>;
+
+struct RunResult {
+  std::vector<StepMetrics> series;  ///< (steps) metrics of every step k = 0 .. steps - 1
+  RunMetrics metrics;               ///< run-level metrics
+  SwarmState final_state;           ///< state at T
+  std::uint64_t state_hash = 0;     ///< FNV-1a hash of the final state's bytes
+  double wall_time_s = 0.0;         ///< wall time of the step loop and metrics [s]
+};
+
+/// Runs the scenario from the initial draw of scenario.simulation.seed. Throws NumericalError
+/// if a state becomes non-finite.
+[[nodiscard]] RunResult simulate(const Scenario& scenario, const SnapshotSink& on_snapshot = {},
+                                 const ProgressSink& on_progress = {});
+
+/// FNV-1a 64-bit hash of the state's time, vehicle states and damping, byte by byte.
+[[nodiscard]] std::uint64_t hash_state(const SwarmState& state);
+
+}  // namespace wingflock

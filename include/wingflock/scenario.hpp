@@ -1,0 +1,80 @@
+#pragma once
+/// A scenario: every parameter of a run, immutable while it runs. A default-constructed
+/// Scenario is the paper's case 1 with the paper's method (SPEC 5).
+
+#include "wingflock/flocking.hpp"
+#include "wingflock/leader.hpp"
+#include "wingflock/obstacles.hpp"
+#include "wingflock/vehicle.hpp"
+
+#include <cstdint>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace wingflock {
+
+/// Time grid and randomness of a run.
+struct SimulationParams {
+  double dt = 0.025;                       ///< step dt [s]
+  double duration = 80.0;                  ///< simulated time T [s], a whole number of steps
+  Integrator integrator = Integrator::rk4; ///< scheme of the vehicle ODE over one step
+  std::uint64_t seed = 1;                  ///< seed of the initial-state draw
+
+  /// Number of steps, round(duration / dt); validation ensures it is exact to 1e-9.
+  [[nodiscard]] std::int64_t steps() const;
+};
+
+/// Uniform initial draw of the swarm (SPEC 5): each UAV independently.
+struct InitialDraw {
+  Vec3 box_min{-40.0, -40.0, 90.0};  ///< lower corner of the position box [x, y, h] [m]
+  Vec3 box_max{40.0, 40.0, 110.0};   ///< upper corner of the position box [x, y, h] [m]
+  double speed_min = 5.0;            ///< lower bound of V_i(0) [m/s]
+  double speed_max = 15.0;           ///< upper bound of V_i(0) [m/s]
+  double heading_min = -std::numbers::pi;  ///< lower bound of psi_i(0) [rad]
+  double heading_max = std::numbers::pi;   ///< upper bound of psi_i(0) [rad]
+  double climb_rate = 0.0;           ///< hdot_i(0) of every UAV [m/s]
+};
+
+struct SwarmParams {
+  std::int64_t n_uav = 20;  ///< number of UAVs N
+  InitialDraw init;         ///< initial-state distribution
+};
+
+/// Parameters of the metrics that are not the paper's (SPEC 6).
+struct MetricsParams {
+  double collision_radius = 1.0;  ///< two UAVs closer than this collide [m], <= r
+};
+
+/// What a run folder records.
+struct OutputParams {
+  std::int64_t states_every = 1;       ///< states.csv keeps every k-th step; 0: no states.csv
+  std::int64_t states_max_uav = 1000;  ///< states.csv is written only up to this many UAVs
+};
+
+struct Scenario {
+  std::string name = "case1";              ///< short name, used in run-folder names
+  std::string description;                 ///< free text
+  SimulationParams simulation;             ///< time grid, integrator, seed
+  SwarmParams swarm;                       ///< size and initial draw
+  VehicleParams vehicle;                   ///< UAV model (Table 1)
+  ControlParams control;                   ///< flocking and avoidance (Table 2)
+  Trajectory leader = paper_case1_trajectory();  ///< virtual leader
+  std::vector<Obstacle> obstacles = paper_case1_obstacles();  ///< (any) obstacles
+  MetricsParams metrics;                   ///< extra metrics
+  OutputParams output;                     ///< run-folder contents
+
+  /// Two cylinders of radius 8 m, unbounded in height, axes at (200, +-30) (SPEC 5, case 1).
+  static std::vector<Obstacle> paper_case1_obstacles();
+};
+
+/// Names of the methods and the paper's two pairings (SPEC 5).
+[[nodiscard]] const char* to_string(FlockingMethod m);   ///< "normal" or "altitude-consensus"
+[[nodiscard]] const char* to_string(AvoidanceMethod m);  ///< "apf" or "lm-apf"
+[[nodiscard]] const char* to_string(Integrator m);       ///< "rk4" or "euler"
+
+/// "normal" (normal flocking + basic APF), "proposed" (altitude consensus + improved APF), or
+/// "custom" for the two ablation pairings.
+[[nodiscard]] const char* method_preset(const ControlParams& control);
+
+}  // namespace wingflock

@@ -1,0 +1,49 @@
+#pragma once
+/// Scenario files in YAML: strict loading with located errors, `--set` overrides, and the
+/// resolved form that a run folder keeps (docs/scenario-format.md lists every key).
+
+#include "wingflock/scenario.hpp"
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace wingflock {
+
+/// A rejected scenario. what() is one line:
+/// `file:line:column: key.path: what is wrong (expected ...)`, or for an override
+/// `--set key.path=value: key.path: what is wrong (expected ...)`.
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One `--set key.path=value` override; value is YAML (a number, a word, `[1, 2]`, ...).
+struct Override {
+  std::string path;   ///< dotted key path, list items by index: `obstacles.0.radius`
+  std::string value;  ///< YAML text of the new value
+};
+
+/// Parses `key.path=value` (throws ScenarioError when there is no `=` or the path is empty).
+[[nodiscard]] Override parse_override(std::string_view text);
+
+/// Loads a scenario from YAML text; `origin` names it in messages (the file path). Every
+/// override replaces the value at its path before validation. Throws ScenarioError.
+[[nodiscard]] Scenario load_scenario_text(std::string_view yaml, const std::string& origin,
+                                          const std::vector<Override>& overrides = {});
+
+/// Loads a scenario file; a name-less file takes its file stem as name. Throws ScenarioError.
+[[nodiscard]] Scenario load_scenario_file(const std::filesystem::path& path,
+                                          const std::vector<Override>& overrides = {});
+
+/// Checks a scenario built in code with the same rules as a file (messages name key paths
+/// only). Throws ScenarioError.
+void validate_scenario(const Scenario& scenario);
+
+/// The resolved scenario as YAML: every key, defaults filled in. Loading it gives back the
+/// same Scenario, bit for bit (numbers in shortest round-trip form).
+[[nodiscard]] std::string to_yaml(const Scenario& scenario);
+
+}  // namespace wingflock

@@ -1,0 +1,63 @@
+#pragma once
+/// The step: sense -> decide -> command -> advance -> check, on a synchronous snapshot.
+
+#include "wingflock/neighbors.hpp"
+#include "wingflock/scenario.hpp"
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace wingflock {
+
+/// Everything that evolves, and nothing else.
+struct SwarmState {
+  std::int64_t step = 0;            ///< index k of the current snapshot
+  double t = 0.0;                   ///< time t_k = k dt [s]
+  std::vector<VehicleState> uav;    ///< (n_uav) vehicle states at t_k
+  std::vector<double> nu;           ///< (n_uav) Levenberg-Marquardt damping nu [1/s^2] (SPEC 4)
+};
+
+/// Scratch storage of one step, reused from step to step. After compute_commands it holds
+/// the snapshot's sensing and decisions; after step, also the new states' clamp record.
+struct Workspace {
+  std::vector<Vec3> q;              ///< (n_uav) positions [x, y, h] [m] at t_k
+  std::vector<Vec3> p;              ///< (n_uav) velocities [m/s] at t_k
+  NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
+  LeaderSample leader;              ///< leader at t_k
+  std::vector<Vec3> u;              ///< (n_uav) commanded acceleration [m/s^2] (eq. 8 / 18, 21)
+  std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
+  std::vector<double> nu_next;      ///< (n_uav) damping after Algorithm 1 [1/s^2]
+  std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of the step
+  std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit
+  ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
+};
+
+/// The run cannot go on: a state became non-finite.
+class NumericalError : public std::runtime_error {
+ public:
+  NumericalError(std::int64_t step, double t, std::size_t uav, const std::string& quantity);
+  std::int64_t step;     ///< step index k of the failing advance
+  double t;              ///< time t_k [s]
+  std::size_t uav;       ///< UAV index
+  std::string quantity;  ///< name of the non-finite field
+};
+
+/// The swarm at t = 0, drawn from `seed` (SPEC 5). Per UAV, in index order, the draws are
+/// x, y, h, V, psi; hdot_i(0) and nu_i(0) are set from the scenario.
+[[nodiscard]] SwarmState initial_state(const Scenario& scenario, std::uint64_t seed);
+
+/// Sizes a workspace for the scenario's swarm.
+[[nodiscard]] Workspace make_workspace(const Scenario& scenario);
+
+/// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph, ws.leader,
+/// ws.u, ws.command, ws.nu_next and the speed-command clamp bits. Reads `state` only.
+void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
+
+/// One step from t_k to t_k+1: compute_commands, then advance every UAV under its held command,
+/// check that the new states are finite (throws NumericalError), and commit them with the new
+/// damping. Results do not depend on the order in which UAVs are processed.
+void step(const Scenario& scenario, SwarmState& state, Workspace& ws);
+
+}  // namespace wingflock

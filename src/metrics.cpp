@@ -1,0 +1,161 @@
+#include "wingflock/metrics.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace wingflock {
+
+double algebraic_connectivity(const NeighborGraph& graph) {
+  const std::size_t n = graph.size();
+  if (n < 2) return 0.0;
+  const auto ni = static_cast<Eigen::Index>(n);
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(ni, ni);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto row = static_cast<Eigen::Index>(i);
+    L(row, row) = static_cast<double>(graph.degree(i));
+    for (const std::int32_t j : graph.of(i)) L(row, j) = -1.0;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(L, Eigen::EigenvaluesOnly);
+  // Eigenvalues come sorted ascending; round-off can leave lambda2 of a disconnected graph a
+  // tiny negative number, which is reported as 0.
+  return std::max(solver.eigenvalues()(1), 0.0);
+}
+
+std::size_t connected_components(const NeighborGraph& graph) {
+  const std::size_t n = graph.size();
+  std::vector<char> seen(n, 0);
+  std::vector<std::int32_t> stack;
+  std::size_t components = 0;
+  for (std::size_t start = 0; start < n; ++start) {
+    if (seen[start]) continue;
+    ++components;
+    seen[start] = 1;
+    stack.assign(1, static_cast<std::int32_t>(start));
+    while (!stack.empty()) {
+      const auto v = static_cast<std::size_t>(stack.back());
+      stack.pop_back();
+      for (const std::int32_t w : graph.of(v)) {
+        auto& mark = seen[static_cast<std::size_t>(w)];
+        if (!mark) {
+          mark = 1;
+          stack.push_back(w);
+        }
+      }
+    }
+  }
+  return components;
+}
+
+double maneuvering_index(const VehicleParams& vehicle, double dt,
+                         std::span<const VehicleState> now, std::span<const VehicleState> next) {
+  if (now.empty()) return 0.0;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    const double turn = std::abs(wrap_angle(next[i].psi - now[i].psi));
+    const double climb = std::abs(next[i].h - now[i].h);
+    sum += turn / (vehicle.max_turn_rate(now[i].V) * dt) + climb / (vehicle.climb_max * dt);
+  }
+  return sum / static_cast<double>(now.size());
+}
+
+StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
+                         const NeighborGraph& graph, const LeaderSample& leader,
+                         std::span<const VehicleState> next,
+                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const std::size_t n = now.size();
+  StepMetrics m;
+  m.t = t;
+  m.leader = leader.q;
+
+  // Tracking errors of the swarm mean (SPEC 6).
+  Vec3 mean = Vec3::Zero();
+  for (const VehicleState& v : now) mean += v.position();
+  mean /= static_cast<double>(n);
+  m.e_q = std::hypot(mean.x() - leader.q.x(), mean.y() - leader.q.y());
+  m.e_h = std::abs(mean.z() - leader.q.z());
+
+  m.kappa = maneuvering_index(scenario.vehicle, scenario.simulation.dt, now, next);
+
+  // Graph: algebraic connectivity and exact connectivity by search.
+  m.lambda2 = algebraic_connectivity(graph);
+  m.components = static_cast<std::int64_t>(connected_components(graph));
+  m.connected = m.components == 1;
+  m.degree_sum = static_cast<std::int64_t>(graph.indices.size());
+
+  // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an
+  // edge whenever there is one; only an edgeless graph needs all pairs.
+  const double collide2 = scenario.metrics.collision_radius * scenario.metrics.collision_radius;
+  double min2 = inf;
+  if (graph.indices.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        min2 = std::min(min2, (now[i].position() - now[j].position()).squaredNorm());
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (const std::int32_t jj : graph.of(i)) {
+      const auto j = static_cast<std::size_t>(jj);
+      if (j <= i) continue;
+      const double d2 = (now[i].position() - now[j].position()).squaredNorm();
+      min2 = std::min(min2, d2);
+      if (d2 < collide2) collisions.emplace_back(static_cast<std::int32_t>(i), jj);
+    }
+  }
+  m.min_separation = std::sqrt(min2);
+
+  // Obstacles.
+  m.min_clearance = inf;
+  for (const VehicleState& v : now) {
+    const double rho = obstacle_clearance(scenario.obstacles, v.position());
+    m.min_clearance = std::min(m.min_clearance, rho);
+    if (rho <= 0.0) ++m.inside;
+  }
+  return m;
+}
+
+void RunMetricsAccumulator::add(const StepMetrics& m,
+                                std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
+                                const ClampCounts& clamps) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  if (sum_.steps == 0) {
+    sum_.lambda2_min = inf;
+    sum_.min_separation = inf;
+    sum_.min_obstacle_clearance = inf;
+  }
+  ++sum_.steps;
+  sum_.kappa_bar += m.kappa;
+  sum_.e_q_bar += m.e_q;
+  sum_.e_h_bar += m.e_h;
+  sum_.lambda2_mean += m.lambda2;
+  sum_.lambda2_min = std::min(sum_.lambda2_min, m.lambda2);
+  connected_steps_ += m.connected ? 1 : 0;
+  sum_.min_separation = std::min(sum_.min_separation, m.min_separation);
+  sum_.min_obstacle_clearance = std::min(sum_.min_obstacle_clearance, m.min_clearance);
+  sum_.steps_inside_obstacles += m.inside;
+  sum_.max_components = std::max(sum_.max_components, m.components);
+  degree_sum_ += static_cast<double>(m.degree_sum);
+  if (!collisions.empty()) ++sum_.collision_steps;
+  pairs_.insert(collisions.begin(), collisions.end());
+  sum_.clamps += clamps;
+}
+
+RunMetrics RunMetricsAccumulator::result() const {
+  RunMetrics r = sum_;
+  if (r.steps == 0) return r;
+  const auto steps = static_cast<double>(r.steps);
+  r.kappa_bar /= steps;
+  r.e_q_bar /= steps;
+  r.e_h_bar /= steps;
+  r.lambda2_mean /= steps;
+  r.Lambda = static_cast<double>(connected_steps_) / steps;
+  r.collisions = static_cast<std::int64_t>(pairs_.size());
+  r.mean_neighbors = degree_sum_ / (steps * static_cast<double>(n_uav_));
+  return r;
+}
+
+}  // namespace wingflock

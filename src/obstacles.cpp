@@ -1,0 +1,139 @@
+#include "wingflock/obstacles.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace wingflock {
+
+namespace {
+
+SurfaceDistance sphere_distance(const Sphere& sphere, const Vec3& q) {
+  SurfaceDistance out;
+  const Vec3 delta = q - sphere.center;
+  const double dist = delta.norm();
+  out.rho = dist - sphere.radius;
+  if (dist == 0.0) {
+    // At the centre every direction is outward; pick +x (the Hessian has no meaning there).
+    out.grad = Vec3::UnitX();
+    return out;
+  }
+  out.grad = delta / dist;
+  out.hess = (Mat3::Identity() - out.grad * out.grad.transpose()) / dist;
+  return out;
+}
+
+/// Horizontal distance s to the axis with its gradient and Hessian (zero third row/column).
+struct AxisDistance {
+  double s;
+  Vec3 grad;
+  Mat3 hess;
+};
+
+AxisDistance axis_distance(const Cylinder& c, const Vec3& q) {
+  AxisDistance a{0.0, Vec3::UnitX(), Mat3::Zero()};
+  const Vec3 delta{q.x() - c.axis.x(), q.y() - c.axis.y(), 0.0};
+  a.s = delta.norm();
+  if (a.s == 0.0) return a;  // on the axis: deep inside, direction arbitrary
+  a.grad = delta / a.s;
+  Mat3 horizontal = Mat3::Zero();
+  horizontal(0, 0) = 1.0;
+  horizontal(1, 1) = 1.0;
+  a.hess = (horizontal - a.grad * a.grad.transpose()) / a.s;
+  return a;
+}
+
+SurfaceDistance cylinder_distance(const Cylinder& c, const Vec3& q) {
+  constexpr double none = -std::numeric_limits<double>::infinity();
+  const AxisDistance a = axis_distance(c, q);
+  const double dr = a.s - c.radius;  // > 0 outside the mantle
+  const double below = c.bottom ? *c.bottom - q.z() : none;
+  const double above = c.top ? q.z() - *c.top : none;
+  const double dz = std::max(below, above);  // > 0 beyond a face
+  const Vec3 dz_grad = above >= below ? Vec3::UnitZ() : Vec3(-Vec3::UnitZ());
+
+  SurfaceDistance out;
+  if (dr > 0.0 && dz > 0.0) {
+    // Beyond the rim: distance to the edge circle, rho = ||(dr, dz)||. From
+    // rho grad rho = dr grad dr + dz grad dz, differentiate once more.
+    out.rho = std::hypot(dr, dz);
+    out.grad = (dr * a.grad + dz * dz_grad) / out.rho;
+    out.hess = (a.grad * a.grad.transpose() + dz_grad * dz_grad.transpose() -
+                out.grad * out.grad.transpose()) / out.rho +
+               (dr / out.rho) * a.hess;
+  } else if (dr > 0.0) {
+    out.rho = dr;  // beside the mantle
+    out.grad = a.grad;
+    out.hess = a.hess;
+  } else if (dz > 0.0) {
+    out.rho = dz;  // above the top or below the bottom face
+    out.grad = dz_grad;
+  } else if (dr >= dz) {
+    out.rho = dr;  // inside, nearest the mantle: the signed distance of a convex solid is
+    out.grad = a.grad;  // the largest of its faces' signed distances
+    out.hess = a.hess;
+  } else {
+    out.rho = dz;  // inside, nearest a face
+    out.grad = dz_grad;
+  }
+  return out;
+}
+
+}  // namespace
+
+SurfaceDistance surface_distance(const Obstacle& obstacle, const Vec3& q) {
+  return std::visit(
+      [&](const auto& o) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(o)>, Sphere>) {
+          return sphere_distance(o, q);
+        } else {
+          return cylinder_distance(o, q);
+        }
+      },
+      obstacle);
+}
+
+PotentialValue obstacle_potential(const ObstaclePotentialParams& params, const Obstacle& obstacle,
+                                  const Vec3& q) {
+  PotentialValue out;
+  const SurfaceDistance sd = surface_distance(obstacle, q);
+  if (sd.rho > params.rho0) return out;
+
+  // U(rho) = eta/2 (1/rho - 1/rho0)^2 (eq. 11), U' = -eta (1/rho - 1/rho0) / rho^2,
+  // U'' = eta (3/rho^4 - 2/(rho0 rho^3)). Below rho_min U continues along its tangent:
+  // finite inside the obstacle, still pushing outward, C^1 at rho_min.
+  const double rho = std::max(sd.rho, params.rho_min);
+  const double inv = 1.0 / rho - 1.0 / params.rho0;
+  const double slope = -params.eta * inv / (rho * rho);
+  const double curvature =
+      sd.rho < params.rho_min
+          ? 0.0
+          : params.eta * (3.0 / (rho * rho * rho * rho) - 2.0 / (params.rho0 * rho * rho * rho));
+  out.value = 0.5 * params.eta * inv * inv + slope * (sd.rho - rho);
+  out.grad = slope * sd.grad;
+  out.hess = curvature * (sd.grad * sd.grad.transpose()) + slope * sd.hess;
+  out.active = true;
+  return out;
+}
+
+PotentialValue obstacle_field(const ObstaclePotentialParams& params,
+                              std::span<const Obstacle> obstacles, const Vec3& q) {
+  PotentialValue sum;
+  for (const Obstacle& o : obstacles) {
+    const PotentialValue v = obstacle_potential(params, o, q);
+    if (!v.active) continue;
+    sum.value += v.value;
+    sum.grad += v.grad;
+    sum.hess += v.hess;
+    sum.active = true;
+  }
+  return sum;
+}
+
+double obstacle_clearance(std::span<const Obstacle> obstacles, const Vec3& q) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Obstacle& o : obstacles) best = std::min(best, surface_distance(o, q).rho);
+  return best;
+}
+
+}  // namespace wingflock

@@ -1,0 +1,65 @@
+#include "wingflock/run.hpp"
+
+#include <chrono>
+#include <algorithm>
+
+namespace wingflock {
+
+std::uint64_t hash_state(const SwarmState& state) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  const auto mix = [&h](const void* data, std::size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < size; ++k) {
+      h ^= bytes[k];
+      h *= 0x100000001b3ull;
+    }
+  };
+  mix(&state.t, sizeof state.t);
+  for (const VehicleState& v : state.uav) {
+    for (const double x : {v.x, v.y, v.h, v.V, v.psi, v.hdot}) mix(&x, sizeof x);
+  }
+  for (const double nu : state.nu) mix(&nu, sizeof nu);
+  return h;
+}
+
+RunResult simulate(const Scenario& scenario, const SnapshotSink& on_snapshot,
+                   const ProgressSink& on_progress) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::int64_t steps = scenario.simulation.steps();
+  const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
+
+  RunResult result;
+  result.series.reserve(static_cast<std::size_t>(steps));
+  SwarmState state = initial_state(scenario, scenario.simulation.seed);
+  Workspace ws = make_workspace(scenario);
+  RunMetricsAccumulator accumulator(n);
+  SwarmState before;  // snapshot k, kept while the state moves on to k + 1
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
+
+  for (std::int64_t k = 0; k < steps; ++k) {
+    before = state;  // reuses its storage after the first step
+    step(scenario, state, ws);
+    // The sink sees snapshot k with the commands that were applied from it.
+    if (on_snapshot) on_snapshot(before, ws);
+    collisions.clear();
+    result.series.push_back(measure_step(scenario, before.t, before.uav, ws.graph, ws.leader,
+                                         state.uav, collisions));
+    accumulator.add(result.series.back(), collisions, ws.clamps);
+    if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
+  }
+  if (on_snapshot) {
+    // The final snapshot, with the commands the controllers would issue at T.
+    compute_commands(scenario, state, ws);
+    on_snapshot(state, ws);
+  }
+
+  result.metrics = accumulator.result();
+  result.state_hash = hash_state(state);
+  result.final_state = std::move(state);
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace wingflock

@@ -1,0 +1,167 @@
+#include "wingflock/run_folder.hpp"
+
+#include "wingflock/scenario_io.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <system_error>
+
+namespace wingflock {
+
+namespace fs = std::filesystem;
+
+fs::path default_run_folder(const fs::path& root, const Scenario& scenario) {
+  const std::string base = fmt::format("{}-{}-seed{}", scenario.name,
+                                       method_preset(scenario.control), scenario.simulation.seed);
+  fs::path folder = root / base;
+  for (int k = 2; fs::exists(folder); ++k) folder = root / fmt::format("{}-{}", base, k);
+  return folder;
+}
+
+namespace {
+
+/// A buffered text file that reports failures as OutputError naming the file.
+class TextFile {
+ public:
+  explicit TextFile(fs::path path) : path_(std::move(path)), out_(path_, std::ios::binary) {
+    if (!out_) throw OutputError(fmt::format("{}: cannot create the file", path_.string()));
+  }
+  fmt::memory_buffer& buffer() { return buffer_; }
+  /// Writes the buffer out when it has grown past a few megabytes.
+  void flush_if_large() {
+    if (buffer_.size() > (4u << 20)) flush();
+  }
+  void flush() {
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    buffer_.clear();
+    if (!out_) throw OutputError(fmt::format("{}: write failed", path_.string()));
+  }
+  void close() {
+    flush();
+    out_.close();
+    if (!out_) throw OutputError(fmt::format("{}: write failed", path_.string()));
+  }
+
+ private:
+  fs::path path_;
+  std::ofstream out_;
+  fmt::memory_buffer buffer_;
+};
+
+void write_text(const fs::path& path, const std::string& text) {
+  TextFile file(path);
+  file.buffer().append(text.data(), text.data() + text.size());
+  file.close();
+}
+
+/// A number for JSON: finite values as they are, +-inf (no obstacle, one UAV) as null.
+nlohmann::ordered_json json_number(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+}  // namespace
+
+std::string summary_json(const Scenario& scenario, const RunResult& result) {
+  const RunMetrics& m = result.metrics;
+  nlohmann::ordered_json j;
+  j["schema"] = 1;
+  j["scenario"] = scenario.name;
+  j["method"] = to_string(scenario.control.flocking);
+  j["avoidance"] = to_string(scenario.control.avoidance);
+  j["preset"] = method_preset(scenario.control);
+  j["seed"] = scenario.simulation.seed;
+  j["n_uav"] = scenario.swarm.n_uav;
+  j["dt"] = scenario.simulation.dt;
+  j["steps"] = scenario.simulation.steps();
+  j["integrator"] = to_string(scenario.simulation.integrator);
+  j["metrics"] = {
+      {"kappa_bar", m.kappa_bar},
+      {"e_q_bar", m.e_q_bar},
+      {"e_h_bar", m.e_h_bar},
+      {"Lambda", m.Lambda},
+      {"lambda2_min", m.lambda2_min},
+      {"lambda2_mean", m.lambda2_mean},
+      {"min_separation", json_number(m.min_separation)},
+      {"collisions", m.collisions},
+      {"collision_steps", m.collision_steps},
+      {"collision_radius", scenario.metrics.collision_radius},
+      {"min_obstacle_clearance", json_number(m.min_obstacle_clearance)},
+      {"steps_inside_obstacles", m.steps_inside_obstacles},
+      {"max_components", m.max_components},
+      {"mean_neighbors", m.mean_neighbors},
+      {"clamps",
+       {{"speed_command", m.clamps.speed_command},
+        {"speed_state", m.clamps.speed_state},
+        {"turn_rate", m.clamps.turn_rate},
+        {"climb_rate", m.clamps.climb_rate}}},
+  };
+  j["state_hash"] = fmt::format("{:016x}", result.state_hash);
+  // The only key that differs between two runs of the same scenario and seed.
+  j["timing"] = {{"wall_time_s", result.wall_time_s}};
+  return j.dump(2) + "\n";
+}
+
+RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
+                        const ProgressSink& on_progress) {
+  std::error_code ec;
+  if (fs::exists(folder, ec)) {
+    throw OutputError(fmt::format("{}: the run folder exists already (choose another --out, or "
+                                  "remove it)", folder.string()));
+  }
+  if (!fs::create_directories(folder, ec) || ec) {
+    throw OutputError(fmt::format("{}: cannot create the run folder: {}", folder.string(),
+                                  ec ? ec.message() : "unknown error"));
+  }
+
+  write_text(folder / "scenario.yaml", to_yaml(scenario));
+
+  // states.csv: one row per UAV per recorded snapshot, streamed while the run goes.
+  const OutputParams& out = scenario.output;
+  const bool record = out.states_every > 0 && scenario.swarm.n_uav <= out.states_max_uav;
+  std::optional<TextFile> states;
+  if (record) {
+    states.emplace(folder / "states.csv");
+    fmt::format_to(std::back_inserter(states->buffer()),
+                   "t,uav,x,y,h,V,psi,hdot,V_c,psi_c,h_c,nu\n");
+  }
+  const std::int64_t last = scenario.simulation.steps();
+  const SnapshotSink sink = [&](const SwarmState& s, const Workspace& ws) {
+    if (s.step % out.states_every != 0 && s.step != last) return;
+    auto& buf = states->buffer();
+    for (std::size_t i = 0; i < s.uav.size(); ++i) {
+      const VehicleState& v = s.uav[i];
+      const Command& c = ws.command[i];
+      fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, i,
+                     v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[i]);
+    }
+    states->flush_if_large();
+  };
+
+  RunResult result = simulate(scenario, record ? sink : SnapshotSink{}, on_progress);
+  if (states) states->close();
+
+  // timeseries.csv: one row per step.
+  TextFile series(folder / "timeseries.csv");
+  auto& buf = series.buffer();
+  fmt::format_to(std::back_inserter(buf),
+                 "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
+                 "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L\n");
+  const double n = static_cast<double>(scenario.swarm.n_uav);
+  for (const StepMetrics& m : result.series) {
+    fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t,
+                   m.e_q, m.e_h, m.kappa, m.lambda2, m.connected ? 1 : 0, m.components,
+                   m.min_separation, m.min_clearance, m.inside,
+                   static_cast<double>(m.degree_sum) / n, m.leader.x(), m.leader.y(),
+                   m.leader.z());
+  }
+  series.close();
+
+  // Last: the summary marks the folder as holding a complete run.
+  write_text(folder / "summary.json", summary_json(scenario, result));
+  return result;
+}
+
+}  // namespace wingflock

@@ -1,0 +1,1011 @@
+#include "wingflock/scenario_io.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <variant>
+
+namespace wingflock {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Value checks attached to fields. Each knows what it expects, for the message.
+
+struct Check {
+  bool (*ok)(double) = nullptr;
+  const char* expected = "a finite number";
+};
+
+constexpr Check any_number{};
+constexpr Check positive{[](double x) { return x > 0.0; }, "a number > 0"};
+constexpr Check nonnegative{[](double x) { return x >= 0.0; }, "a number >= 0"};
+constexpr Check negative{[](double x) { return x < 0.0; }, "a number < 0"};
+constexpr Check at_least_one{[](double x) { return x >= 1.0; }, "an integer >= 1"};
+constexpr Check swarm_size{[](double x) { return x >= 1.0 && x <= 1e7; },
+                           "an integer in [1, 10000000]"};
+
+// Names of enumerations as they appear in files.
+template <class E>
+struct EnumNames;
+template <>
+struct EnumNames<FlockingMethod> {
+  static constexpr std::array<std::pair<const char*, FlockingMethod>, 2> values{
+      {{"normal", FlockingMethod::normal}, {"altitude-consensus", FlockingMethod::altitude_consensus}}};
+};
+template <>
+struct EnumNames<AvoidanceMethod> {
+  static constexpr std::array<std::pair<const char*, AvoidanceMethod>, 2> values{
+      {{"apf", AvoidanceMethod::apf}, {"lm-apf", AvoidanceMethod::lm_apf}}};
+};
+template <>
+struct EnumNames<Integrator> {
+  static constexpr std::array<std::pair<const char*, Integrator>, 2> values{
+      {{"rk4", Integrator::rk4}, {"euler", Integrator::euler}}};
+};
+template <>
+struct EnumNames<HarmonicTerm::Fn> {
+  static constexpr std::array<std::pair<const char*, HarmonicTerm::Fn>, 2> values{
+      {{"sin", HarmonicTerm::Fn::sin}, {"cos", HarmonicTerm::Fn::cos}}};
+};
+
+// Names of the alternatives of a variant, in index order, under its `type` key.
+template <class V>
+struct VariantNames;
+template <>
+struct VariantNames<Trajectory> {
+  static constexpr std::array<const char*, 2> names{"polyline", "harmonic"};
+};
+template <>
+struct VariantNames<Obstacle> {
+  static constexpr std::array<const char*, 2> names{"sphere", "cylinder"};
+};
+
+template <class E>
+const char* enum_name(E value) {
+  for (const auto& [name, v] : EnumNames<E>::values) {
+    if (v == value) return name;
+  }
+  return "?";
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// "; did you mean `x`?" for the closest candidate within a third of the word, or "".
+std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const std::string& c : candidates) {
+    const std::size_t dist = edit_distance(word, c);
+    if (dist < best_distance) {
+      best_distance = dist;
+      best = c;
+    }
+  }
+  return best.empty() ? "" : fmt::format("; did you mean `{}`?", best);
+}
+
+std::string join(const std::vector<std::string>& words) {
+  std::string out;
+  for (const std::string& w : words) out += (out.empty() ? "" : ", ") + w;
+  return out;
+}
+
+std::string child_path(const std::string& parent, std::string_view key) {
+  return parent.empty() ? std::string(key) : fmt::format("{}.{}", parent, key);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Where a value came from, for messages: file:line:column, or the --set that gave it.
+
+class Context {
+ public:
+  Context(std::string origin, std::vector<Override> overrides)
+      : origin_(std::move(origin)), overrides_(std::move(overrides)) {}
+
+  void remember(const std::string& path, const YAML::Mark& mark) { marks_.emplace(path, mark); }
+
+  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+    throw ScenarioError(fmt::format("{}{}: {}", where(path), path, what));
+  }
+  [[noreturn]] void fail_at(const YAML::Mark& mark, const std::string& path,
+                            const std::string& what) const {
+    throw ScenarioError(fmt::format("{}{}: {}", where(path, &mark), path, what));
+  }
+
+ private:
+  std::string where(const std::string& path, const YAML::Mark* mark = nullptr) const {
+    // A value at or under an override's path came from the command line. The last override
+    // of a path wins, as when they are applied.
+    for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it) {
+      if (path == it->path || path.starts_with(it->path + ".")) {
+        return fmt::format("--set {}={}: ", it->path, it->value);
+      }
+    }
+    if (!mark) {
+      const auto found = marks_.find(path);
+      if (found != marks_.end()) mark = &found->second;
+    }
+    if (mark && !mark->is_null()) {
+      return fmt::format("{}:{}:{}: ", origin_, mark->line + 1, mark->column + 1);
+    }
+    return origin_.empty() ? "" : origin_ + ": ";
+  }
+
+  std::string origin_;
+  std::vector<Override> overrides_;
+  std::map<std::string, YAML::Mark> marks_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Scalars.
+
+std::string shown(const YAML::Node& node) {
+  if (node.IsScalar()) return fmt::format("`{}`", node.Scalar());
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a map";
+  return "nothing";
+}
+
+/// Parses a plain YAML scalar as a finite double, or says why not.
+std::optional<std::string> parse_double(const YAML::Node& node, double& out) {
+  if (!node.IsScalar()) return fmt::format("{} is not a number", shown(node));
+  if (node.Tag() == "!") return fmt::format("{} is a quoted string, not a number", shown(node));
+  std::string text = node.Scalar();
+  std::string lowered = text;
+  std::transform(lowered.begin(), lowered.end(), lowered.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* special : {".inf", "+.inf", "-.inf", ".nan", "inf", "-inf", "+inf", "nan",
+                              "infinity", "-infinity"}) {
+    if (lowered == special) return fmt::format("{} is not finite", shown(node));
+  }
+  std::string_view view = text;
+  if (view.starts_with('+')) view.remove_prefix(1);
+  const auto [end, ec] = std::from_chars(view.data(), view.data() + view.size(), out);
+  if (ec == std::errc::result_out_of_range) {
+    return fmt::format("{} is out of the range of a double", shown(node));
+  }
+  if (ec != std::errc() || end != view.data() + view.size() || view.empty()) {
+    return fmt::format("{} is not a number", shown(node));
+  }
+  if (!std::isfinite(out)) return fmt::format("{} is not finite", shown(node));
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The reader: one map node at a key path. Fields are optional unless said otherwise; keys it
+// was not asked for are reported by finish().
+
+class Reader {
+ public:
+  Reader(Context& ctx, const YAML::Node& node, std::string path)
+      : ctx_(ctx), node_(node), path_(std::move(path)) {
+    if (!node_.IsMap()) {
+      ctx_.fail_at(node_.Mark(), path_.empty() ? "(document)" : path_,
+                   fmt::format("{} where a map of keys belongs (expected `key: value` lines)",
+                               shown(node_)));
+    }
+    std::map<std::string, int> first_line;
+    for (const auto& kv : node_) {
+      if (!kv.first.IsScalar()) {
+        ctx_.fail_at(kv.first.Mark(), path_, "a key must be a word");
+      }
+      const std::string key = kv.first.Scalar();
+      const auto [it, fresh] = first_line.emplace(key, kv.first.Mark().line + 1);
+      if (!fresh) {
+        ctx_.fail_at(kv.first.Mark(), child_path(path_, key),
+                     fmt::format("duplicate key (first given on line {})", it->second));
+      }
+      ctx_.remember(child_path(path_, key), kv.second.Mark());
+    }
+  }
+
+  const std::string& path() const { return path_; }
+  Context& context() { return ctx_; }
+
+  /// The node under key, or an invalid node; marks the key as known. (The lookup goes through
+  /// a const node: yaml-cpp's non-const operator[] would insert the key.)
+  YAML::Node take(const char* key) {
+    known_.emplace_back(key);
+    return node_[key];
+  }
+
+  void required(const char* key, const char* expected) {
+    if (!node_[key]) missing(key, expected);
+  }
+
+  [[noreturn]] void missing(const char* key, const char* expected) {
+    ctx_.fail_at(node_.Mark(), child_path(path_, key),
+                 fmt::format("missing key (expected {})", expected));
+  }
+
+  void field(const char* key, double& value, Check check = any_number) {
+    const YAML::Node n = take(key);
+    if (n) value = read_number(n, child_path(path_, key), check);
+  }
+  void field(const char* key, std::optional<double>& value, Check check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    if (n.IsNull()) {
+      value.reset();
+    } else {
+      value = read_number(n, child_path(path_, key), check);
+    }
+  }
+  void field(const char* key, std::int64_t& value, Check check = any_number) {
+    const YAML::Node n = take(key);
+    if (n) value = read_integer(n, child_path(path_, key), check);
+  }
+  void field(const char* key, int& value, Check check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    const std::string path = child_path(path_, key);
+    const std::int64_t v = read_integer(n, path, check);
+    if (v > std::numeric_limits<int>::max()) {
+      ctx_.fail(path, fmt::format("{} is too large (expected at most {})", v,
+                                  std::numeric_limits<int>::max()));
+    }
+    value = static_cast<int>(v);
+  }
+  void field(const char* key, std::uint64_t& value, Check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    const std::string path = child_path(path_, key);
+    const std::string text = n.IsScalar() ? n.Scalar() : "";
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (!n.IsScalar() || n.Tag() == "!" || ec != std::errc() || end != text.data() + text.size() ||
+        text.empty()) {
+      ctx_.fail(path, fmt::format("{} is not an integer in [0, 2^64) (expected a seed)", shown(n)));
+    }
+  }
+  void field(const char* key, bool& value, Check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    if (n.IsScalar() && n.Tag() != "!" && (n.Scalar() == "true" || n.Scalar() == "false")) {
+      value = n.Scalar() == "true";
+      return;
+    }
+    ctx_.fail(child_path(path_, key), fmt::format("{} is not a boolean (expected true or false)",
+                                                  shown(n)));
+  }
+  void field(const char* key, std::string& value, Check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    if (!n.IsScalar()) {
+      ctx_.fail(child_path(path_, key), fmt::format("{} is not text (expected a string)", shown(n)));
+    }
+    value = n.Scalar();
+  }
+  template <int N>
+  void field(const char* key, Eigen::Matrix<double, N, 1>& value, Check check = any_number) {
+    const YAML::Node n = take(key);
+    if (n) value = read_vector<N>(n, child_path(path_, key), check);
+  }
+  void field(const char* key, std::vector<Vec2>& value, Check check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    const std::string path = child_path(path_, key);
+    if (!n.IsSequence()) {
+      ctx_.fail(path, fmt::format("{} is not a list (expected a list of [x, y] points)", shown(n)));
+    }
+    value.clear();
+    for (std::size_t k = 0; k < n.size(); ++k) {
+      value.push_back(read_vector<2>(n[k], fmt::format("{}.{}", path, k), check));
+    }
+  }
+  template <class E>
+    requires std::is_enum_v<E>
+  void field(const char* key, E& value, Check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    std::vector<std::string> names;
+    for (const auto& [name, v] : EnumNames<E>::values) {
+      names.emplace_back(name);
+      if (n.IsScalar() && n.Scalar() == name) {
+        value = v;
+        return;
+      }
+    }
+    const std::string word = n.IsScalar() ? n.Scalar() : "";
+    ctx_.fail(child_path(path_, key), fmt::format("{} is not a choice here (expected one of {}{})",
+                                                  shown(n), join(names), did_you_mean(word, names)));
+  }
+
+  /// A nested map read by the struct's field list.
+  template <class T>
+  void section(const char* key, T& value) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    Reader child(ctx_, n, child_path(path_, key));
+    io_fields(child, value);
+    child.finish();
+  }
+
+  /// A list of maps (or of variants with a `type` key).
+  template <class T>
+  void list(const char* key, std::vector<T>& value, bool required = false) {
+    const YAML::Node n = take(key);
+    if (!n) {
+      if (required) missing(key, "a list; write [] for none");
+      return;
+    }
+    const std::string path = child_path(path_, key);
+    if (!n.IsSequence()) {
+      ctx_.fail_at(n.Mark(), path, fmt::format("{} is not a list (expected a list of maps)", shown(n)));
+    }
+    value.assign(n.size(), T{});
+    for (std::size_t k = 0; k < n.size(); ++k) {
+      Reader item(ctx_, n[k], fmt::format("{}.{}", path, k));
+      item.read(value[k]);
+      item.finish();
+    }
+  }
+
+  /// A variant in a nested map, its alternative named by a `type` key.
+  template <class... Alts>
+  void section(const char* key, std::variant<Alts...>& value, bool required) {
+    const YAML::Node n = take(key);
+    if (!n) {
+      if (required) missing(key, "a map with a `type` key");
+      return;
+    }
+    Reader child(ctx_, n, child_path(path_, key));
+    child.read(value);
+    child.finish();
+  }
+
+  template <class T>
+  void read(T& value) { io_fields(*this, value); }
+
+  template <class... Alts>
+  void read(std::variant<Alts...>& value) {
+    using V = std::variant<Alts...>;
+    const YAML::Node n = take("type");
+    std::vector<std::string> names(VariantNames<V>::names.begin(), VariantNames<V>::names.end());
+    const std::string path = child_path(path_, "type");
+    if (!n) missing("type", fmt::format("one of {}", join(names)).c_str());
+    const std::string word = n.IsScalar() ? n.Scalar() : "";
+    const auto it = std::find(names.begin(), names.end(), word);
+    if (it == names.end()) {
+      ctx_.fail(path, fmt::format("{} is not a known type (expected one of {}{})", shown(n),
+                                  join(names), did_you_mean(word, names)));
+    }
+    emplace_by_index(value, static_cast<std::size_t>(it - names.begin()),
+                     std::index_sequence_for<Alts...>{});
+    std::visit([this](auto& alt) { io_fields(*this, alt); }, value);
+  }
+
+  /// Reports the first key nobody asked for.
+  void finish() {
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.Scalar();
+      if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
+      ctx_.fail_at(kv.first.Mark(), child_path(path_, key),
+                   fmt::format("unknown key (expected one of {}{})", join(known_),
+                               did_you_mean(key, known_)));
+    }
+  }
+
+ private:
+  template <class V, std::size_t... I>
+  static void emplace_by_index(V& v, std::size_t index, std::index_sequence<I...>) {
+    ((index == I ? (void)v.template emplace<I>() : (void)0), ...);
+  }
+
+  double read_number(const YAML::Node& n, const std::string& path, Check check) {
+    double v = 0.0;
+    if (const auto err = parse_double(n, v)) {
+      ctx_.fail(path, fmt::format("{} (expected {})", *err, check.expected));
+    }
+    if (check.ok && !check.ok(v)) {
+      ctx_.fail(path, fmt::format("{} is out of range (expected {})", n.Scalar(), check.expected));
+    }
+    return v;
+  }
+
+  std::int64_t read_integer(const YAML::Node& n, const std::string& path, Check check) {
+    const char* expected = check.ok ? check.expected : "an integer";
+    double v = 0.0;
+    if (const auto err = parse_double(n, v)) {
+      ctx_.fail(path, fmt::format("{} (expected {})", *err, expected));
+    }
+    // Integers may be written 1e6; they must be whole and fit in 64 bits.
+    if (v != std::floor(v) || std::abs(v) >= 9.2e18) {
+      ctx_.fail(path, fmt::format("{} is not an integer (expected {})", n.Scalar(), expected));
+    }
+    if (check.ok && !check.ok(v)) {
+      ctx_.fail(path, fmt::format("{} is out of range (expected {})", n.Scalar(), expected));
+    }
+    return static_cast<std::int64_t>(v);
+  }
+
+  template <int N>
+  Eigen::Matrix<double, N, 1> read_vector(const YAML::Node& n, const std::string& path,
+                                          Check check) {
+    const char* expected = N == 2 ? "a list of 2 numbers [x, y]" : "a list of 3 numbers [x, y, h]";
+    if (!n.IsSequence() || n.size() != static_cast<std::size_t>(N)) {
+      ctx_.fail_at(n.Mark(), path, fmt::format("{} is not {} (expected {})",
+                                               n.IsSequence() ? fmt::format("a list of {}", n.size())
+                                                              : shown(n),
+                                               expected, expected));
+    }
+    Eigen::Matrix<double, N, 1> v;
+    for (int k = 0; k < N; ++k) {
+      v(k) = read_number(n[static_cast<std::size_t>(k)], path, check);
+    }
+    return v;
+  }
+
+  Context& ctx_;
+  const YAML::Node node_;
+  std::string path_;
+  std::vector<std::string> known_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// The writer: the same field lists, as YAML text. Block style for sections, flow style
+// (`{key: value, ...}`) for list items. Numbers in shortest round-trip form.
+
+class Writer {
+ public:
+  void field(const char* key, double value, Check = any_number) { put(key, number(value)); }
+  void field(const char* key, const std::optional<double>& value, Check = any_number) {
+    if (value) put(key, number(*value));
+  }
+  void field(const char* key, std::int64_t value, Check = any_number) { put(key, fmt::format("{}", value)); }
+  void field(const char* key, int value, Check = any_number) { put(key, fmt::format("{}", value)); }
+  void field(const char* key, std::uint64_t value, Check = any_number) { put(key, fmt::format("{}", value)); }
+  void field(const char* key, bool value, Check = any_number) { put(key, value ? "true" : "false"); }
+  void field(const char* key, const std::string& value, Check = any_number) { put(key, quoted(value)); }
+  template <int N>
+  void field(const char* key, const Eigen::Matrix<double, N, 1>& value, Check = any_number) {
+    put(key, vector(value));
+  }
+  void field(const char* key, const std::vector<Vec2>& value, Check = any_number) {
+    std::string text = "[";
+    for (std::size_t k = 0; k < value.size(); ++k) text += (k ? ", " : "") + vector(value[k]);
+    put(key, text + "]");
+  }
+  template <class E>
+    requires std::is_enum_v<E>
+  void field(const char* key, E value, Check = any_number) { put(key, enum_name(value)); }
+
+  template <class T>
+  void section(const char* key, T& value) {
+    open(key);
+    io_fields(*this, value);
+    indent_ -= 2;
+  }
+  template <class... Alts>
+  void section(const char* key, std::variant<Alts...>& value, bool) {
+    open(key);
+    write(value);
+    indent_ -= 2;
+  }
+  template <class T>
+  void list(const char* key, std::vector<T>& value, bool = false) {
+    if (value.empty()) {
+      put(key, "[]");
+      return;
+    }
+    open(key);
+    for (T& item : value) {
+      out_ += fmt::format("{:{}}- {{", "", indent_);
+      flow_ = true;
+      first_ = true;
+      write(item);
+      flow_ = false;
+      out_ += "}\n";
+    }
+    indent_ -= 2;
+  }
+
+  void required(const char*, const char*) {}
+
+  template <class T>
+  void write(T& value) { io_fields(*this, value); }
+  template <class... Alts>
+  void write(std::variant<Alts...>& value) {
+    put("type", VariantNames<std::variant<Alts...>>::names[value.index()]);
+    std::visit([this](auto& alt) { io_fields(*this, alt); }, value);
+  }
+
+  const std::string& text() const { return out_; }
+
+ private:
+  static std::string number(double v) { return fmt::format("{}", v); }
+  template <int N>
+  static std::string vector(const Eigen::Matrix<double, N, 1>& v) {
+    std::string text = "[";
+    for (int k = 0; k < N; ++k) text += (k ? ", " : "") + number(v(k));
+    return text + "]";
+  }
+  static std::string quoted(const std::string& s) {
+    std::string out = "\"";
+    for (const char c : s) {
+      switch (c) {
+        case '"': out += "\\\""; break;
+        case '\\': out += "\\\\"; break;
+        case '\n': out += "\\n"; break;
+        case '\t': out += "\\t"; break;
+        default: out += c;
+      }
+    }
+    return out + "\"";
+  }
+  void open(const char* key) {
+    out_ += fmt::format("{:{}}{}:\n", "", indent_, key);
+    indent_ += 2;
+  }
+  void put(const char* key, const std::string& value) {
+    if (flow_) {
+      out_ += fmt::format("{}{}: {}", first_ ? "" : ", ", key, value);
+      first_ = false;
+    } else {
+      out_ += fmt::format("{:{}}{}: {}\n", "", indent_, key, value);
+    }
+  }
+
+  std::string out_;
+  int indent_ = 0;
+  bool flow_ = false;
+  bool first_ = true;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Field lists: the one place that names the keys of each struct (docs/scenario-format.md
+// mirrors them). The checks here are per-field; relations between fields are in validate().
+
+template <class IO>
+void io_fields(IO& io, SimulationParams& s) {
+  io.field("dt", s.dt, positive);
+  io.field("duration", s.duration, positive);
+  io.field("integrator", s.integrator);
+  io.field("seed", s.seed);
+}
+
+template <class IO>
+void io_fields(IO& io, InitialDraw& d) {
+  io.field("box_min", d.box_min);
+  io.field("box_max", d.box_max);
+  io.field("speed_min", d.speed_min, positive);
+  io.field("speed_max", d.speed_max, positive);
+  io.field("heading_min", d.heading_min);
+  io.field("heading_max", d.heading_max);
+  io.field("climb_rate", d.climb_rate);
+}
+
+template <class IO>
+void io_fields(IO& io, SwarmParams& s) {
+  io.field("n_uav", s.n_uav, swarm_size);
+  io.section("init", s.init);
+}
+
+template <class IO>
+void io_fields(IO& io, VehicleParams& v) {
+  io.field("tau_v", v.tau_v, positive);
+  io.field("tau_psi", v.tau_psi, positive);
+  io.field("tau_hd", v.tau_hd, positive);
+  io.field("tau_h", v.tau_h, positive);
+  io.field("v_min", v.v_min, positive);
+  io.field("v_max", v.v_max, positive);
+  io.field("n_max", v.n_max, positive);
+  io.field("climb_max", v.climb_max, positive);
+  io.field("glide_max", v.glide_max, negative);
+  io.field("g", v.g, positive);
+}
+
+template <class IO>
+void io_fields(IO& io, NormalFlockingParams& g) {
+  io.field("c1", g.c1, nonnegative);
+  io.field("c2", g.c2, nonnegative);
+  io.field("c4", g.c4, nonnegative);
+  io.field("c5", g.c5, nonnegative);
+}
+
+template <class IO>
+void io_fields(IO& io, AltitudeConsensusParams& g) {
+  io.field("c_p", g.c_p, nonnegative);
+  io.field("c_q", g.c_q, nonnegative);
+  io.field("c_ql", g.c_ql, nonnegative);
+  io.field("c_pl", g.c_pl, nonnegative);
+  io.field("c_hd", g.c_hd, nonnegative);
+  io.field("c_h", g.c_h, nonnegative);
+  io.field("c_hdl", g.c_hdl, nonnegative);
+  io.field("c_hl", g.c_hl, nonnegative);
+}
+
+template <class IO>
+void io_fields(IO& io, ObstaclePotentialParams& p) {
+  io.field("eta", p.eta, positive);
+  io.field("rho0", p.rho0, positive);
+  io.field("rho_min", p.rho_min, positive);
+}
+
+template <class IO>
+void io_fields(IO& io, ApfParams& p) {
+  io.field("c3", p.c3, nonnegative);
+}
+
+template <class IO>
+void io_fields(IO& io, LmApfParams& p) {
+  io.field("c_o", p.c_o, nonnegative);
+  io.field("nu_init", p.nu_init, positive);
+  io.field("nu_min", p.nu_min, positive);
+  io.field("nu_max", p.nu_max, positive);
+  io.field("max_iterations", p.max_iterations, at_least_one);
+}
+
+template <class IO>
+void io_fields(IO& io, ControlParams& c) {
+  io.field("flocking", c.flocking);
+  io.field("avoidance", c.avoidance);
+  io.field("r", c.r, positive);
+  io.field("d", c.d, positive);
+  io.field("s_min", c.s_min, positive);
+  io.section("normal", c.normal);
+  io.section("altitude_consensus", c.altitude_consensus);
+  io.section("potential", c.potential);
+  io.section("apf", c.apf);
+  io.section("lm_apf", c.lm_apf);
+}
+
+template <class IO>
+void io_fields(IO& io, AltitudeStep& s) {
+  io.field("t", s.t, nonnegative);
+  io.field("h", s.h);
+}
+
+template <class IO>
+void io_fields(IO& io, PolylineTrajectory& t) {
+  io.required("waypoints", "a list of [x, y] points");
+  io.field("waypoints", t.waypoints);
+  io.field("closed", t.closed);
+  io.field("speed", t.speed, positive);
+  io.field("altitude", t.altitude);
+  io.list("altitude_steps", t.altitude_steps);
+}
+
+template <class IO>
+void io_fields(IO& io, HarmonicTerm& t) {
+  io.field("fn", t.fn);
+  io.field("amp", t.amp);
+  io.field("omega", t.omega);
+  io.field("phase", t.phase);
+}
+
+template <class IO>
+void io_fields(IO& io, HarmonicAxis& a) {
+  io.field("offset", a.offset);
+  io.field("rate", a.rate);
+  io.list("terms", a.terms);
+}
+
+template <class IO>
+void io_fields(IO& io, HarmonicTrajectory& t) {
+  io.section("x", t.x);
+  io.section("y", t.y);
+  io.section("h", t.h);
+}
+
+template <class IO>
+void io_fields(IO& io, Sphere& s) {
+  io.field("center", s.center);
+  io.field("radius", s.radius, positive);
+}
+
+template <class IO>
+void io_fields(IO& io, Cylinder& c) {
+  io.field("axis", c.axis);
+  io.field("radius", c.radius, positive);
+  io.field("bottom", c.bottom);
+  io.field("top", c.top);
+}
+
+template <class IO>
+void io_fields(IO& io, MetricsParams& m) {
+  io.field("collision_radius", m.collision_radius, positive);
+}
+
+template <class IO>
+void io_fields(IO& io, OutputParams& o) {
+  io.field("states_every", o.states_every, nonnegative);
+  io.field("states_max_uav", o.states_max_uav, nonnegative);
+}
+
+template <class IO>
+void io_fields(IO& io, Scenario& s) {
+  io.field("name", s.name);
+  io.field("description", s.description);
+  io.section("simulation", s.simulation);
+  io.section("swarm", s.swarm);
+  io.section("vehicle", s.vehicle);
+  io.section("control", s.control);
+  io.section("leader", s.leader, true);
+  io.list("obstacles", s.obstacles, true);
+  io.section("metrics", s.metrics);
+  io.section("output", s.output);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Relations between fields.
+
+std::string num(double v) { return fmt::format("{}", v); }
+
+void validate(const Scenario& s, const Context& ctx) {
+  const VehicleParams& v = s.vehicle;
+  const auto require = [&](bool ok, const std::string& path, const std::string& what) {
+    if (!ok) ctx.fail(path, what);
+  };
+  // Per-field ranges, repeated here for scenarios built in code.
+  for (const auto& [path, value] :
+       {std::pair{"vehicle.tau_v", v.tau_v}, {"vehicle.tau_psi", v.tau_psi},
+        {"vehicle.tau_hd", v.tau_hd}, {"vehicle.tau_h", v.tau_h}, {"vehicle.v_min", v.v_min},
+        {"vehicle.n_max", v.n_max}, {"vehicle.climb_max", v.climb_max}, {"vehicle.g", v.g},
+        {"simulation.dt", s.simulation.dt}, {"simulation.duration", s.simulation.duration},
+        {"control.r", s.control.r}, {"control.d", s.control.d},
+        {"control.s_min", s.control.s_min}, {"control.potential.eta", s.control.potential.eta},
+        {"control.potential.rho0", s.control.potential.rho0},
+        {"control.potential.rho_min", s.control.potential.rho_min},
+        {"control.lm_apf.nu_min", s.control.lm_apf.nu_min},
+        {"metrics.collision_radius", s.metrics.collision_radius}}) {
+    require(std::isfinite(value) && value > 0.0, path,
+            fmt::format("{} is out of range (expected a number > 0)", num(value)));
+  }
+  require(v.glide_max < 0.0, "vehicle.glide_max",
+          fmt::format("{} is out of range (expected a number < 0)", num(v.glide_max)));
+  require(v.v_min < v.v_max, "vehicle.v_min",
+          fmt::format("{} is not below vehicle.v_max = {} (expected v_min < v_max) [m/s]",
+                      num(v.v_min), num(v.v_max)));
+  require(s.swarm.n_uav >= 1 && s.swarm.n_uav <= 10'000'000, "swarm.n_uav",
+          fmt::format("{} is out of range (expected an integer in [1, 10000000])", s.swarm.n_uav));
+
+  // Time grid.
+  const SimulationParams& sim = s.simulation;
+  const double steps = std::round(sim.duration / sim.dt);
+  require(steps >= 1.0 && steps <= 1e9, "simulation.duration",
+          fmt::format("{} s is {} steps of dt = {} s (expected 1 to 10^9 steps)",
+                      num(sim.duration), num(steps), num(sim.dt)));
+  require(std::abs(steps * sim.dt - sim.duration) <= 1e-9 * sim.duration, "simulation.duration",
+          fmt::format("{} is not a whole number of steps of simulation.dt = {} (expected a "
+                      "multiple of dt)", num(sim.duration), num(sim.dt)));
+
+  // Initial draw.
+  const InitialDraw& init = s.swarm.init;
+  for (int k = 0; k < 3; ++k) {
+    require(init.box_min(k) <= init.box_max(k), "swarm.init.box_min",
+            fmt::format("component {} = {} exceeds swarm.init.box_max's {} (expected box_min <= "
+                        "box_max)", k, num(init.box_min(k)), num(init.box_max(k))));
+  }
+  require(init.speed_min <= init.speed_max, "swarm.init.speed_min",
+          fmt::format("{} exceeds swarm.init.speed_max = {} (expected speed_min <= speed_max)",
+                      num(init.speed_min), num(init.speed_max)));
+  require(init.speed_min >= v.v_min && init.speed_max <= v.v_max, "swarm.init.speed_min",
+          fmt::format("[{}, {}] leaves the speed band (expected within [vehicle.v_min, "
+                      "vehicle.v_max] = [{}, {}] m/s)", num(init.speed_min), num(init.speed_max),
+                      num(v.v_min), num(v.v_max)));
+  require(init.heading_min <= init.heading_max, "swarm.init.heading_min",
+          fmt::format("{} exceeds swarm.init.heading_max = {} (expected heading_min <= "
+                      "heading_max) [rad]", num(init.heading_min), num(init.heading_max)));
+  require(init.climb_rate >= v.glide_max && init.climb_rate <= v.climb_max,
+          "swarm.init.climb_rate",
+          fmt::format("{} leaves the climb band (expected within [vehicle.glide_max, "
+                      "vehicle.climb_max] = [{}, {}] m/s)", num(init.climb_rate),
+                      num(v.glide_max), num(v.climb_max)));
+
+  // Control.
+  const ControlParams& c = s.control;
+  require(c.d < c.r, "control.d",
+          fmt::format("{} is not below control.r = {} (expected d < r) [m]", num(c.d), num(c.r)));
+  require(c.s_min < c.d, "control.s_min",
+          fmt::format("{} is not below control.d = {} (expected s_min < d) [m]", num(c.s_min),
+                      num(c.d)));
+  require(c.potential.rho_min < c.potential.rho0, "control.potential.rho_min",
+          fmt::format("{} is not below control.potential.rho0 = {} (expected rho_min < rho0) [m]",
+                      num(c.potential.rho_min), num(c.potential.rho0)));
+  const LmApfParams& lm = c.lm_apf;
+  require(lm.nu_min <= lm.nu_init && lm.nu_init <= lm.nu_max, "control.lm_apf.nu_init",
+          fmt::format("{} is outside [control.lm_apf.nu_min, control.lm_apf.nu_max] = [{}, {}] "
+                      "(expected nu_min <= nu_init <= nu_max)", num(lm.nu_init), num(lm.nu_min),
+                      num(lm.nu_max)));
+  require(lm.max_iterations >= 1, "control.lm_apf.max_iterations",
+          fmt::format("{} is out of range (expected an integer >= 1)", lm.max_iterations));
+  require(s.metrics.collision_radius <= c.r, "metrics.collision_radius",
+          fmt::format("{} exceeds control.r = {} (expected collision_radius <= r) [m]",
+                      num(s.metrics.collision_radius), num(c.r)));
+
+  // Leader.
+  if (const auto* poly = std::get_if<PolylineTrajectory>(&s.leader)) {
+    require(poly->waypoints.size() >= 2, "leader.waypoints",
+            fmt::format("{} waypoint(s) given (expected at least 2)", poly->waypoints.size()));
+    require(poly->speed > 0.0, "leader.speed",
+            fmt::format("{} is out of range (expected a number > 0)", num(poly->speed)));
+    const std::size_t n = poly->waypoints.size();
+    const std::size_t legs = poly->closed ? n : n - 1;
+    for (std::size_t k = 0; k < legs; ++k) {
+      const Vec2& a = poly->waypoints[k];
+      const Vec2& b = poly->waypoints[(k + 1) % n];
+      require(a != b, fmt::format("leader.waypoints.{}", (k + 1) % n),
+              fmt::format("repeats the waypoint before it: leg {} has zero length (expected "
+                          "distinct consecutive waypoints{})", k,
+                          poly->closed ? "; a closed polyline returns to its first point by "
+                                         "itself" : ""));
+    }
+    for (std::size_t k = 0; k + 1 < poly->altitude_steps.size(); ++k) {
+      require(poly->altitude_steps[k].t < poly->altitude_steps[k + 1].t,
+              fmt::format("leader.altitude_steps.{}.t", k + 1),
+              fmt::format("{} is not after the step before it at t = {} (expected steps in "
+                          "increasing time)", num(poly->altitude_steps[k + 1].t),
+                          num(poly->altitude_steps[k].t)));
+    }
+  }
+
+  // Obstacles, and the leader's start outside them.
+  for (std::size_t k = 0; k < s.obstacles.size(); ++k) {
+    if (const auto* cyl = std::get_if<Cylinder>(&s.obstacles[k])) {
+      require(!cyl->bottom || !cyl->top || *cyl->bottom < *cyl->top,
+              fmt::format("obstacles.{}.bottom", k),
+              fmt::format("{} is not below obstacles.{}.top = {} (expected bottom < top) [m]",
+                          num(cyl->bottom.value_or(0.0)), k, num(cyl->top.value_or(0.0))));
+    }
+    const double radius = std::visit([](const auto& o) { return o.radius; }, s.obstacles[k]);
+    require(radius > 0.0, fmt::format("obstacles.{}.radius", k),
+            fmt::format("{} is out of range (expected a number > 0)", num(radius)));
+  }
+  const LeaderSample start = sample_leader(s.leader, 0.0);
+  for (std::size_t k = 0; k < s.obstacles.size(); ++k) {
+    const double rho = surface_distance(s.obstacles[k], start.q).rho;
+    require(rho > 0.0, "leader",
+            fmt::format("the leader starts at [{}, {}, {}], inside obstacles.{} (expected a start "
+                        "outside every obstacle)", num(start.q.x()), num(start.q.y()),
+                        num(start.q.z()), k));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Overrides.
+
+std::vector<std::string> split_path(const std::string& path) {
+  std::vector<std::string> parts;
+  std::stringstream stream(path);
+  std::string part;
+  while (std::getline(stream, part, '.')) parts.push_back(part);
+  return parts;
+}
+
+void apply_override(YAML::Node root, const Override& o, const Context& ctx) {
+  YAML::Node value;
+  try {
+    value = YAML::Load(o.value);
+  } catch (const YAML::Exception& e) {
+    ctx.fail(o.path, fmt::format("the value is not valid YAML: {}", e.msg));
+  }
+  const std::vector<std::string> parts = split_path(o.path);
+  YAML::Node node = root;
+  std::string walked;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const std::string& part = parts[k];
+    if (part.empty()) ctx.fail(o.path, "empty key in the path (expected key.path=value)");
+    const bool last = k + 1 == parts.size();
+    if (node.IsSequence()) {
+      std::size_t index = 0;
+      const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), index);
+      if (ec != std::errc() || end != part.data() + part.size() || index >= node.size()) {
+        ctx.fail(child_path(walked, part),
+                 fmt::format("`{}` is not an index of the list {} (expected 0 to {})", part,
+                             walked, node.size() == 0 ? 0 : node.size() - 1));
+      }
+      if (last) {
+        node[index] = value;
+        return;
+      }
+      YAML::Node next = node[index];
+      node.reset(next);
+    } else {
+      if (!node.IsMap() && !node.IsNull()) {
+        ctx.fail(walked, fmt::format("holds {}, not a map, so it has no key `{}`", shown(node),
+                                     part));
+      }
+      if (last) {
+        node[part] = value;
+        return;
+      }
+      YAML::Node next = node[part];
+      node.reset(next);
+    }
+    walked = child_path(walked, part);
+  }
+}
+
+Scenario load(const YAML::Node& root, Context& ctx, const std::string& default_name) {
+  if (!root || root.IsNull()) {
+    ctx.fail_at(root.Mark(), "(document)",
+                "the scenario is empty (expected a map of scenario keys, see "
+                "docs/scenario-format.md)");
+  }
+  Scenario s;
+  s.name = default_name;
+  Reader reader(ctx, root, "");
+  io_fields(reader, s);
+  reader.finish();
+  validate(s, ctx);
+  return s;
+}
+
+Scenario load_with_overrides(const std::string& text, const std::string& origin,
+                             const std::vector<Override>& overrides,
+                             const std::string& default_name) {
+  Context ctx(origin, overrides);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(fmt::format("{}:{}:{}: syntax error: {}", origin, e.mark.line + 1,
+                                    e.mark.column + 1, e.msg));
+  }
+  if (!overrides.empty()) {
+    if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+    for (const Override& o : overrides) apply_override(root, o, ctx);
+  }
+  return load(root, ctx, default_name);
+}
+
+}  // namespace
+
+Override parse_override(std::string_view text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string_view::npos || eq == 0) {
+    throw ScenarioError(fmt::format("--set {}: expected key.path=value", text));
+  }
+  return {std::string(text.substr(0, eq)), std::string(text.substr(eq + 1))};
+}
+
+Scenario load_scenario_text(std::string_view yaml, const std::string& origin,
+                            const std::vector<Override>& overrides) {
+  return load_with_overrides(std::string(yaml), origin, overrides, Scenario{}.name);
+}
+
+Scenario load_scenario_file(const std::filesystem::path& path,
+                            const std::vector<Override>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(fmt::format("{}: cannot read the file", path.string()));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw ScenarioError(fmt::format("{}: cannot read the file", path.string()));
+  return load_with_overrides(buffer.str(), path.string(), overrides, path.stem().string());
+}
+
+void validate_scenario(const Scenario& scenario) { validate(scenario, Context("", {})); }
+
+std::string to_yaml(const Scenario& scenario) {
+  Writer writer;
+  Scenario copy = scenario;  // the field lists take non-const references
+  io_fields(writer, copy);
+  return "# wingflock resolved scenario (every key; see docs/scenario-format.md)\n" +
+         writer.text();
+}
+
+}  // namespace wingflock

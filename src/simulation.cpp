@@ -1,0 +1,124 @@
+#include "wingflock/simulation.hpp"
+
+#include "wingflock/rng.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace wingflock {
+
+NumericalError::NumericalError(std::int64_t step_, double t_, std::size_t uav_,
+                               const std::string& quantity_)
+    : std::runtime_error("numerical failure at step " + std::to_string(step_) + " (t = " +
+                         std::to_string(t_) + " s): UAV " + std::to_string(uav_) + " has " +
+                         quantity_ + " non-finite"),
+      step(step_),
+      t(t_),
+      uav(uav_),
+      quantity(quantity_) {}
+
+SwarmState initial_state(const Scenario& scenario, std::uint64_t seed) {
+  const InitialDraw& init = scenario.swarm.init;
+  const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
+  Rng rng(seed);
+  SwarmState s;
+  s.uav.resize(n);
+  for (VehicleState& v : s.uav) {
+    v.x = rng.uniform(init.box_min.x(), init.box_max.x());
+    v.y = rng.uniform(init.box_min.y(), init.box_max.y());
+    v.h = rng.uniform(init.box_min.z(), init.box_max.z());
+    v.V = rng.uniform(init.speed_min, init.speed_max);
+    v.psi = wrap_angle(rng.uniform(init.heading_min, init.heading_max));
+    v.hdot = init.climb_rate;
+  }
+  s.nu.assign(n, scenario.control.lm_apf.nu_init);
+  return s;
+}
+
+Workspace make_workspace(const Scenario& scenario) {
+  const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
+  Workspace ws;
+  ws.q.resize(n);
+  ws.p.resize(n);
+  ws.u.resize(n);
+  ws.command.resize(n);
+  ws.nu_next.resize(n);
+  ws.clamp_bits.resize(n);
+  ws.next.resize(n);
+  ws.graph.offsets.assign(n + 1, 0);
+  return ws;
+}
+
+void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
+  const std::size_t n = state.uav.size();
+
+  // Sense: the double-integrator view of the snapshot, the neighbour graph, the leader.
+  for (std::size_t i = 0; i < n; ++i) {
+    ws.q[i] = state.uav[i].position();
+    ws.p[i] = state.uav[i].velocity();
+  }
+  find_neighbors_brute_force(ws.q, scenario.control.r, ws.graph);
+  ws.leader = sample_leader(scenario.leader, state.t);
+
+  // Decide: flocking terms plus the obstacle term (eq. 8 or eq. 18 + 21). Every UAV reads
+  // the same snapshot; its damping nu goes to separate storage.
+  const Kinematics kin{ws.q, ws.p};
+  for (std::size_t i = 0; i < n; ++i) {
+    ws.nu_next[i] = state.nu[i];
+    ws.u[i] = flocking_acceleration(scenario.control, kin, ws.graph, ws.leader, i) +
+              avoidance_acceleration(scenario.control, scenario.obstacles, ws.q[i],
+                                     ws.nu_next[i]);
+  }
+
+  // Command: acceleration to autopilot commands (eq. 14-16), speed command clamped.
+  for (std::size_t i = 0; i < n; ++i) {
+    ws.clamp_bits[i] = 0;
+    ws.command[i] = command_from_acceleration(scenario.vehicle, state.uav[i], ws.u[i],
+                                              ws.clamp_bits[i]);
+  }
+}
+
+namespace {
+
+/// Names the first non-finite field of a state, or returns nullptr.
+const char* non_finite_field(const VehicleState& v) {
+  if (!std::isfinite(v.x)) return "x";
+  if (!std::isfinite(v.y)) return "y";
+  if (!std::isfinite(v.h)) return "h";
+  if (!std::isfinite(v.V)) return "V";
+  if (!std::isfinite(v.psi)) return "psi";
+  if (!std::isfinite(v.hdot)) return "hdot";
+  return nullptr;
+}
+
+}  // namespace
+
+void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  const std::size_t n = state.uav.size();
+  const double dt = scenario.simulation.dt;
+  compute_commands(scenario, state, ws);
+
+  // Advance: every UAV under its held command (zero-order hold), into separate storage.
+  for (std::size_t i = 0; i < n; ++i) {
+    ws.next[i] = advance(scenario.vehicle, scenario.simulation.integrator, state.uav[i],
+                         ws.command[i], dt, ws.clamp_bits[i]);
+  }
+
+  // Check: the only throw of the loop is a numerical-health failure; clamps are counted.
+  ws.clamps = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    if (const char* field = non_finite_field(ws.next[i])) {
+      throw NumericalError(state.step, state.t, i, field);
+    }
+    if (!std::isfinite(ws.nu_next[i])) throw NumericalError(state.step, state.t, i, "nu");
+    ws.clamps.add(ws.clamp_bits[i]);
+  }
+
+  // Commit. Time is k dt, not a running sum, so it never drifts.
+  state.uav.swap(ws.next);
+  state.nu.swap(ws.nu_next);
+  ++state.step;
+  state.t = static_cast<double>(state.step) * dt;
+}
+
+}  // namespace wingflock

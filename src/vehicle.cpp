@@ -1,0 +1,103 @@
+#include "wingflock/vehicle.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace wingflock {
+
+Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s, const Vec3& u,
+                                  unsigned& clamps) {
+  const double c = std::cos(s.psi);
+  const double sn = std::sin(s.psi);
+  Command cmd;
+
+  // Airspeed (eq. 14): the along-track acceleration sets Vdot = (V_c - V) / tau_v; the
+  // command is clamped into the speed band (eq. 2), so V, a first-order lag towards it,
+  // stays in the band.
+  const double V_c = s.V + vp.tau_v * (u.x() * c + u.y() * sn);
+  cmd.V_c = std::clamp(V_c, vp.v_min, vp.v_max);
+  if (cmd.V_c != V_c) clamps |= clamp_speed_command;
+
+  // Heading (eq. 15): the cross-track acceleration sets V psidot. The increment is kept as it
+  // is, not wrapped: it is a turn-rate demand in disguise, and under large accelerations it
+  // spans many radians; wrapping it would reverse the turn. The turn-rate limit (eq. 3) acts on
+  // psidot itself in state_rate, not here.
+  cmd.psi_c = s.psi + (vp.tau_psi / s.V) * (u.y() * c - u.x() * sn);
+
+  // Altitude (eq. 16, with SPEC's tau_h / tau_hdot): cancels the rate damping of eq. 1 and
+  // leaves hddot = u_h.
+  cmd.h_c = s.h + (vp.tau_h / vp.tau_hd) * s.hdot + vp.tau_h * u.z();
+  return cmd;
+}
+
+VehicleState state_rate(const VehicleParams& vp, const VehicleState& s, const Command& c,
+                        unsigned& clamps) {
+  VehicleState r;
+  r.x = s.V * std::cos(s.psi);
+  r.y = s.V * std::sin(s.psi);
+  r.h = s.hdot;
+  r.V = (c.V_c - s.V) / vp.tau_v;
+
+  // The heading autopilot (eq. 1), no faster than n_max g / V (eq. 3). psi_c - psi is the
+  // commanded turn, deliberately not wrapped (see command_from_acceleration); psi is unwrapped
+  // within a step, so the difference stays consistent across the integrator's stages.
+  const double psidot = (c.psi_c - s.psi) / vp.tau_psi;
+  const double limit = vp.max_turn_rate(s.V);
+  r.psi = std::clamp(psidot, -limit, limit);
+  if (r.psi != psidot) clamps |= clamp_turn_rate;
+
+  // Second-order altitude hold (eq. 1). At the edge of the climb band (eq. 4) the rate cannot
+  // grow further outward: hddot is cut to zero there; advance() projects any overshoot.
+  r.hdot = -s.hdot / vp.tau_hd + (c.h_c - s.h) / vp.tau_h;
+  if ((s.hdot >= vp.climb_max && r.hdot > 0.0) || (s.hdot <= vp.glide_max && r.hdot < 0.0)) {
+    r.hdot = 0.0;
+    clamps |= clamp_climb_rate;
+  }
+  return r;
+}
+
+namespace {
+
+VehicleState axpy(const VehicleState& s, double a, const VehicleState& r) {
+  return {s.x + a * r.x, s.y + a * r.y, s.h + a * r.h,
+          s.V + a * r.V, s.psi + a * r.psi, s.hdot + a * r.hdot};
+}
+
+}  // namespace
+
+VehicleState advance(const VehicleParams& vp, Integrator integrator, const VehicleState& s,
+                     const Command& c, double dt, unsigned& clamps) {
+  VehicleState n;
+  switch (integrator) {
+    case Integrator::euler:
+      n = axpy(s, dt, state_rate(vp, s, c, clamps));
+      break;
+    case Integrator::rk4: {
+      const VehicleState k1 = state_rate(vp, s, c, clamps);
+      const VehicleState k2 = state_rate(vp, axpy(s, 0.5 * dt, k1), c, clamps);
+      const VehicleState k3 = state_rate(vp, axpy(s, 0.5 * dt, k2), c, clamps);
+      const VehicleState k4 = state_rate(vp, axpy(s, dt, k3), c, clamps);
+      const double w = dt / 6.0;
+      n = {s.x + w * (k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x),
+           s.y + w * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),
+           s.h + w * (k1.h + 2.0 * k2.h + 2.0 * k3.h + k4.h),
+           s.V + w * (k1.V + 2.0 * k2.V + 2.0 * k3.V + k4.V),
+           s.psi + w * (k1.psi + 2.0 * k2.psi + 2.0 * k3.psi + k4.psi),
+           s.hdot + w * (k1.hdot + 2.0 * k2.hdot + 2.0 * k3.hdot + k4.hdot)};
+      break;
+    }
+  }
+
+  // Constraints (2) and (4) are invariants of the state, not only of the rates: a stage of the
+  // integrator may overshoot a band edge by O(dt^2), so project back and count it.
+  const double V = std::clamp(n.V, vp.v_min, vp.v_max);
+  if (V != n.V) clamps |= clamp_speed_state;
+  n.V = V;
+  const double hdot = std::clamp(n.hdot, vp.glide_max, vp.climb_max);
+  if (hdot != n.hdot) clamps |= clamp_climb_rate;
+  n.hdot = hdot;
+  n.psi = wrap_angle(n.psi);
+  return n;
+}
+
+}  // namespace wingflock
