@@ -28,8 +28,6 @@ Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const Neigh
 Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
                         const LeaderSample& leader, std::size_t i) {
   const AltitudeConsensusParams& g = cp.altitude_consensus;
-  const Vec3 horizontal{1.0, 1.0, 0.0};
-  const Vec3 vertical{0.0, 0.0, 1.0};
 
   Vec3 consensus = Vec3::Zero();  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
   Vec3 spacing = Vec3::Zero();    // sum_j (q_i - q_j), z used by eq. 21
@@ -40,7 +38,8 @@ Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const Ne
     const auto j = static_cast<std::size_t>(jj);
     consensus += kin.p[i] - kin.p[j];
     spacing += kin.q[i] - kin.q[j];
-    potential += pair_gradient(cp.d, cp.s_min, (kin.q[i] - kin.q[j]).cwiseProduct(horizontal));
+    const Vec3 delta_h(kin.q[i].x() - kin.q[j].x(), kin.q[i].y() - kin.q[j].y(), 0.0);
+    potential += pair_gradient(cp.d, cp.s_min, delta_h);
     q_sum += kin.q[j];
     p_sum += kin.p[j];
   }
@@ -55,7 +54,7 @@ Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const Ne
   const double u_z = -g.c_hd * consensus.z() - g.c_h * spacing.z() -
                      g.c_hdl * (kin.p[i].z() - leader.p.z()) -
                      g.c_hl * (kin.q[i].z() - leader.q.z());
-  return u_h.cwiseProduct(horizontal) + u_z * vertical;
+  return {u_h.x(), u_h.y(), u_z};
 }
 
 }  // namespace

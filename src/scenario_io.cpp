@@ -126,7 +126,10 @@ class Context {
   Context(std::string origin, std::vector<Override> overrides)
       : origin_(std::move(origin)), overrides_(std::move(overrides)) {}
 
-  void remember(const std::string& path, const YAML::Mark& mark) { marks_.emplace(path, mark); }
+  /// Records where a key's value is written; nodes made by overrides have no mark.
+  void remember(const std::string& path, const YAML::Mark& mark) {
+    if (!mark.is_null()) marks_.emplace(path, mark);
+  }
 
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
     throw ScenarioError(fmt::format("{}{}: {}", where(path), path, what));
@@ -141,19 +144,28 @@ class Context {
     // A value at or under an override's path came from the command line. The last override
     // of a path wins, as when they are applied.
     for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it) {
-      if (path == it->path || path.starts_with(it->path + ".")) {
-        return fmt::format("--set {}={}: ", it->path, it->value);
+      if (path == it->path || path.starts_with(it->path + ".")) return flag(*it);
+    }
+    // A section that only an override created (the file has no mark for it) is the flag's.
+    if (!mark && !marks_.contains(path)) {
+      for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it) {
+        if (it->path.starts_with(path + ".")) return flag(*it);
       }
     }
-    if (!mark) {
-      const auto found = marks_.find(path);
+    // Without a mark of its own (a default value), a path takes its nearest ancestor's.
+    for (std::string p = path; !mark && !p.empty();) {
+      const auto found = marks_.find(p);
       if (found != marks_.end()) mark = &found->second;
+      const std::size_t dot = p.rfind('.');
+      p = dot == std::string::npos ? "" : p.substr(0, dot);
     }
     if (mark && !mark->is_null()) {
       return fmt::format("{}:{}:{}: ", origin_, mark->line + 1, mark->column + 1);
     }
     return origin_.empty() ? "" : origin_ + ": ";
   }
+
+  static std::string flag(const Override& o) { return fmt::format("--set {}={}: ", o.path, o.value); }
 
   std::string origin_;
   std::vector<Override> overrides_;
@@ -313,7 +325,9 @@ class Reader {
     }
     value.clear();
     for (std::size_t k = 0; k < n.size(); ++k) {
-      value.push_back(read_vector<2>(n[k], fmt::format("{}.{}", path, k), check));
+      const std::string item = fmt::format("{}.{}", path, k);
+      ctx_.remember(item, n[k].Mark());
+      value.push_back(read_vector<2>(n[k], item, check));
     }
   }
   template <class E>
@@ -447,10 +461,10 @@ class Reader {
                                           Check check) {
     const char* expected = N == 2 ? "a list of 2 numbers [x, y]" : "a list of 3 numbers [x, y, h]";
     if (!n.IsSequence() || n.size() != static_cast<std::size_t>(N)) {
-      ctx_.fail_at(n.Mark(), path, fmt::format("{} is not {} (expected {})",
-                                               n.IsSequence() ? fmt::format("a list of {}", n.size())
-                                                              : shown(n),
-                                               expected, expected));
+      ctx_.fail_at(n.Mark(), path,
+                   fmt::format("{} given (expected {})",
+                               n.IsSequence() ? fmt::format("a list of {}", n.size()) : shown(n),
+                               expected));
     }
     Eigen::Matrix<double, N, 1> v;
     for (int k = 0; k < N; ++k) {
@@ -803,10 +817,12 @@ void validate(const Scenario& s, const Context& ctx) {
   require(init.speed_min <= init.speed_max, "swarm.init.speed_min",
           fmt::format("{} exceeds swarm.init.speed_max = {} (expected speed_min <= speed_max)",
                       num(init.speed_min), num(init.speed_max)));
-  require(init.speed_min >= v.v_min && init.speed_max <= v.v_max, "swarm.init.speed_min",
-          fmt::format("[{}, {}] leaves the speed band (expected within [vehicle.v_min, "
-                      "vehicle.v_max] = [{}, {}] m/s)", num(init.speed_min), num(init.speed_max),
-                      num(v.v_min), num(v.v_max)));
+  require(init.speed_min >= v.v_min, "swarm.init.speed_min",
+          fmt::format("{} is below vehicle.v_min = {} (expected initial speeds within "
+                      "[vehicle.v_min, vehicle.v_max]) [m/s]", num(init.speed_min), num(v.v_min)));
+  require(init.speed_max <= v.v_max, "swarm.init.speed_max",
+          fmt::format("{} exceeds vehicle.v_max = {} (expected initial speeds within "
+                      "[vehicle.v_min, vehicle.v_max]) [m/s]", num(init.speed_max), num(v.v_max)));
   require(init.heading_min <= init.heading_max, "swarm.init.heading_min",
           fmt::format("{} exceeds swarm.init.heading_max = {} (expected heading_min <= "
                       "heading_max) [rad]", num(init.heading_min), num(init.heading_max)));
@@ -896,27 +912,30 @@ std::vector<std::string> split_path(const std::string& path) {
   return parts;
 }
 
-void apply_override(YAML::Node root, const Override& o, const Context& ctx) {
+void apply_override(YAML::Node root, const Override& o) {
+  const auto fail = [&o](const std::string& path, const std::string& what) {
+    throw ScenarioError(fmt::format("--set {}={}: {}: {}", o.path, o.value, path, what));
+  };
   YAML::Node value;
   try {
     value = YAML::Load(o.value);
   } catch (const YAML::Exception& e) {
-    ctx.fail(o.path, fmt::format("the value is not valid YAML: {}", e.msg));
+    fail(o.path, fmt::format("the value is not valid YAML: {}", e.msg));
   }
   const std::vector<std::string> parts = split_path(o.path);
   YAML::Node node = root;
   std::string walked;
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const std::string& part = parts[k];
-    if (part.empty()) ctx.fail(o.path, "empty key in the path (expected key.path=value)");
+    if (part.empty()) fail(o.path, "empty key in the path (expected key.path=value)");
     const bool last = k + 1 == parts.size();
     if (node.IsSequence()) {
       std::size_t index = 0;
       const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), index);
       if (ec != std::errc() || end != part.data() + part.size() || index >= node.size()) {
-        ctx.fail(child_path(walked, part),
-                 fmt::format("`{}` is not an index of the list {} (expected 0 to {})", part,
-                             walked, node.size() == 0 ? 0 : node.size() - 1));
+        fail(child_path(walked, part),
+                 fmt::format("`{}` is not an index of the list {} (it has {} items)", part,
+                             walked, node.size()));
       }
       if (last) {
         node[index] = value;
@@ -926,13 +945,15 @@ void apply_override(YAML::Node root, const Override& o, const Context& ctx) {
       node.reset(next);
     } else {
       if (!node.IsMap() && !node.IsNull()) {
-        ctx.fail(walked, fmt::format("holds {}, not a map, so it has no key `{}`", shown(node),
+        fail(walked, fmt::format("holds {}, not a map, so it has no key `{}`", shown(node),
                                      part));
       }
       if (last) {
         node[part] = value;
         return;
       }
+      // A section the file leaves out is created, so --set can fill in any default.
+      if (!node[part] || node[part].IsNull()) node[part] = YAML::Node(YAML::NodeType::Map);
       YAML::Node next = node[part];
       node.reset(next);
     }
@@ -968,7 +989,7 @@ Scenario load_with_overrides(const std::string& text, const std::string& origin,
   }
   if (!overrides.empty()) {
     if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-    for (const Override& o : overrides) apply_override(root, o, ctx);
+    for (const Override& o : overrides) apply_override(root, o);
   }
   return load(root, ctx, default_name);
 }

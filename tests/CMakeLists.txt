@@ -1,1 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+add_executable(wingflock_tests
+  avoidance_test.cpp
+  cli_test.cpp
+  flocking_test.cpp
+  leader_test.cpp
+  metrics_test.cpp
+  neighbors_test.cpp
+  obstacles_test.cpp
+  potentials_test.cpp
+  run_folder_test.cpp
+  run_test.cpp
+  scenario_io_test.cpp
+  simulation_test.cpp
+  vehicle_test.cpp
+)
+target_compile_options(wingflock_tests PRIVATE ${WINGFLOCK_WARNINGS})
+target_compile_definitions(wingflock_tests PRIVATE
+  WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  WINGFLOCK_CLI="$<TARGET_FILE:wingflock_cli>")
+target_link_libraries(wingflock_tests PRIVATE wingflock::wingflock GTest::gtest_main)
+add_dependencies(wingflock_tests wingflock_cli)
+gtest_discover_tests(wingflock_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,146 @@
+#include "wingflock/flocking.hpp"
+
+#include "test_support.hpp"
+
+#include <numeric>
+#include <random>
+
+namespace wingflock {
+namespace {
+
+/// A random, fairly dense swarm with a leader and two obstacles close by.
+struct Swarm {
+  std::vector<Vec3> q, p;
+  LeaderSample leader;
+  std::vector<Obstacle> obstacles;
+};
+
+Swarm random_swarm(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 gen(seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  Swarm s;
+  for (std::size_t i = 0; i < n; ++i) {
+    s.q.emplace_back(30 * uni(gen), 30 * uni(gen), 100 + 10 * uni(gen));
+    s.p.emplace_back(10 * uni(gen), 10 * uni(gen), 2 * uni(gen));
+  }
+  s.leader = {{5, -3, 102}, {8, 2, 0.5}};
+  s.obstacles = {Cylinder{{20.0, 25.0}, 8.0, {}, {}}, Sphere{{-25.0, -10.0, 100.0}, 6.0}};
+  return s;
+}
+
+/// Acceleration of every UAV (flocking + avoidance), each with nu = 1 to start.
+std::vector<Vec3> accelerations(const ControlParams& cp, const Swarm& s) {
+  NeighborGraph g;
+  find_neighbors_brute_force(s.q, cp.r, g);
+  const Kinematics kin{s.q, s.p};
+  std::vector<Vec3> u;
+  for (std::size_t i = 0; i < s.q.size(); ++i) {
+    double nu = 1.0;
+    u.push_back(flocking_acceleration(cp, kin, g, s.leader, i) +
+                avoidance_acceleration(cp, s.obstacles, s.q[i], nu));
+  }
+  return u;
+}
+
+std::vector<ControlParams> every_pairing() {
+  std::vector<ControlParams> out;
+  for (const auto f : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+    for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
+      ControlParams cp;
+      cp.flocking = f;
+      cp.avoidance = a;
+      out.push_back(cp);
+    }
+  }
+  return out;
+}
+
+TEST(Flocking, TranslationOfEverythingLeavesControlsUnchanged) {
+  const Swarm s = random_swarm(25, 3);
+  Swarm moved = s;
+  const Vec3 shift(1234.5, -987.25, 321.0);
+  for (Vec3& q : moved.q) q += shift;
+  moved.leader.q += shift;
+  moved.obstacles = {Cylinder{{20.0 + shift.x(), 25.0 + shift.y()}, 8.0, {}, {}},
+                     Sphere{Vec3(-25.0, -10.0, 100.0) + shift, 6.0}};
+  for (const ControlParams& cp : every_pairing()) {
+    const auto a = accelerations(cp, s);
+    const auto b = accelerations(cp, moved);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      // Positions lose ~1e-13 m to the shift; forces vary over metres: 1e-8 relative is ample.
+      EXPECT_TRUE(test::near_rel(b[i], a[i], 1e-8)) << to_string(cp.flocking) << " " << i;
+    }
+  }
+}
+
+TEST(Flocking, RelabellingPermutesControls) {
+  const Swarm s = random_swarm(25, 5);
+  std::vector<std::size_t> perm(s.q.size());
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), std::mt19937_64(9));
+  Swarm relabelled = s;
+  for (std::size_t k = 0; k < perm.size(); ++k) {
+    relabelled.q[k] = s.q[perm[k]];
+    relabelled.p[k] = s.p[perm[k]];
+  }
+  for (const ControlParams& cp : every_pairing()) {
+    const auto a = accelerations(cp, s);
+    const auto b = accelerations(cp, relabelled);
+    for (std::size_t k = 0; k < perm.size(); ++k) {
+      // Neighbour sums run in another order: round-off only.
+      EXPECT_TRUE(test::near_rel(b[k], a[perm[k]], 1e-12)) << to_string(cp.flocking) << " " << k;
+    }
+  }
+}
+
+TEST(Flocking, PairwiseTermsSumToZero) {
+  Swarm s = random_swarm(30, 8);
+  s.obstacles.clear();
+  ControlParams cp;
+  cp.normal.c4 = cp.normal.c5 = 0.0;
+  AltitudeConsensusParams& ac = cp.altitude_consensus;
+  ac.c_ql = ac.c_pl = ac.c_hdl = ac.c_hl = 0.0;
+  for (const auto f : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+    cp.flocking = f;
+    Vec3 sum = Vec3::Zero();
+    for (const Vec3& u : accelerations(cp, s)) sum += u;
+    EXPECT_TRUE(sum.isZero(1e-10)) << to_string(f) << ": " << sum.transpose();
+  }
+}
+
+TEST(Flocking, AltitudeConsensusSeparatesTheChannels) {
+  // Two UAVs stacked 10 m apart: normal flocking pushes them apart vertically; altitude
+  // consensus sees no horizontal spacing and pulls their altitudes together.
+  Swarm s;
+  s.q = {{0, 0, 95}, {0, 0, 105}};
+  s.p = {{10, 0, 0}, {10, 0, 0}};
+  s.leader = {{0, 0, 100}, {10, 0, 0}};
+  ControlParams cp;
+  cp.flocking = FlockingMethod::normal;
+  const auto normal = accelerations(cp, s);
+  cp.flocking = FlockingMethod::altitude_consensus;
+  const auto ac = accelerations(cp, s);
+  EXPECT_LT(normal[0].z() - cp.normal.c5 * 5.0, 0.0);  // repelled downward beyond leader pull
+  EXPECT_NEAR(ac[0].x(), 0.0, 1e-12);
+  EXPECT_NEAR(ac[0].y(), 0.0, 1e-12);
+  // u_z = -c_h (h_0 - h_1) - c_hl (h_0 - h_L) = 2 * 10 + 2 * 5.
+  EXPECT_NEAR(ac[0].z(), 30.0, 1e-12);
+}
+
+TEST(Flocking, LoneUavTracksTheLeader) {
+  Swarm s;
+  s.q = {{10, 20, 90}};
+  s.p = {{5, 0, 1}};
+  s.leader = {{0, 0, 100}, {10, 0, 0}};
+  ControlParams cp;
+  cp.flocking = FlockingMethod::normal;
+  // -c4 (p - p_L) - c5 (q - q_L)
+  EXPECT_TRUE(test::near_rel(accelerations(cp, s)[0], Vec3(5 - 20, -40, -1 + 20), 1e-15));
+  cp.flocking = FlockingMethod::altitude_consensus;
+  // Local averages of a lone UAV are itself: -c_ql (q - q_L) - c_pl (p - p_L); vertical:
+  // -c_hdl hdot - c_hl (h - h_L).
+  EXPECT_TRUE(test::near_rel(accelerations(cp, s)[0], Vec3(-20 + 5, -40, -1 + 20), 1e-15));
+}
+
+}  // namespace
+}  // namespace wingflock

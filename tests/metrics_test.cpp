@@ -1,0 +1,153 @@
+#include "wingflock/metrics.hpp"
+
+#include "test_support.hpp"
+
+#include <numbers>
+
+namespace wingflock {
+namespace {
+
+/// A graph from an edge list.
+NeighborGraph graph_of(std::size_t n, const std::vector<std::pair<int, int>>& edges) {
+  std::vector<std::vector<std::int32_t>> rows(n);
+  for (const auto& [a, b] : edges) {
+    rows[static_cast<std::size_t>(a)].push_back(b);
+    rows[static_cast<std::size_t>(b)].push_back(a);
+  }
+  NeighborGraph g;
+  g.offsets.push_back(0);
+  for (auto& row : rows) {
+    std::sort(row.begin(), row.end());
+    g.indices.insert(g.indices.end(), row.begin(), row.end());
+    g.offsets.push_back(static_cast<std::int64_t>(g.indices.size()));
+  }
+  return g;
+}
+
+NeighborGraph path(std::size_t n) {
+  std::vector<std::pair<int, int>> e;
+  for (std::size_t k = 0; k + 1 < n; ++k) e.emplace_back(static_cast<int>(k), static_cast<int>(k + 1));
+  return graph_of(n, e);
+}
+
+TEST(AlgebraicConnectivity, HandMadeGraphs) {
+  // Path P_n: 2 (1 - cos(pi / n)); complete K_n: n; star with n vertices: 1.
+  for (const std::size_t n : {2u, 5u, 20u}) {
+    EXPECT_NEAR(algebraic_connectivity(path(n)),
+                2.0 * (1.0 - std::cos(std::numbers::pi / static_cast<double>(n))), 1e-12) << n;
+    std::vector<std::pair<int, int>> complete, star;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i > 0) star.emplace_back(0, static_cast<int>(i));
+      for (std::size_t j = i + 1; j < n; ++j) complete.emplace_back(static_cast<int>(i), static_cast<int>(j));
+    }
+    EXPECT_NEAR(algebraic_connectivity(graph_of(n, complete)), static_cast<double>(n), 1e-12) << n;
+    EXPECT_NEAR(algebraic_connectivity(graph_of(n, star)), n == 2 ? 2.0 : 1.0, 1e-12) << n;
+  }
+  EXPECT_EQ(algebraic_connectivity(graph_of(1, {})), 0.0);
+}
+
+TEST(Connectivity, SearchAgreesWithLambda2) {
+  const NeighborGraph two = graph_of(6, {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {3, 5}});
+  EXPECT_EQ(connected_components(two), 2u);
+  EXPECT_EQ(algebraic_connectivity(two), 0.0);
+  const NeighborGraph isolated = graph_of(4, {});
+  EXPECT_EQ(connected_components(isolated), 4u);
+  EXPECT_EQ(algebraic_connectivity(isolated), 0.0);
+  for (const std::size_t n : {1u, 3u, 17u}) {
+    EXPECT_EQ(connected_components(path(n)), 1u);
+    if (n > 1) {
+      EXPECT_GT(algebraic_connectivity(path(n)), 1e-3);
+    }
+  }
+}
+
+TEST(ManeuveringIndex, HandMadeStep) {
+  const VehicleParams vp;
+  const double dt = 0.025;
+  // UAV 0 turns 0.1 rad at 10 m/s; UAV 1 crosses +-pi (a 0.08 rad turn) and climbs 0.05 m.
+  const std::vector<VehicleState> now{{0, 0, 100, 10, 0.2, 0}, {0, 0, 100, 5, 3.1, 0}};
+  const std::vector<VehicleState> next{{0, 0, 100, 10, 0.3, 0},
+                                       {0, 0, 100.05, 5, 3.1 + 0.08 - 2 * std::numbers::pi, 0}};
+  const double k0 = 0.1 / (vp.n_max * vp.g / 10.0 * dt);
+  const double k1 = 0.08 / (vp.n_max * vp.g / 5.0 * dt) + 0.05 / (vp.climb_max * dt);
+  EXPECT_NEAR(maneuvering_index(vp, dt, now, next), (k0 + k1) / 2.0, 1e-9);
+}
+
+TEST(MeasureStep, TrackingErrorsSeparationAndObstacles) {
+  Scenario sc;
+  sc.obstacles = {Cylinder{{0.0, 50.0}, 5.0, {}, {}}};
+  const std::vector<VehicleState> uav{{-3, 0, 101, 10, 0, 0}, {3, 4, 99, 10, 0, 0}, {0, 47, 100, 10, 0, 0}};
+  std::vector<Vec3> q;
+  for (const auto& v : uav) q.push_back(v.position());
+  NeighborGraph g;
+  find_neighbors_brute_force(q, sc.control.r, g);
+  const LeaderSample leader{{0, 10, 95}, {10, 0, 0}};
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  const StepMetrics m = measure_step(sc, 1.5, uav, g, leader, uav, collisions);
+  EXPECT_EQ(m.t, 1.5);
+  EXPECT_NEAR(m.e_q, std::hypot(0.0, 51.0 / 3.0 - 10.0), 1e-12);
+  EXPECT_NEAR(m.e_h, 5.0, 1e-12);
+  EXPECT_EQ(m.kappa, 0.0);
+  EXPECT_NEAR(m.min_separation, std::sqrt(36.0 + 16.0 + 4.0), 1e-12);
+  EXPECT_EQ(m.components, 2);
+  EXPECT_FALSE(m.connected);
+  EXPECT_EQ(m.inside, 1);
+  EXPECT_NEAR(m.min_clearance, -2.0, 1e-12);
+  EXPECT_TRUE(collisions.empty());
+}
+
+TEST(MeasureStep, SeparationOfAnEdgelessGraphAndCollisions) {
+  Scenario sc;
+  sc.obstacles.clear();
+  sc.metrics.collision_radius = 1.0;
+  const std::vector<VehicleState> far{{0, 0, 100, 10, 0, 0}, {100, 0, 100, 10, 0, 0}};
+  std::vector<Vec3> q{far[0].position(), far[1].position()};
+  NeighborGraph g;
+  find_neighbors_brute_force(q, sc.control.r, g);
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  EXPECT_EQ(measure_step(sc, 0, far, g, {}, far, collisions).min_separation, 100.0);
+  const std::vector<VehicleState> close{{0, 0, 100, 10, 0, 0}, {0.6, 0, 100, 10, 0, 0}};
+  q = {close[0].position(), close[1].position()};
+  find_neighbors_brute_force(q, sc.control.r, g);
+  const StepMetrics m = measure_step(sc, 0, close, g, {}, close, collisions);
+  EXPECT_NEAR(m.min_separation, 0.6, 1e-12);
+  ASSERT_EQ(collisions.size(), 1u);
+  EXPECT_EQ(collisions[0], std::make_pair(0, 1));
+}
+
+TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
+  RunMetricsAccumulator acc(4);
+  StepMetrics a;
+  a.kappa = 0.2;
+  a.e_q = 1.0;
+  a.e_h = 3.0;
+  a.lambda2 = 0.5;
+  a.connected = true;
+  a.components = 1;
+  a.degree_sum = 8;
+  StepMetrics b = a;
+  b.kappa = 0.4;
+  b.lambda2 = 0.0;
+  b.connected = false;
+  b.components = 3;
+  b.degree_sum = 4;
+  const std::vector<std::pair<std::int32_t, std::int32_t>> pair{{0, 1}};
+  ClampCounts clamps;
+  clamps.turn_rate = 2;
+  acc.add(a, pair, clamps);
+  acc.add(b, pair, clamps);
+  const RunMetrics r = acc.result();
+  EXPECT_EQ(r.steps, 2);
+  EXPECT_NEAR(r.kappa_bar, 0.3, 1e-15);
+  EXPECT_EQ(r.Lambda, 0.5);
+  EXPECT_EQ(r.lambda2_min, 0.0);
+  EXPECT_EQ(r.lambda2_mean, 0.25);
+  EXPECT_EQ(r.collisions, 1);
+  EXPECT_EQ(r.collision_steps, 2);
+  EXPECT_EQ(r.max_components, 3);
+  EXPECT_EQ(r.mean_neighbors, 1.5);
+  EXPECT_EQ(r.clamps.turn_rate, 4);
+}
+
+}  // namespace
+}  // namespace wingflock

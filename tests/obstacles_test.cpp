@@ -1,0 +1,105 @@
+#include "wingflock/obstacles.hpp"
+
+#include "test_support.hpp"
+
+#include <limits>
+
+namespace wingflock {
+namespace {
+
+struct Case {
+  const char* name;
+  Obstacle obstacle;
+  Vec3 q;
+  double rho;  // expected signed distance
+};
+
+const Cylinder tower{{200.0, 30.0}, 8.0, {}, {}};
+const Cylinder box{{0.0, 0.0}, 5.0, 10.0, 20.0};  // bounded in height
+const Sphere ball{{1.0, 2.0, 3.0}, 4.0};
+
+std::vector<Case> cases() {
+  return {
+      {"sphere outside", ball, {6.0, 4.0, 5.0}, std::sqrt(25.0 + 4.0 + 4.0) - 4.0},
+      {"sphere inside", ball, {2.0, 2.5, 3.5}, std::sqrt(1.0 + 0.25 + 0.25) - 4.0},
+      {"tower beside", tower, {190.0, 37.0, 100.0}, std::sqrt(100.0 + 49.0) - 8.0},
+      {"tower inside", tower, {203.0, 31.0, -5.0}, std::sqrt(10.0) - 8.0},
+      {"bounded beside", box, {7.0, 1.0, 15.0}, std::sqrt(50.0) - 5.0},
+      {"bounded above the top face", box, {1.0, 2.0, 23.0}, 3.0},
+      {"bounded below the bottom face", box, {-1.0, 1.5, 6.0}, 4.0},
+      {"bounded beyond the top rim", box, {8.0, 0.0, 24.0}, 5.0},
+      {"bounded beyond the bottom rim", box, {0.0, -9.0, 7.0}, 5.0},
+      {"bounded inside near the mantle", box, {4.0, 0.5, 15.0}, std::sqrt(16.25) - 5.0},
+      {"bounded inside near the top", box, {0.5, 0.5, 19.5}, -0.5},
+  };
+}
+
+TEST(SurfaceDistance, ValuesOfHandMadeCases) {
+  for (const Case& c : cases()) {
+    EXPECT_NEAR(surface_distance(c.obstacle, c.q).rho, c.rho, 1e-12) << c.name;
+  }
+}
+
+TEST(SurfaceDistance, GradientAndHessianMatchFiniteDifferences) {
+  // rho is smooth within each case's region (the points sit well inside their regions); h =
+  // 1e-6 m gives central-difference errors ~1e-10, far below the 1e-6 tolerance.
+  for (const Case& c : cases()) {
+    const SurfaceDistance sd = surface_distance(c.obstacle, c.q);
+    const auto rho = [&](const Vec3& x) { return surface_distance(c.obstacle, x).rho; };
+    const auto grad = [&](const Vec3& x) { return surface_distance(c.obstacle, x).grad; };
+    EXPECT_TRUE(test::near_rel(sd.grad, test::fd_gradient(rho, c.q, 1e-6), 1e-6)) << c.name;
+    EXPECT_TRUE(test::near_rel(sd.hess, test::fd_jacobian(grad, c.q, 1e-6), 1e-6)) << c.name;
+  }
+}
+
+TEST(ObstaclePotential, GradientAndHessianMatchFiniteDifferences) {
+  const ObstaclePotentialParams params;  // eta 100, rho0 20, rho_min 0.1
+  // Points within rho0, including inside the obstacle (linear continuation) and between the
+  // surface and rho_min.
+  const std::vector<std::pair<Obstacle, Vec3>> points{
+      {tower, {190.0, 37.0, 100.0}}, {tower, {212.0, 30.0, 0.0}},  {tower, {200.0, 38.05, 0.0}},
+      {tower, {203.0, 31.0, 5.0}},   {ball, {6.0, 4.0, 5.0}},      {box, {8.0, 0.0, 24.0}},
+      {box, {1.0, 2.0, 23.0}},       {box, {4.0, 0.5, 15.0}}};
+  for (const auto& [obstacle, q] : points) {
+    const PotentialValue v = obstacle_potential(params, obstacle, q);
+    ASSERT_TRUE(v.active);
+    const double rho = surface_distance(obstacle, q).rho;
+    // The potential's scale grows as 1/rho^2 near the surface; so does the step it needs.
+    const double step = 1e-7 * std::max(0.1, std::abs(rho));
+    const auto U = [&](const Vec3& x) { return obstacle_potential(params, obstacle, x).value; };
+    const auto g = [&](const Vec3& x) { return obstacle_potential(params, obstacle, x).grad; };
+    EXPECT_TRUE(test::near_rel(v.grad, test::fd_gradient(U, q, step), 1e-5)) << q.transpose();
+    EXPECT_TRUE(test::near_rel(v.hess, test::fd_jacobian(g, q, step), 1e-5)) << q.transpose();
+  }
+}
+
+TEST(ObstaclePotential, ZeroBeyondRangeAndRepulsiveWithin) {
+  const ObstaclePotentialParams params;
+  EXPECT_FALSE(obstacle_potential(params, tower, {200.0, 60.0, 0.0}).active);
+  const PotentialValue v = obstacle_potential(params, tower, {200.0, 45.0, 0.0});
+  EXPECT_TRUE(v.active);
+  EXPECT_LT(v.grad.y(), 0.0);  // U grows towards the tower, so -grad U points away from it
+  EXPECT_DOUBLE_EQ(v.grad.z(), 0.0);
+  // Inside: finite and still outward.
+  const PotentialValue inside = obstacle_potential(params, tower, {200.0, 33.0, 0.0});
+  EXPECT_TRUE(std::isfinite(inside.value));
+  EXPECT_LT(inside.grad.y(), 0.0);
+}
+
+TEST(ObstacleField, SumsObstacles) {
+  const ObstaclePotentialParams params;
+  const std::vector<Obstacle> obstacles{Cylinder{{200.0, 30.0}, 8.0, {}, {}},
+                                        Cylinder{{200.0, -30.0}, 8.0, {}, {}}};
+  const Vec3 q(200.0, 0.0, 100.0);  // halfway: 22 m from either surface, outside rho0
+  EXPECT_FALSE(obstacle_field(params, obstacles, q).active);
+  const Vec3 q2(200.0, 10.0, 100.0);
+  const PotentialValue sum = obstacle_field(params, obstacles, q2);
+  const PotentialValue a = obstacle_potential(params, obstacles[0], q2);
+  const PotentialValue b = obstacle_potential(params, obstacles[1], q2);
+  EXPECT_TRUE(test::near_rel(sum.grad, a.grad + b.grad, 1e-15));
+  EXPECT_EQ(obstacle_clearance(obstacles, q2), 12.0);
+  EXPECT_EQ(obstacle_clearance({}, q2), std::numeric_limits<double>::infinity());
+}
+
+}  // namespace
+}  // namespace wingflock

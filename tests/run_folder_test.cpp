@@ -1,0 +1,149 @@
+#include "wingflock/run_folder.hpp"
+
+#include "wingflock/scenario_io.hpp"
+
+#include "test_support.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace wingflock {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A fresh, empty temporary folder, removed at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::temp_directory_path() /
+            (std::string("wingflock-") + info->test_suite_name() + "-" + info->name());
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string first_line(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+/// summary.json without its timing block, the one part that differs between identical runs.
+std::string summary_without_timing(const fs::path& p) {
+  const std::string s = read(p);
+  return s.substr(0, s.find("\"timing\""));
+}
+
+Scenario short_case(const char* name, double duration) {
+  return load_scenario_file(test::paper_scenario(name),
+                            {{"simulation.duration", std::to_string(duration)}});
+}
+
+TEST(RunFolder, SameScenarioAndSeedGiveByteIdenticalFolders) {
+  TempDir tmp;
+  const Scenario sc = load_scenario_file(test::paper_scenario("case1"));
+  (void)run_to_folder(sc, tmp.path() / "a");
+  (void)run_to_folder(sc, tmp.path() / "b");
+  for (const char* file : {"scenario.yaml", "states.csv", "timeseries.csv"}) {
+    EXPECT_EQ(read(tmp.path() / "a" / file), read(tmp.path() / "b" / file)) << file;
+  }
+  EXPECT_EQ(summary_without_timing(tmp.path() / "a" / "summary.json"),
+            summary_without_timing(tmp.path() / "b" / "summary.json"));
+}
+
+TEST(RunFolder, ResolvedScenarioReproducesTheFolder) {
+  TempDir tmp;
+  const Scenario sc = load_scenario_file(test::paper_scenario("case2"),
+                                         {{"swarm.n_uav", "9"}, {"simulation.seed", "77"},
+                                          {"simulation.duration", "12"}});
+  (void)run_to_folder(sc, tmp.path() / "first");
+  const Scenario again = load_scenario_file(tmp.path() / "first" / "scenario.yaml");
+  (void)run_to_folder(again, tmp.path() / "again");
+  for (const char* file : {"scenario.yaml", "states.csv", "timeseries.csv"}) {
+    EXPECT_EQ(read(tmp.path() / "first" / file), read(tmp.path() / "again" / file)) << file;
+  }
+}
+
+TEST(RunFolder, FilesHaveTheSpecColumnsAndRows) {
+  TempDir tmp;
+  const Scenario sc = short_case("case1", 2.0);  // 80 steps
+  const RunResult r = run_to_folder(sc, tmp.path() / "run");
+  const fs::path dir = tmp.path() / "run";
+  EXPECT_TRUE(first_line(dir / "timeseries.csv")
+                  .starts_with("t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"));
+  EXPECT_NE(first_line(dir / "timeseries.csv").find(",x_L,y_L,h_L"), std::string::npos);
+  EXPECT_TRUE(first_line(dir / "states.csv").starts_with("t,uav,x,y,h,V,psi,hdot,V_c,psi_c,h_c"));
+  const std::string series = read(dir / "timeseries.csv");
+  EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 1 + 80);
+  const std::string states = read(dir / "states.csv");
+  EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 20 * 81);  // t_0 .. t_80
+  const std::string summary = read(dir / "summary.json");
+  for (const char* key : {"\"schema\": 1", "\"scenario\": \"case1\"", "\"kappa_bar\"",
+                          "\"Lambda\"", "\"clamps\"", "\"wall_time_s\"", "\"steps\": 80"}) {
+    EXPECT_NE(summary.find(key), std::string::npos) << key;
+  }
+  EXPECT_EQ(r.series.size(), 80u);
+}
+
+TEST(RunFolder, NumbersReadBackExactly) {
+  TempDir tmp;
+  const RunResult r = run_to_folder(short_case("case1", 1.0), tmp.path() / "run");
+  std::ifstream in(tmp.path() / "run" / "timeseries.csv");
+  std::string line;
+  std::getline(in, line);
+  for (const StepMetrics& m : r.series) {
+    std::getline(in, line);
+    std::stringstream row(line);
+    std::string t, e_q;
+    std::getline(row, t, ',');
+    std::getline(row, e_q, ',');
+    EXPECT_EQ(std::stod(t), m.t);
+    EXPECT_EQ(std::stod(e_q), m.e_q);
+  }
+}
+
+TEST(RunFolder, ExistingFolderIsNeverOverwritten) {
+  TempDir tmp;
+  const Scenario sc = short_case("case1", 0.5);
+  fs::create_directories(tmp.path() / "taken");
+  std::ofstream(tmp.path() / "taken" / "keep.txt") << "precious";
+  EXPECT_THROW((void)run_to_folder(sc, tmp.path() / "taken"), OutputError);
+  EXPECT_EQ(read(tmp.path() / "taken" / "keep.txt"), "precious");
+  EXPECT_FALSE(fs::exists(tmp.path() / "taken" / "summary.json"));
+
+  const fs::path first = default_run_folder(tmp.path(), sc);
+  EXPECT_EQ(first.filename(), "case1-proposed-seed1");
+  (void)run_to_folder(sc, first);
+  EXPECT_EQ(default_run_folder(tmp.path(), sc).filename(), "case1-proposed-seed1-2");
+}
+
+TEST(RunFolder, StatesAreDecimatedOrLeftOut) {
+  TempDir tmp;
+  Scenario sc = short_case("case1", 1.0);  // 40 steps
+  sc.output.states_every = 10;
+  (void)run_to_folder(sc, tmp.path() / "every10");
+  const std::string states = read(tmp.path() / "every10" / "states.csv");
+  EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 20 * 5);  // t = 0, .25, .5, .75, 1
+  sc.output.states_max_uav = 10;
+  (void)run_to_folder(sc, tmp.path() / "none");
+  EXPECT_FALSE(fs::exists(tmp.path() / "none" / "states.csv"));
+  EXPECT_TRUE(fs::exists(tmp.path() / "none" / "summary.json"));
+}
+
+}  // namespace
+}  // namespace wingflock

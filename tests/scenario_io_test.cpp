@@ -1,0 +1,234 @@
+#include "wingflock/scenario_io.hpp"
+
+#include "wingflock/run.hpp"
+
+#include "test_support.hpp"
+
+#include <filesystem>
+
+namespace wingflock {
+namespace {
+
+/// A minimal valid document (lines 1-2) followed by `extra` from line 3 on.
+std::string doc(const std::string& extra, const std::string& obstacles = "[]") {
+  return "leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: " + obstacles +
+         "\n" + extra;
+}
+
+std::string error_of(const std::string& yaml, const std::vector<Override>& overrides = {}) {
+  try {
+    (void)load_scenario_text(yaml, "t.yaml", overrides);
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(ScenarioIo, MinimalDocumentTakesThePaperDefaults) {
+  const Scenario s = load_scenario_text(doc(""), "t.yaml");
+  EXPECT_EQ(s.vehicle.tau_v, 5.0);
+  EXPECT_EQ(s.control.altitude_consensus.c_ql, 2.0);
+  EXPECT_EQ(s.simulation.steps(), 3200);
+  EXPECT_TRUE(s.obstacles.empty());
+  EXPECT_EQ(std::get<PolylineTrajectory>(s.leader).waypoints.size(), 2u);
+}
+
+struct BadInput {
+  const char* what;
+  std::string yaml;
+  std::string message;
+};
+
+TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
+  const std::vector<BadInput> cases{
+      {"unknown key", doc("vehicle:\n  tau_vv: 3\n"),
+       "t.yaml:4:3: vehicle.tau_vv: unknown key (expected one of tau_v, tau_psi, tau_hd, tau_h, "
+       "v_min, v_max, n_max, climb_max, glide_max, g; did you mean `tau_v`?)"},
+      {"duplicate key", doc("vehicle:\n  tau_v: 3\n  tau_v: 4\n"),
+       "t.yaml:5:3: vehicle.tau_v: duplicate key (first given on line 4)"},
+      {"wrong type", doc("swarm:\n  n_uav: abc\n"),
+       "t.yaml:4:10: swarm.n_uav: `abc` is not a number (expected an integer in [1, 10000000])"},
+      {"quoted number", doc("swarm:\n  n_uav: \"20\"\n"),
+       "t.yaml:4:10: swarm.n_uav: `20` is a quoted string, not a number (expected an integer in "
+       "[1, 10000000])"},
+      {"fraction for an integer", doc("swarm:\n  n_uav: 2.5\n"),
+       "t.yaml:4:10: swarm.n_uav: 2.5 is not an integer (expected an integer in [1, 10000000])"},
+      {"NaN", doc("simulation:\n  dt: .nan\n"),
+       "t.yaml:4:7: simulation.dt: `.nan` is not finite (expected a number > 0)"},
+      {"infinity", doc("vehicle:\n  g: -.inf\n"),
+       "t.yaml:4:6: vehicle.g: `-.inf` is not finite (expected a number > 0)"},
+      {"beyond double range", doc("vehicle:\n  g: 1e400\n"),
+       "t.yaml:4:6: vehicle.g: `1e400` is out of the range of a double (expected a number > 0)"},
+      {"dt zero", doc("simulation:\n  dt: 0\n"),
+       "t.yaml:4:7: simulation.dt: 0 is out of range (expected a number > 0)"},
+      {"v_min >= v_max", doc("vehicle:\n  v_min: 15\n"),
+       "t.yaml:4:10: vehicle.v_min: 15 is not below vehicle.v_max = 15 (expected v_min < v_max) "
+       "[m/s]"},
+      {"r <= 0", doc("control:\n  r: -1\n"),
+       "t.yaml:4:6: control.r: -1 is out of range (expected a number > 0)"},
+      {"d >= r", doc("control:\n  d: 30\n"),
+       "t.yaml:4:6: control.d: 30 is not below control.r = 25 (expected d < r) [m]"},
+      {"n_uav < 1", doc("swarm:\n  n_uav: 0\n"),
+       "t.yaml:4:10: swarm.n_uav: 0 is out of range (expected an integer in [1, 10000000])"},
+      {"absurd n_uav", doc("swarm:\n  n_uav: 1e12\n"),
+       "t.yaml:4:10: swarm.n_uav: 1e12 is out of range (expected an integer in [1, 10000000])"},
+      {"leader inside an obstacle", doc("", "[{type: sphere, center: [50, 0, 100], radius: 60}]"),
+       "t.yaml:1:9: leader: the leader starts at [0, 0, 100], inside obstacles.0 (expected a "
+       "start outside every obstacle)"},
+      {"unknown choice", doc("control:\n  flocking: altitude_consensus\n"),
+       "t.yaml:4:13: control.flocking: `altitude_consensus` is not a choice here (expected one "
+       "of normal, altitude-consensus; did you mean `altitude-consensus`?)"},
+      {"unknown type", "leader: {type: polyfine, waypoints: [[0, 0], [1, 0]]}\nobstacles: []\n",
+       "t.yaml:1:16: leader.type: `polyfine` is not a known type (expected one of polyline, "
+       "harmonic; did you mean `polyline`?)"},
+      {"missing leader", "obstacles: []\n",
+       "t.yaml:1:1: leader: missing key (expected a map with a `type` key)"},
+      {"missing obstacles", "leader: {type: polyline, waypoints: [[0, 0], [1, 0]]}\n",
+       "t.yaml:1:1: obstacles: missing key (expected a list; write [] for none)"},
+      {"missing waypoints", "leader: {type: polyline}\nobstacles: []\n",
+       "t.yaml:1:9: leader.waypoints: missing key (expected a list of [x, y] points)"},
+      {"wrong vector length", doc("", "[{type: cylinder, axis: [1, 2, 3], radius: 2}]"),
+       "t.yaml:2:36: obstacles.0.axis: a list of 3 given (expected a list of 2 numbers [x, y])"},
+      {"duration off the grid", doc("simulation:\n  duration: 80.01\n"),
+       "t.yaml:4:13: simulation.duration: 80.01 is not a whole number of steps of simulation.dt "
+       "= 0.025 (expected a multiple of dt)"},
+      {"zero-length leg", "leader: {type: polyline, waypoints: [[0, 0], [0, 0]]}\nobstacles: []\n",
+       "t.yaml:1:46: leader.waypoints.1: repeats the waypoint before it: leg 0 has zero length "
+       "(expected distinct consecutive waypoints; a closed polyline returns to its first point "
+       "by itself)"},
+      {"altitude steps out of order",
+       "leader:\n  type: polyline\n  waypoints: [[0, 0], [9, 0]]\n  altitude_steps: [{t: 5, h: 1}, "
+       "{t: 5, h: 2}]\nobstacles: []\n",
+       "t.yaml:4:38: leader.altitude_steps.1.t: 5 is not after the step before it at t = 5 "
+       "(expected steps in increasing time)"},
+      {"cylinder upside down", doc("", "[{type: cylinder, axis: [50, 50], radius: 2, bottom: 9, top: 3}]"),
+       "t.yaml:2:65: obstacles.0.bottom: 9 is not below obstacles.0.top = 3 (expected bottom < "
+       "top) [m]"},
+      {"nu_init out of bounds", doc("control:\n  lm_apf:\n    nu_init: 1e9\n"),
+       "t.yaml:5:14: control.lm_apf.nu_init: 1000000000 is outside [control.lm_apf.nu_min, "
+       "control.lm_apf.nu_max] = [1e-06, 1000000] (expected nu_min <= nu_init <= nu_max)"},
+      {"collision radius beyond r", doc("metrics:\n  collision_radius: 30\n"),
+       "t.yaml:4:21: metrics.collision_radius: 30 exceeds control.r = 25 (expected "
+       "collision_radius <= r) [m]"},
+      {"initial speed outside the band", doc("swarm:\n  init:\n    speed_max: 20\n"),
+       "t.yaml:5:16: swarm.init.speed_max: 20 exceeds vehicle.v_max = 15 (expected initial speeds "
+       "within [vehicle.v_min, vehicle.v_max]) [m/s]"},
+      {"section not a map", doc("vehicle: 5\n"),
+       "t.yaml:3:10: vehicle: `5` where a map of keys belongs (expected `key: value` lines)"},
+      {"document not a map", "- 1\n- 2\n",
+       "t.yaml:1:1: (document): a list where a map of keys belongs (expected `key: value` lines)"},
+      {"empty document", "",
+       "t.yaml: (document): the scenario is empty (expected a map of scenario keys, see "
+       "docs/scenario-format.md)"},
+      {"boolean", "leader: {type: polyline, waypoints: [[0, 0], [1, 0]], closed: yes}\nobstacles: []\n",
+       "t.yaml:1:63: leader.closed: `yes` is not a boolean (expected true or false)"},
+  };
+  for (const BadInput& c : cases) EXPECT_EQ(error_of(c.yaml), c.message) << c.what;
+}
+
+TEST(ScenarioIo, SyntaxErrorsNameLineAndColumn) {
+  const std::string message = error_of(doc("vehicle: [1, 2\n"));
+  EXPECT_TRUE(message.starts_with("t.yaml:4:1: syntax error: ")) << message;
+}
+
+TEST(ScenarioIo, OverridesApplyAndTheirErrorsNameTheFlag) {
+  const Scenario s = load_scenario_text(
+      doc("", "[{type: sphere, center: [50, 50, 100], radius: 3}]"), "t.yaml",
+      {{"swarm.n_uav", "7"}, {"obstacles.0.radius", "4.5"}, {"control.flocking", "normal"},
+       {"leader.waypoints", "[[0, 0], [10, 0], [10, 10]]"}});
+  EXPECT_EQ(s.swarm.n_uav, 7);
+  EXPECT_EQ(std::get<Sphere>(s.obstacles[0]).radius, 4.5);
+  EXPECT_EQ(s.control.flocking, FlockingMethod::normal);
+  EXPECT_EQ(std::get<PolylineTrajectory>(s.leader).waypoints.size(), 3u);
+
+  EXPECT_EQ(error_of(doc(""), {{"vehicle.tau_vv", "3"}}),
+            "--set vehicle.tau_vv=3: vehicle.tau_vv: unknown key (expected one of tau_v, tau_psi, "
+            "tau_hd, tau_h, v_min, v_max, n_max, climb_max, glide_max, g; did you mean `tau_v`?)");
+  EXPECT_EQ(error_of(doc(""), {{"swarm.n_uav", "abc"}}),
+            "--set swarm.n_uav=abc: swarm.n_uav: `abc` is not a number (expected an integer in "
+            "[1, 10000000])");
+  EXPECT_EQ(error_of(doc(""), {{"obstacles.2.radius", "3"}}),
+            "--set obstacles.2.radius=3: obstacles.2: `2` is not an index of the list obstacles "
+            "(it has 0 items)");
+  EXPECT_EQ(error_of(doc(""), {{"vehicle.tau_v.x", "3"}}),
+            "--set vehicle.tau_v.x=3: vehicle.tau_v: a map is not a number (expected a number > 0)");
+  EXPECT_EQ(error_of(doc("vehicle:\n  tau_v: 5\n"), {{"vehicle.tau_v.x", "3"}}),
+            "--set vehicle.tau_v.x=3: vehicle.tau_v: holds `5`, not a map, so it has no key `x`");
+  EXPECT_EQ(error_of(doc(""), {{"vehicle.v_min", "20"}}),
+            "--set vehicle.v_min=20: vehicle.v_min: 20 is not below vehicle.v_max = 15 (expected "
+            "v_min < v_max) [m/s]");
+  try {
+    (void)parse_override("swarm.n_uav");
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_STREQ(e.what(), "--set swarm.n_uav: expected key.path=value");
+  }
+}
+
+TEST(ScenarioIo, MissingFileIsNamed) {
+  try {
+    (void)load_scenario_file("/nonexistent/x.yaml");
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/x.yaml: cannot read the file");
+  }
+}
+
+/// Every shipped scenario file, recursively.
+std::vector<std::filesystem::path> shipped_scenarios() {
+  std::vector<std::filesystem::path> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(test::source_dir() / "scenarios")) {
+    if (e.path().extension() == ".yaml") out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(ScenarioIo, ResolvedYamlReadsBackBitForBit) {
+  std::vector<Scenario> scenarios{Scenario{}};
+  for (const auto& path : shipped_scenarios()) scenarios.push_back(load_scenario_file(path));
+  Scenario odd;  // values without short decimal forms, optional fields set, other variants
+  odd.simulation.dt = 0.1 / 3.0;
+  odd.simulation.duration = 10.0 * odd.simulation.dt;
+  odd.vehicle.tau_psi = 0.7000000000000001;
+  odd.obstacles = {Cylinder{{1.0 / 3.0, 2e-300}, 1.5, -7.25, 1e10}, Sphere{{1, 2, 3}, 4}};
+  odd.description = "quotes \" and \\ backslashes\nand lines";
+  odd.leader = paper_case2_trajectory();
+  scenarios.push_back(odd);
+  for (const Scenario& s : scenarios) {
+    const std::string yaml = to_yaml(s);
+    const Scenario back = load_scenario_text(yaml, "resolved.yaml");
+    EXPECT_EQ(to_yaml(back), yaml);
+    EXPECT_EQ(back.simulation.dt, s.simulation.dt);
+    EXPECT_EQ(back.vehicle.tau_psi, s.vehicle.tau_psi);
+    EXPECT_EQ(back.description, s.description);
+  }
+}
+
+TEST(ScenarioIo, EveryShippedScenarioLoadsAndRuns) {
+  const auto files = shipped_scenarios();
+  ASSERT_GE(files.size(), 2u);
+  for (const auto& path : files) {
+    const Scenario s = load_scenario_file(path);
+    const RunResult r = simulate(s);
+    EXPECT_EQ(r.metrics.steps, s.simulation.steps()) << path;
+    EXPECT_TRUE(std::isfinite(r.metrics.e_q_bar)) << path;
+  }
+}
+
+TEST(ScenarioIo, PaperScenariosAreTheSpecsSetUp) {
+  const Scenario c1 = load_scenario_file(test::paper_scenario("case1"));
+  const Scenario c2 = load_scenario_file(test::paper_scenario("case2"));
+  // Case 1 is the default-constructed scenario (the paper's setup), field for field.
+  EXPECT_EQ(to_yaml(c1).substr(to_yaml(c1).find("simulation:")),
+            to_yaml(Scenario{}).substr(to_yaml(Scenario{}).find("simulation:")));
+  Scenario expected2;
+  expected2.name = "case2";
+  expected2.leader = paper_case2_trajectory();
+  expected2.obstacles = {Cylinder{{305.0, 0.0}, 8.0, {}, {}}, Cylinder{{375.0, 0.0}, 8.0, {}, {}}};
+  EXPECT_EQ(to_yaml(c2).substr(to_yaml(c2).find("simulation:")),
+            to_yaml(expected2).substr(to_yaml(expected2).find("simulation:")));
+}
+
+}  // namespace
+}  // namespace wingflock

@@ -1,0 +1,129 @@
+#include "wingflock/vehicle.hpp"
+
+#include "test_support.hpp"
+
+#include <random>
+
+namespace wingflock {
+namespace {
+
+/// d/dt [V cos psi, V sin psi, hdot] from the model's rates: the acceleration it flies.
+Vec3 flown_acceleration(const VehicleState& s, const VehicleState& rate) {
+  return {rate.V * std::cos(s.psi) - s.V * std::sin(s.psi) * rate.psi,
+          rate.V * std::sin(s.psi) + s.V * std::cos(s.psi) * rate.psi, rate.hdot};
+}
+
+TEST(Vehicle, CommandsInvertTheModelWhenNoClampBites) {
+  // Eq. 14-16 are eq. 1 solved for the commands: the rates under them reproduce u exactly
+  // (up to round-off) at the instant they are computed.
+  const VehicleParams vp;
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int k = 0; k < 1000; ++k) {
+    const VehicleState s{100 * uni(gen), 100 * uni(gen), 100 + 10 * uni(gen),
+                         10 + 3 * uni(gen), 3 * uni(gen),    3 * uni(gen)};
+    const Vec3 u(0.3 * uni(gen), 0.3 * uni(gen), 2 * uni(gen));
+    unsigned clamps = 0;
+    const Command c = command_from_acceleration(vp, s, u, clamps);
+    const VehicleState rate = state_rate(vp, s, c, clamps);
+    ASSERT_EQ(clamps, 0u);
+    EXPECT_TRUE(test::near_rel(flown_acceleration(s, rate), u, 1e-12)) << k;
+  }
+}
+
+TEST(Vehicle, SpeedCommandIsClampedAndCounted) {
+  const VehicleParams vp;
+  const VehicleState s{0, 0, 100, 14, 0, 0};
+  unsigned clamps = 0;
+  EXPECT_EQ(command_from_acceleration(vp, s, Vec3(10, 0, 0), clamps).V_c, vp.v_max);
+  EXPECT_EQ(clamps, unsigned{clamp_speed_command});
+  clamps = 0;
+  EXPECT_EQ(command_from_acceleration(vp, s, Vec3(-10, 0, 0), clamps).V_c, vp.v_min);
+  EXPECT_EQ(clamps, unsigned{clamp_speed_command});
+}
+
+TEST(Vehicle, TurnRateIsLimitedInTheCommandedDirection) {
+  const VehicleParams vp;
+  const VehicleState s{0, 0, 100, 10, 0, 0};
+  for (const double side : {1.0, -1.0}) {
+    // A lateral acceleration of 500 m/s^2 asks for a turn of 37.5 rad: no wrap may reverse it.
+    unsigned clamps = 0;
+    const Command c = command_from_acceleration(vp, s, Vec3(0, side * 500, 0), clamps);
+    const VehicleState rate = state_rate(vp, s, c, clamps);
+    EXPECT_DOUBLE_EQ(rate.psi, side * vp.max_turn_rate(s.V));
+    EXPECT_EQ(clamps, unsigned{clamp_turn_rate});
+  }
+}
+
+TEST(Vehicle, ClimbRateHoldsAtTheBandEdge) {
+  const VehicleParams vp;
+  VehicleState s{0, 0, 100, 10, 0, vp.climb_max};
+  const Command up{10, 0, 200};
+  unsigned clamps = 0;
+  EXPECT_EQ(state_rate(vp, s, up, clamps).hdot, 0.0);
+  EXPECT_EQ(clamps, unsigned{clamp_climb_rate});
+  s.hdot = vp.glide_max;
+  clamps = 0;
+  EXPECT_EQ(state_rate(vp, s, Command{10, 0, 0}, clamps).hdot, 0.0);
+  // Moving back into the band is free.
+  clamps = 0;
+  EXPECT_GT(state_rate(vp, s, up, clamps).hdot, 0.0);
+  EXPECT_EQ(clamps, 0u);
+}
+
+TEST(Vehicle, AdvanceKeepsEveryConstraintUnderExtremeCommands) {
+  const VehicleParams vp;
+  std::mt19937_64 gen(11);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (const Integrator integrator : {Integrator::rk4, Integrator::euler}) {
+    VehicleState s{0, 0, 100, 10, 0, 0};
+    for (int k = 0; k < 5000; ++k) {
+      const Vec3 u(1e3 * uni(gen), 1e3 * uni(gen), 1e3 * uni(gen));
+      unsigned clamps = 0;
+      const Command c = command_from_acceleration(vp, s, u, clamps);
+      const VehicleState n = advance(vp, integrator, s, c, 0.025, clamps);
+      ASSERT_GE(n.V, vp.v_min);
+      ASSERT_LE(n.V, vp.v_max);
+      ASSERT_GE(n.hdot, vp.glide_max);
+      ASSERT_LE(n.hdot, vp.climb_max);
+      ASSERT_GT(n.psi, -std::numbers::pi);
+      ASSERT_LE(n.psi, std::numbers::pi);
+      ASSERT_LE(std::abs(wrap_angle(n.psi - s.psi)),
+                vp.max_turn_rate(std::min(s.V, n.V)) * 0.025 * (1 + 1e-6));  // the RK4 stages see airspeeds within ~1e-8 of the step's ends
+      s = n;
+    }
+  }
+}
+
+TEST(Vehicle, Rk4FollowsTheExactAirspeedLag) {
+  // V(t) = V_c + (V0 - V_c) exp(-t / tau_v) under a held V_c.
+  const VehicleParams vp;
+  const Command c{14.0, 0.0, 100.0};
+  VehicleState rk4{0, 0, 100, 6, 0, 0};
+  VehicleState euler = rk4;
+  const double dt = 0.025;
+  for (int k = 0; k < 400; ++k) {
+    unsigned clamps = 0;
+    rk4 = advance(vp, Integrator::rk4, rk4, c, dt, clamps);
+    euler = advance(vp, Integrator::euler, euler, c, dt, clamps);
+  }
+  const double exact = 14.0 + (6.0 - 14.0) * std::exp(-10.0 / vp.tau_v);
+  EXPECT_NEAR(rk4.V, exact, 1e-10);
+  EXPECT_GT(std::abs(euler.V - exact), 1e-4);  // first order: visibly less accurate
+  EXPECT_LT(std::abs(euler.V - exact), 1e-2);
+}
+
+TEST(Vehicle, StraightLevelFlightIsExact) {
+  const VehicleParams vp;
+  VehicleState s{0, 0, 100, 10, 0.5, 0};
+  const Command hold{10, 0.5, 100};
+  unsigned clamps = 0;
+  for (int k = 0; k < 40; ++k) s = advance(vp, Integrator::rk4, s, hold, 0.025, clamps);
+  EXPECT_NEAR(s.x, 10 * std::cos(0.5), 1e-12);
+  EXPECT_NEAR(s.y, 10 * std::sin(0.5), 1e-12);
+  EXPECT_DOUBLE_EQ(s.h, 100.0);
+  EXPECT_EQ(clamps, 0u);
+}
+
+}  // namespace
+}  // namespace wingflock
