@@ -20,6 +20,7 @@ struct Table3Options {
   std::string scenarios = "scenarios/paper";  ///< folder holding case1.yaml and case2.yaml
   int seeds = 10;                             ///< seeds per cell
   unsigned long long first_seed = 1;          ///< seeds first_seed .. first_seed + seeds - 1
+  std::vector<std::string> sets;              ///< key.path=value overrides for every cell
 };
 
 /// Runs both paper cases with both methods and prints Table 3 beside the paper's values.

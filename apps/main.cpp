@@ -165,6 +165,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   table3->add_option("--first-seed", table3_opts.first_seed, "First seed")->capture_default_str();
+  table3->add_option("--set", table3_opts.sets,
+                     "Override a scenario key in every cell (key.path=value), repeatable; e.g. "
+                     "the other reading of Table 2: --set control.altitude_consensus.c_ql=1 "
+                     "--set control.altitude_consensus.c_pl=2");
 
   try {
     app.parse(argc, argv);

@@ -52,9 +52,11 @@ std::string cell(const Moments& m, int digits, double scale = 1.0) {
 
 int run_table3(const Table3Options& options) {
   const std::filesystem::path folder = options.scenarios;
-  fmt::print("Table 3 — ours: mean ± sd over {} seed(s) ({} .. {}); paper's value in brackets.\n\n",
+  fmt::print("Table 3 — ours: mean ± sd over {} seed(s) ({} .. {}); paper's value in brackets.\n",
              options.seeds, options.first_seed,
              options.first_seed + static_cast<unsigned long long>(options.seeds) - 1);
+  for (const std::string& set : options.sets) fmt::print("Override in every cell: {}\n", set);
+  fmt::print("\n");
   fmt::print("| case | method | kappa_bar | e_q_bar [m] | e_h_bar [m] | Lambda [%] |\n");
   fmt::print("|------|--------|-----------|-------------|-------------|------------|\n");
   for (const PaperRow& row : paper) {
@@ -62,10 +64,11 @@ int run_table3(const Table3Options& options) {
     const bool normal = std::string_view(row.method) == "normal";
     Moments kappa, e_q, e_h, Lambda;
     for (int k = 0; k < options.seeds; ++k) {
-      const std::vector<Override> overrides{
+      std::vector<Override> overrides{
           {"control.flocking", normal ? "normal" : "altitude-consensus"},
           {"control.avoidance", normal ? "apf" : "lm-apf"},
           {"simulation.seed", std::to_string(options.first_seed + static_cast<unsigned>(k))}};
+      for (const std::string& set : options.sets) overrides.push_back(parse_override(set));
       const RunResult r = simulate(load_scenario_file(file, overrides));
       kappa.add(r.metrics.kappa_bar);
       e_q.add(r.metrics.e_q_bar);
