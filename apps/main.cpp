@@ -43,7 +43,8 @@ struct ScenarioOptions {
     app.add_option("--seed", seed, "Seed of the initial draw (default: the scenario's)");
     app.add_option("--set", sets,
                    "Override a scenario key: key.path=value (YAML value), repeatable; e.g. "
-                   "--set swarm.n_uav=50 --set obstacles.0.radius=10");
+                   "--set swarm.n_uav=50 --set obstacles.0.radius=10")
+        ->allow_extra_args(false);  // one value per --set, so a scenario after it stays positional
   }
 
   /// The overrides in the order they apply: the method flags, the seed, then every --set.
@@ -168,7 +169,8 @@ int main(int argc, char** argv) {
   table3->add_option("--set", table3_opts.sets,
                      "Override a scenario key in every cell (key.path=value), repeatable; e.g. "
                      "the other reading of Table 2: --set control.altitude_consensus.c_ql=1 "
-                     "--set control.altitude_consensus.c_pl=2");
+                     "--set control.altitude_consensus.c_pl=2")
+      ->allow_extra_args(false);
 
   try {
     app.parse(argc, argv);

@@ -81,9 +81,10 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   m.kappa = maneuvering_index(scenario.vehicle, scenario.simulation.dt, now, next);
 
   // Graph: algebraic connectivity and exact connectivity by search.
-  m.lambda2 = algebraic_connectivity(graph);
   m.components = static_cast<std::int64_t>(connected_components(graph));
   m.connected = m.components == 1;
+  // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs the solver.
+  m.lambda2 = m.connected ? algebraic_connectivity(graph) : 0.0;
   m.degree_sum = static_cast<std::int64_t>(graph.indices.size());
 
   // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an

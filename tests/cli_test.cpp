@@ -79,6 +79,12 @@ TEST_F(Cli, RejectedScenarioExitsThreeAndWritesNothing) {
   EXPECT_FALSE(fs::exists(dir_ / "result"));
 }
 
+TEST_F(Cli, RepeatedSetFlagsTakeOneValueEach) {
+  const Outcome o = run("check --set swarm.n_uav=7 --set control.d=10 " + case1());
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("7 UAVs"), std::string::npos) << o.out;
+}
+
 TEST_F(Cli, CheckValidatesOnly) {
   const Outcome ok = run("check " + case1());
   EXPECT_EQ(ok.code, 0) << ok.err;
