@@ -18,6 +18,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math: Student t for the statistics
+find_package(Threads REQUIRED)
 
 # Warnings on; no fused multiply-add contraction, so that results are bitwise reproducible
 # whatever the optimiser chooses.
@@ -30,17 +32,20 @@ endif()
 
 add_library(wingflock
   src/avoidance.cpp
+  src/batch.cpp
   src/flocking.cpp
   src/leader.cpp
   src/metrics.cpp
   src/neighbors.cpp
   src/obstacles.cpp
   src/potentials.cpp
+  src/reproduce.cpp
   src/run.cpp
   src/run_folder.cpp
   src/scenario.cpp
   src/scenario_io.cpp
   src/simulation.cpp
+  src/stats.cpp
   src/vehicle.cpp
 )
 add_library(wingflock::wingflock ALIAS wingflock)
@@ -50,11 +55,12 @@ target_include_directories(wingflock PUBLIC
 target_compile_options(wingflock PRIVATE ${WINGFLOCK_WARNINGS})
 target_link_libraries(wingflock
   PUBLIC Eigen3::Eigen
-  PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
 
-add_executable(wingflock_cli apps/main.cpp apps/table3.cpp)
+add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp)
 set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
 target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
+target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt)
 
 if(WINGFLOCK_BUILD_TESTS)

@@ -1,6 +1,10 @@
 #pragma once
 /// Shared pieces of the wingflock command-line tool.
 
+#include "wingflock/run.hpp"
+
+#include <chrono>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -16,14 +20,34 @@ enum Exit : int {
   exit_numerical = 5,  ///< the simulation diverged (non-finite state)
 };
 
-struct Table3Options {
-  std::string scenarios = "scenarios/paper";  ///< folder holding case1.yaml and case2.yaml
-  int seeds = 10;                             ///< seeds per cell
-  unsigned long long first_seed = 1;          ///< seeds first_seed .. first_seed + seeds - 1
-  std::vector<std::string> sets;              ///< key.path=value overrides for every cell
+/// Progress on stderr, only when it is a terminal and the work has taken over a second.
+class Progress {
+ public:
+  explicit Progress(std::string unit);
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+  ~Progress();
+  void operator()(std::int64_t done, std::int64_t total);
+
+ private:
+  std::string unit_;
+  bool enabled_;
+  bool shown_ = false;
+  std::chrono::steady_clock::time_point start_;
 };
 
-/// Runs both paper cases with both methods and prints Table 3 beside the paper's values.
-int run_table3(const Table3Options& options);
+struct ReproduceOptions {
+  std::string scenarios = "scenarios/paper";  ///< folder of scenario files, each run as a case
+  int seeds = 100;                            ///< seeds per cell
+  unsigned long long first_seed = 1;          ///< seeds first_seed .. first_seed + seeds - 1
+  unsigned jobs = 0;                          ///< worker threads; 0: all cores
+  std::string out;                            ///< output folder; default runs/reproduce-K
+  bool figures = true;                        ///< draw the figures with the plot script
+  std::string plot_script;                    ///< default: scripts/plot of the source tree
+  std::vector<std::string> sets;              ///< key.path=value overrides for every case
+};
+
+/// `wingflock reproduce`: Table 3 with statistics, the ablation, and the figures.
+int run_reproduce(const ReproduceOptions& options);
 
 }  // namespace wingflock::cli

@@ -8,9 +8,6 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include <unistd.h>
-
-#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -67,31 +64,6 @@ struct ScenarioOptions {
   Scenario load() const { return load_scenario_file(file, overrides()); }
 };
 
-/// Progress on stderr, only when it is a terminal and the run has taken over a second.
-class Progress {
- public:
-  Progress() : enabled_(isatty(STDERR_FILENO) != 0), start_(std::chrono::steady_clock::now()) {}
-  void operator()(std::int64_t done, std::int64_t total) {
-    if (!enabled_) return;
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    if (elapsed < 1.0) return;
-    shown_ = true;
-    const double eta = elapsed * static_cast<double>(total - done) / static_cast<double>(done);
-    fmt::print(stderr, "\r  step {}/{} ({:.0f}%), {:.1f} s elapsed, ~{:.1f} s left   ", done,
-               total, 100.0 * static_cast<double>(done) / static_cast<double>(total), elapsed, eta);
-    std::fflush(stderr);
-  }
-  ~Progress() {
-    if (shown_) fmt::print(stderr, "\n");
-  }
-
- private:
-  bool enabled_;
-  bool shown_ = false;
-  std::chrono::steady_clock::time_point start_;
-};
-
 void print_metrics(const Scenario& sc, const RunResult& r) {
   const RunMetrics& m = r.metrics;
   fmt::print("{} | {} flocking + {} | seed {} | {} UAVs | {} steps of {} s | {:.3f} s wall\n",
@@ -117,7 +89,7 @@ int cmd_run(const ScenarioOptions& opts, const std::string& out) {
       out.empty() ? default_run_folder("runs", sc) : std::filesystem::path(out);
   RunResult result;
   {
-    Progress progress;
+    cli::Progress progress("step");
     result = run_to_folder(sc, folder, std::ref(progress));
   }
   print_metrics(sc, result);
@@ -155,22 +127,30 @@ int main(int argc, char** argv) {
   CLI::App* check = app.add_subcommand("check", "Validate a scenario without running it");
   check_opts.add_to(*check);
 
-  cli::Table3Options table3_opts;
-  CLI::App* table3 = app.add_subcommand(
-      "table3", "Run both paper cases with both methods over several seeds and print Table 3 "
-                "beside the paper's values");
-  table3->add_option("--scenarios", table3_opts.scenarios,
-                     "Folder holding case1.yaml and case2.yaml")
-      ->capture_default_str();
-  table3->add_option("--seeds", table3_opts.seeds, "Seeds per cell")
+  cli::ReproduceOptions repro;
+  CLI::App* reproduce = app.add_subcommand(
+      "reproduce",
+      "Run every case (default: the paper's two) under every ablation variant over many seeds; "
+      "write Table 3 with confidence intervals and a paired comparison, the ablation, and the "
+      "figures");
+  reproduce->add_option("--seeds", repro.seeds, "Seeds per case and variant")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  table3->add_option("--first-seed", table3_opts.first_seed, "First seed")->capture_default_str();
-  table3->add_option("--set", table3_opts.sets,
-                     "Override a scenario key in every cell (key.path=value), repeatable; e.g. "
-                     "the other reading of Table 2: --set control.altitude_consensus.c_ql=1 "
-                     "--set control.altitude_consensus.c_pl=2")
+  reproduce->add_option("--first-seed", repro.first_seed, "First seed")->capture_default_str();
+  reproduce->add_option("--jobs,-j", repro.jobs, "Worker threads (0: all cores)")
+      ->capture_default_str();
+  reproduce->add_option("--out", repro.out,
+                        "Output folder to create (must not exist; default: runs/reproduce-K)");
+  reproduce->add_option("--scenarios", repro.scenarios,
+                        "Folder of scenario files, each one a case (the paper's: case1, case2)")
+      ->capture_default_str();
+  reproduce->add_option("--set", repro.sets,
+                        "Override a scenario key in every case and variant (key.path=value), "
+                        "repeatable; e.g. --set control.lm_apf.c_o=10")
       ->allow_extra_args(false);
+  reproduce->add_flag("!--no-figures", repro.figures, "Skip the figures");
+  reproduce->add_option("--plot-script", repro.plot_script,
+                        "Figure script to call (default: scripts/plot of this source tree)");
 
   try {
     app.parse(argc, argv);
@@ -182,7 +162,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(run_opts, out);
     if (*check) return cmd_check(check_opts);
-    if (*table3) return cli::run_table3(table3_opts);
+    if (*reproduce) return cli::run_reproduce(repro);
   } catch (const ScenarioError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return cli::exit_data;

@@ -70,6 +70,7 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   StepMetrics m;
   m.t = t;
   m.leader = leader.q;
+  m.leader_velocity = leader.p;
 
   // Tracking errors of the swarm mean (SPEC 6).
   Vec3 mean = Vec3::Zero();

@@ -148,14 +148,16 @@ RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
   auto& buf = series.buffer();
   fmt::format_to(std::back_inserter(buf),
                  "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
-                 "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L\n");
+                 "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L,"
+                 "xdot_L,ydot_L,hdot_L\n");
   const double n = static_cast<double>(scenario.swarm.n_uav);
   for (const StepMetrics& m : result.series) {
-    fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t,
-                   m.e_q, m.e_h, m.kappa, m.lambda2, m.connected ? 1 : 0, m.components,
+    fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                   m.t, m.e_q, m.e_h, m.kappa, m.lambda2, m.connected ? 1 : 0, m.components,
                    m.min_separation, m.min_clearance, m.inside,
                    static_cast<double>(m.degree_sum) / n, m.leader.x(), m.leader.y(),
-                   m.leader.z());
+                   m.leader.z(), m.leader_velocity.x(), m.leader_velocity.y(),
+                   m.leader_velocity.z());
   }
   series.close();
 

@@ -3,17 +3,21 @@ include(GoogleTest)
 
 add_executable(wingflock_tests
   avoidance_test.cpp
+  batch_test.cpp
   cli_test.cpp
   flocking_test.cpp
   leader_test.cpp
   metrics_test.cpp
   neighbors_test.cpp
   obstacles_test.cpp
+  plot_test.cpp
   potentials_test.cpp
+  reproduce_test.cpp
   run_folder_test.cpp
   run_test.cpp
   scenario_io_test.cpp
   simulation_test.cpp
+  stats_test.cpp
   vehicle_test.cpp
 )
 target_compile_options(wingflock_tests PRIVATE ${WINGFLOCK_WARNINGS})

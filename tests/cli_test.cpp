@@ -1,5 +1,7 @@
 // The command-line tool, run as a user would: exit codes, messages, and what it writes.
 
+#include "wingflock/scenario_io.hpp"
+
 #include "test_support.hpp"
 
 #include <cstdlib>
@@ -100,6 +102,38 @@ TEST_F(Cli, ExistingOutputFolderExitsFour) {
   const Outcome o = run("run " + case1() + " --set simulation.duration=1 --out taken");
   EXPECT_EQ(o.code, 4);
   EXPECT_NE(o.err.find("exists already"), std::string::npos) << o.err;
+}
+
+TEST_F(Cli, ReproduceWritesTablesRunsAndFiguresTheSameForAnyJobCount) {
+  // The paper cases shortened to 8 s, so that a tiny reproduction is quick.
+  fs::create_directories(dir_ / "short");
+  for (const char* name : {"case1", "case2"}) {
+    std::ofstream(dir_ / "short" / (std::string(name) + ".yaml"))
+        << to_yaml(load_scenario_file(test::paper_scenario(name), {{"simulation.duration", "8"}}));
+  }
+  const Outcome one = run("reproduce --seeds 3 --jobs 1 --scenarios short --out one");
+  ASSERT_EQ(one.code, 0) << one.err;
+  const Outcome two = run("reproduce --seeds 3 --jobs 2 --scenarios short --out two --no-figures");
+  ASSERT_EQ(two.code, 0) << two.err;
+  for (const char* f : {"table3.csv", "table3_paired.csv", "table3.md", "ablation.csv", "ablation.md"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "one" / f)) << f;
+    EXPECT_EQ(slurp(dir_ / "one" / f), slurp(dir_ / "two" / f)) << f;
+  }
+  EXPECT_NE(one.out.find("| case1 | normal |"), std::string::npos) << one.out;
+  std::size_t runs = 0;
+  for (const auto& e : fs::directory_iterator(dir_ / "one" / "runs")) {
+    EXPECT_TRUE(fs::exists(e.path() / "summary.json")) << e.path();
+    ++runs;
+  }
+  EXPECT_EQ(runs, 4u);  // one representative seed per case, both methods
+  for (const char* c : {"case1", "case2"}) {
+    for (const char* fig : {"snapshots.png", "states.svg", "errors.png", "lambda2.svg"}) {
+      EXPECT_TRUE(fs::exists(dir_ / "one" / "figures" / c / fig)) << c << "/" << fig;
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "two" / "figures"));
+  // An existing output folder is refused before any run.
+  EXPECT_EQ(run("reproduce --seeds 1 --scenarios short --out one").code, 4);
 }
 
 TEST_F(Cli, UsageErrorsExitTwoAndHelpExitsZero) {

@@ -41,6 +41,7 @@ struct StepMetrics {
   std::int64_t inside = 0;      ///< UAVs inside an obstacle (rho <= 0)
   std::int64_t degree_sum = 0;  ///< sum of neighbour counts over UAVs (2 x edges)
   Vec3 leader = Vec3::Zero();   ///< q_L(t_k) [m]
+  Vec3 leader_velocity = Vec3::Zero();  ///< p_L(t_k) [m/s]
 };
 
 /// Measures the snapshot `now` at t_k, with its neighbour graph and leader sample, and the

@@ -1,0 +1,137 @@
+// `wingflock reproduce`: the paper's Table 3 over many seeds, the ablation, and the figures.
+
+#include "cli.hpp"
+
+#include "wingflock/reproduce.hpp"
+#include "wingflock/run_folder.hpp"
+
+#include <fmt/format.h>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+namespace wingflock::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void write_file(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) throw OutputError(fmt::format("{}: write failed", path.string()));
+}
+
+std::string quoted(const fs::path& p) {
+  std::string out = "'";
+  for (const char c : p.string()) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+int run_reproduce(const ReproduceOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  // Every scenario file of the folder, in name order (the paper's: case1, case2).
+  const fs::path folder = options.scenarios;
+  std::vector<fs::path> files;
+  std::error_code list_error;
+  for (const auto& entry : fs::directory_iterator(folder, list_error)) {
+    if (entry.path().extension() == ".yaml") files.push_back(entry.path());
+  }
+  if (list_error) {
+    throw ScenarioError(fmt::format("{}: cannot list the scenario folder: {}", folder.string(),
+                                    list_error.message()));
+  }
+  if (files.empty()) {
+    throw ScenarioError(fmt::format("{}: no scenario files (*.yaml) in the folder",
+                                    folder.string()));
+  }
+  std::sort(files.begin(), files.end());
+  const std::vector<Variant> variants = ablation_variants();
+
+  fs::path out = options.out.empty() ? fs::path("runs") / fmt::format("reproduce-{}", options.seeds)
+                                     : fs::path(options.out);
+  if (options.out.empty()) {
+    for (int k = 2; fs::exists(out); ++k) {
+      out = fs::path("runs") / fmt::format("reproduce-{}-{}", options.seeds, k);
+    }
+  } else if (fs::exists(out)) {
+    throw OutputError(fmt::format("{}: the output folder exists already (choose another --out, "
+                                  "or remove it)", out.string()));
+  }
+
+  std::vector<Override> common;
+  for (const std::string& set : options.sets) common.push_back(parse_override(set));
+
+  Reproduction r;
+  {
+    Progress progress("runs");
+    r = run_reproduction(files, variants, options.seeds, options.first_seed, options.jobs,
+                         std::ref(progress), common);
+  }
+  const double run_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::error_code ec;
+  if (!fs::create_directories(out, ec) || ec) {
+    throw OutputError(fmt::format("{}: cannot create the folder: {}", out.string(),
+                                  ec ? ec.message() : "unknown error"));
+  }
+  write_file(out / "table3.csv", table3_csv(r));
+  write_file(out / "table3_paired.csv", table3_paired_csv(r));
+  std::string preface;
+  for (const std::string& set : options.sets) preface += fmt::format("Override in every run: `{}`.\n", set);
+  if (!preface.empty()) preface += "\n";
+  write_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r));
+  write_file(out / "ablation.csv", ablation_csv(r));
+  write_file(out / "ablation.md", "# Ablation\n\n" + preface + ablation_markdown(r));
+
+  // One representative seed per case, both methods, as run folders and figures.
+  std::string figures_note;
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    const std::uint64_t seed = representative_seed(r, c);
+    std::vector<fs::path> runs;
+    for (const char* method : {"normal", "proposed"}) {
+      std::vector<Override> overrides = common;
+      const auto& own = variants[r.variant(method)].overrides;
+      overrides.insert(overrides.end(), own.begin(), own.end());
+      Scenario sc = load_scenario_file(files[c], overrides);
+      sc.simulation.seed = seed;
+      runs.push_back(out / "runs" / fmt::format("{}-{}-seed{}", r.cases[c], method, seed));
+      (void)run_to_folder(sc, runs.back());
+    }
+    if (!options.figures) continue;
+    const fs::path script = options.plot_script.empty()
+                                ? fs::path(WINGFLOCK_SOURCE_DIR) / "scripts" / "plot"
+                                : fs::path(options.plot_script);
+    const std::string cmd = fmt::format("{} {} {} --out {}", quoted(script), quoted(runs[0]),
+                                        quoted(runs[1]), quoted(out / "figures" / r.cases[c]));
+    const int status = std::system(cmd.c_str());
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      figures_note = fmt::format(
+          "figures: not drawn ({} failed; it needs Debian's python3-matplotlib, see "
+          "scripts/install-deps)", script.string());
+    }
+  }
+
+  const double total =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fmt::print("{}\n", table3_markdown(r));
+  fmt::print("{} runs ({} seeds x {} variants x {} cases) in {:.1f} s, {:.1f} s in all.\n",
+             r.runs.size(), r.seeds.size(), r.variants.size(), r.cases.size(), run_seconds, total);
+  fmt::print("Tables, ablation, representative runs and figures: {}\n", out.string());
+  if (!figures_note.empty()) {
+    fmt::print(stderr, "warning: {}\n", figures_note);
+    return exit_io;
+  }
+  return exit_ok;
+}
+
+}  // namespace wingflock::cli

@@ -1,0 +1,91 @@
+#pragma once
+/// Reproduction of the paper's Table 3 over many seeds, with the ablation of the method's
+/// parts: the runs, their statistics, and the tables that `wingflock reproduce` writes.
+
+#include "wingflock/batch.hpp"
+#include "wingflock/scenario_io.hpp"
+#include "wingflock/stats.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace wingflock {
+
+/// One configuration of the ablation, made from a scenario file by overrides.
+struct Variant {
+  std::string name;                 ///< identifier in tables and folder names, e.g. "proposed"
+  std::string label;                ///< what it is, in words
+  std::vector<Override> overrides;  ///< how it is made from the scenario file
+};
+
+/// The six configurations: the four pairings of flocking (normal / altitude consensus) and
+/// avoidance (APF / improved APF) with SPEC 3's gains, then the two altitude-consensus
+/// pairings with the other reading of Table 2 (c_ql = 1, c_pl = 2). "normal" and "proposed"
+/// are the paper's two methods.
+[[nodiscard]] std::vector<Variant> ablation_variants();
+
+/// One row of the paper's Table 3 (SPEC 6).
+struct PaperCell {
+  const char* scenario;  ///< "case1" or "case2"
+  const char* method;    ///< "normal" or "proposed"
+  double kappa_bar, e_q_bar, e_h_bar;
+  double Lambda;         ///< a fraction
+};
+[[nodiscard]] const std::vector<PaperCell>& paper_table3();
+
+/// Every run of a reproduction: cases x variants x seeds.
+struct Reproduction {
+  std::vector<std::string> cases;      ///< scenario names, e.g. case1, case2
+  std::vector<Variant> variants;       ///< configurations
+  std::vector<std::uint64_t> seeds;    ///< the same seeds for every case and variant
+  std::vector<RunMetrics> runs;        ///< (cases x variants x seeds) metrics, seed fastest
+
+  [[nodiscard]] const RunMetrics& at(std::size_t c, std::size_t v, std::size_t s) const {
+    return runs[(c * variants.size() + v) * seeds.size() + s];
+  }
+  [[nodiscard]] std::size_t variant(const std::string& name) const;  ///< index by name
+};
+
+/// Loads each scenario file once per variant (so that bad files fail before any run), then
+/// runs every case x variant x seed on `jobs` threads (0: all cores). `common` overrides apply
+/// to every case before each variant's own.
+[[nodiscard]] Reproduction run_reproduction(const std::vector<std::filesystem::path>& scenario_files,
+                                            const std::vector<Variant>& variants, int seeds,
+                                            std::uint64_t first_seed, unsigned jobs,
+                                            const ProgressSink& on_progress = {},
+                                            const std::vector<Override>& common = {});
+
+/// A per-run metric as the tables show it.
+struct MetricColumn {
+  const char* key;       ///< summary.json name, e.g. "e_q_bar"
+  const char* heading;   ///< markdown heading with unit
+  double (*get)(const RunMetrics&);
+  double scale;          ///< multiplier for markdown (100 for Lambda in %)
+  int digits;            ///< decimals in markdown
+  bool higher_is_better; ///< Lambda, lambda2, separations: yes; errors and kappa: no
+};
+[[nodiscard]] const std::vector<MetricColumn>& table3_metrics();    ///< kappa, e_q, e_h, Lambda
+[[nodiscard]] const std::vector<MetricColumn>& ablation_metrics();  ///< those and more
+
+/// The values of one metric over the seeds of one case and variant.
+[[nodiscard]] std::vector<double> sample(const Reproduction& r, std::size_t c, std::size_t v,
+                                         const MetricColumn& m);
+
+/// table3.csv: case,method,metric,paper,n,mean,sd,ci95_low,ci95_high (Lambda as a fraction).
+[[nodiscard]] std::string table3_csv(const Reproduction& r);
+/// table3_paired.csv: the paired comparison proposed - normal per case and metric.
+[[nodiscard]] std::string table3_paired_csv(const Reproduction& r);
+/// table3.md: both, for reading.
+[[nodiscard]] std::string table3_markdown(const Reproduction& r);
+/// ablation.csv: case,variant,metric,n,mean,sd,ci95_low,ci95_high.
+[[nodiscard]] std::string ablation_csv(const Reproduction& r);
+/// ablation.md.
+[[nodiscard]] std::string ablation_markdown(const Reproduction& r);
+
+/// The seed of case c whose e_q_bar under both paper methods lies nearest the medians (in
+/// units of each method's standard deviation): a typical run to draw.
+[[nodiscard]] std::uint64_t representative_seed(const Reproduction& r, std::size_t c);
+
+}  // namespace wingflock

@@ -1,0 +1,311 @@
+#include "wingflock/reproduce.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace wingflock {
+
+std::vector<Variant> ablation_variants() {
+  const Override gains_b1{"control.altitude_consensus.c_ql", "1"};
+  const Override gains_b2{"control.altitude_consensus.c_pl", "2"};
+  const auto pairing = [](const char* flocking, const char* avoidance) {
+    return std::vector<Override>{{"control.flocking", flocking}, {"control.avoidance", avoidance}};
+  };
+  std::vector<Variant> v{
+      {"normal", "normal flocking + basic APF (the paper's normal method)",
+       pairing("normal", "apf")},
+      {"normal+lm-apf", "normal flocking + improved APF", pairing("normal", "lm-apf")},
+      {"altitude-consensus+apf", "altitude consensus + basic APF",
+       pairing("altitude-consensus", "apf")},
+      {"proposed", "altitude consensus + improved APF (the paper's method)",
+       pairing("altitude-consensus", "lm-apf")},
+      {"altitude-consensus+apf/B", "altitude consensus + basic APF, c_ql = 1, c_pl = 2",
+       pairing("altitude-consensus", "apf")},
+      {"proposed/B", "the paper's method with c_ql = 1, c_pl = 2",
+       pairing("altitude-consensus", "lm-apf")},
+  };
+  for (Variant& b : v) {
+    if (b.name.ends_with("/B")) {
+      b.overrides.push_back(gains_b1);
+      b.overrides.push_back(gains_b2);
+    }
+  }
+  return v;
+}
+
+const std::vector<PaperCell>& paper_table3() {
+  static const std::vector<PaperCell> cells{
+      {"case1", "normal", 0.32, 4.57, 4.76, 0.9291},
+      {"case1", "proposed", 0.30, 3.80, 5.49, 0.9800},
+      {"case2", "normal", 0.20, 2.79, 1.66, 0.9828},
+      {"case2", "proposed", 0.17, 1.70, 1.88, 0.9909},
+  };
+  return cells;
+}
+
+std::size_t Reproduction::variant(const std::string& name) const {
+  for (std::size_t v = 0; v < variants.size(); ++v) {
+    if (variants[v].name == name) return v;
+  }
+  throw std::out_of_range("no variant " + name);
+}
+
+Reproduction run_reproduction(const std::vector<std::filesystem::path>& scenario_files,
+                              const std::vector<Variant>& variants, int seeds,
+                              std::uint64_t first_seed, unsigned jobs,
+                              const ProgressSink& on_progress,
+                              const std::vector<Override>& common) {
+  Reproduction r;
+  r.variants = variants;
+  for (int k = 0; k < seeds; ++k) r.seeds.push_back(first_seed + static_cast<std::uint64_t>(k));
+  std::vector<Scenario> runs;
+  for (const auto& file : scenario_files) {
+    for (const Variant& v : variants) {
+      std::vector<Override> overrides = common;
+      overrides.insert(overrides.end(), v.overrides.begin(), v.overrides.end());
+      const Scenario base = load_scenario_file(file, overrides);
+      if (&v == &variants.front()) r.cases.push_back(base.name);
+      for (const std::uint64_t seed : r.seeds) {
+        Scenario s = base;
+        s.simulation.seed = seed;
+        runs.push_back(std::move(s));
+      }
+    }
+  }
+  r.runs = run_batch(runs, jobs, on_progress);
+  return r;
+}
+
+const std::vector<MetricColumn>& table3_metrics() {
+  static const std::vector<MetricColumn> m{
+      {"kappa_bar", "kappa_bar", [](const RunMetrics& x) { return x.kappa_bar; }, 1.0, 3, false},
+      {"e_q_bar", "e_q_bar [m]", [](const RunMetrics& x) { return x.e_q_bar; }, 1.0, 2, false},
+      {"e_h_bar", "e_h_bar [m]", [](const RunMetrics& x) { return x.e_h_bar; }, 1.0, 2, false},
+      {"Lambda", "Lambda [%]", [](const RunMetrics& x) { return x.Lambda; }, 100.0, 2, true},
+  };
+  return m;
+}
+
+const std::vector<MetricColumn>& ablation_metrics() {
+  static const std::vector<MetricColumn> m = [] {
+    std::vector<MetricColumn> all = table3_metrics();
+    all.push_back({"lambda2_mean", "mean lambda2",
+                   [](const RunMetrics& x) { return x.lambda2_mean; }, 1.0, 2, true});
+    all.push_back({"min_separation", "min separation [m]",
+                   [](const RunMetrics& x) { return x.min_separation; }, 1.0, 2, true});
+    all.push_back({"min_obstacle_clearance", "min obstacle clearance [m]",
+                   [](const RunMetrics& x) { return x.min_obstacle_clearance; }, 1.0, 2, true});
+    all.push_back({"steps_inside_obstacles", "inside obstacles [UAV-steps]",
+                   [](const RunMetrics& x) { return static_cast<double>(x.steps_inside_obstacles); },
+                   1.0, 0, false});
+    all.push_back({"turn_rate_clamps", "turn-rate clamps [UAV-steps]",
+                   [](const RunMetrics& x) { return static_cast<double>(x.clamps.turn_rate); },
+                   1.0, 0, false});
+    return all;
+  }();
+  return m;
+}
+
+std::vector<double> sample(const Reproduction& r, std::size_t c, std::size_t v,
+                           const MetricColumn& m) {
+  std::vector<double> x;
+  for (std::size_t s = 0; s < r.seeds.size(); ++s) x.push_back(m.get(r.at(c, v, s)));
+  return x;
+}
+
+namespace {
+
+const PaperCell* paper_cell(const std::string& scenario, const std::string& method) {
+  for (const PaperCell& p : paper_table3()) {
+    if (scenario == p.scenario && method == p.method) return &p;
+  }
+  return nullptr;
+}
+
+double paper_value(const PaperCell& p, const std::string& key) {
+  if (key == "kappa_bar") return p.kappa_bar;
+  if (key == "e_q_bar") return p.e_q_bar;
+  if (key == "e_h_bar") return p.e_h_bar;
+  return p.Lambda;
+}
+
+std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; }
+
+/// Fixed-point text without a negative zero ("-0.00" when a tiny negative rounds away).
+std::string fixed(double v, int digits) {
+  std::string text = fmt::format("{:.{}f}", v, digits);
+  if (text.starts_with('-') && text.find_first_not_of("-0.") == std::string::npos) text.erase(0, 1);
+  return text;
+}
+
+std::string md_interval(const SampleSummary& s, const MetricColumn& m) {
+  return fmt::format("{} [{}, {}]", fixed(m.scale * s.mean, m.digits),
+                     fixed(m.scale * s.ci_low, m.digits), fixed(m.scale * s.ci_high, m.digits));
+}
+
+/// Which method the mean difference favours, or "neither" when it is not significant.
+const char* better(const PairedComparison& pc, const MetricColumn& m) {
+  if (!pc.significant || pc.mean_diff == 0.0) return "neither";
+  return (pc.mean_diff < 0) != m.higher_is_better ? "proposed" : "normal";
+}
+
+const char* lower(const PairedComparison& pc) {
+  return pc.mean_diff < 0 ? "proposed" : pc.mean_diff > 0 ? "normal" : "equal";
+}
+
+std::string p_text(double p) {
+  if (!std::isfinite(p)) return "n/a";
+  return p < 1e-4 ? "< 0.0001" : fmt::format("{:.4f}", p);
+}
+
+/// Indices of the paper's two methods among the variants.
+std::pair<std::size_t, std::size_t> paper_methods(const Reproduction& r) {
+  return {r.variant("normal"), r.variant("proposed")};
+}
+
+}  // namespace
+
+std::string table3_csv(const Reproduction& r) {
+  std::string out = "case,method,metric,paper,n,mean,sd,ci95_low,ci95_high\n";
+  const auto [vn, vp] = paper_methods(r);
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    for (const std::size_t v : {vn, vp}) {
+      const PaperCell* p = paper_cell(r.cases[c], r.variants[v].name);
+      for (const MetricColumn& m : table3_metrics()) {
+        const SampleSummary s = summarize(sample(r, c, v, m));
+        out += fmt::format("{},{},{},{},{},{},{},{},{}\n", r.cases[c], r.variants[v].name, m.key,
+                           p ? csv_number(paper_value(*p, m.key)) : "", s.n, csv_number(s.mean),
+                           csv_number(s.sd), csv_number(s.ci_low), csv_number(s.ci_high));
+      }
+    }
+  }
+  return out;
+}
+
+std::string table3_paired_csv(const Reproduction& r) {
+  std::string out =
+      "case,metric,n,mean_diff_proposed_minus_normal,ci95_low,ci95_high,t,p_value,"
+      "proposed_lower_seeds,normal_lower_seeds,lower,significant,better\n";
+  const auto [vn, vp] = paper_methods(r);
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    for (const MetricColumn& m : table3_metrics()) {
+      const PairedComparison pc = paired_t_test(sample(r, c, vn, m), sample(r, c, vp, m));
+      out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.cases[c], m.key, pc.n,
+                         csv_number(pc.mean_diff), csv_number(pc.ci_low), csv_number(pc.ci_high),
+                         csv_number(pc.t), csv_number(pc.p_value), pc.b_lower, pc.a_lower,
+                         lower(pc), pc.significant ? "yes" : "no", better(pc, m));
+    }
+  }
+  return out;
+}
+
+std::string table3_markdown(const Reproduction& r) {
+  const auto [vn, vp] = paper_methods(r);
+  std::string out = fmt::format(
+      "Mean over {} seeds ({} .. {}) with its 95% confidence interval (Student t), the "
+      "standard deviation after ±, and the paper's single run in the last row of each cell.\n\n",
+      r.seeds.size(), r.seeds.front(), r.seeds.back());
+  out += "| case | method |";
+  for (const MetricColumn& m : table3_metrics()) out += fmt::format(" {} |", m.heading);
+  out += "\n|---|---|";
+  for (std::size_t k = 0; k < table3_metrics().size(); ++k) out += "---|";
+  out += "\n";
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    for (const std::size_t v : {vn, vp}) {
+      const PaperCell* p = paper_cell(r.cases[c], r.variants[v].name);
+      out += fmt::format("| {} | {} |", r.cases[c], r.variants[v].name);
+      for (const MetricColumn& m : table3_metrics()) {
+        const SampleSummary s = summarize(sample(r, c, v, m));
+        out += fmt::format(" {} ± {:.{}f}<br>paper {} |", md_interval(s, m), m.scale * s.sd,
+                           m.digits,
+                           p ? fmt::format("{:.{}f}", m.scale * paper_value(*p, m.key), m.digits)
+                             : "—");
+      }
+      out += "\n";
+    }
+  }
+  out += "\nPaired comparison on the same seeds: proposed − normal, mean with 95% interval, "
+         "paired t-test p-value, and on how many seeds the proposed method was lower.\n\n";
+  out += "| case | metric | proposed − normal | p | proposed lower on | lower | significant (5%) "
+         "| better |\n|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    for (const MetricColumn& m : table3_metrics()) {
+      const PairedComparison pc = paired_t_test(sample(r, c, vn, m), sample(r, c, vp, m));
+      out += fmt::format(
+          "| {} | {} | {:+.{}f} [{:+.{}f}, {:+.{}f}] | {} | {} / {} | {} | {} | {} |\n",
+          r.cases[c], m.heading, m.scale * pc.mean_diff, m.digits + 1, m.scale * pc.ci_low,
+          m.digits + 1, m.scale * pc.ci_high, m.digits + 1, p_text(pc.p_value), pc.b_lower, pc.n,
+          lower(pc), pc.significant ? "yes" : "no", better(pc, m));
+    }
+  }
+  return out;
+}
+
+std::string ablation_csv(const Reproduction& r) {
+  std::string out = "case,variant,metric,n,mean,sd,ci95_low,ci95_high\n";
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    for (std::size_t v = 0; v < r.variants.size(); ++v) {
+      for (const MetricColumn& m : ablation_metrics()) {
+        const SampleSummary s = summarize(sample(r, c, v, m));
+        out += fmt::format("{},{},{},{},{},{},{},{}\n", r.cases[c], r.variants[v].name, m.key,
+                           s.n, csv_number(s.mean), csv_number(s.sd), csv_number(s.ci_low),
+                           csv_number(s.ci_high));
+      }
+    }
+  }
+  return out;
+}
+
+std::string ablation_markdown(const Reproduction& r) {
+  std::string out = fmt::format(
+      "Mean over {} seeds with its 95% confidence interval. Variants: ", r.seeds.size());
+  for (std::size_t v = 0; v < r.variants.size(); ++v) {
+    out += fmt::format("{}`{}` = {}", v ? "; " : "", r.variants[v].name, r.variants[v].label);
+  }
+  out += ".\n";
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    out += fmt::format("\n**{}**\n\n| variant |", r.cases[c]);
+    for (const MetricColumn& m : ablation_metrics()) out += fmt::format(" {} |", m.heading);
+    out += "\n|---|";
+    for (std::size_t k = 0; k < ablation_metrics().size(); ++k) out += "---|";
+    out += "\n";
+    for (std::size_t v = 0; v < r.variants.size(); ++v) {
+      out += fmt::format("| {} |", r.variants[v].name);
+      for (const MetricColumn& m : ablation_metrics()) {
+        out += fmt::format(" {} |", md_interval(summarize(sample(r, c, v, m)), m));
+      }
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+std::uint64_t representative_seed(const Reproduction& r, std::size_t c) {
+  const auto [vn, vp] = paper_methods(r);
+  const MetricColumn& e_q = table3_metrics()[1];
+  const auto median = [](std::vector<double> x) {
+    std::sort(x.begin(), x.end());
+    const std::size_t n = x.size();
+    return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
+  };
+  const std::vector<double> a = sample(r, c, vn, e_q);
+  const std::vector<double> b = sample(r, c, vp, e_q);
+  const double ma = median(a), mb = median(b);
+  const double sa = std::max(summarize(a).sd, 1e-12), sb = std::max(summarize(b).sd, 1e-12);
+  std::size_t best = 0;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (std::size_t s = 0; s < r.seeds.size(); ++s) {
+    const double dist = std::hypot((a[s] - ma) / sa, (b[s] - mb) / sb);
+    if (dist < best_distance) {
+      best_distance = dist;
+      best = s;
+    }
+  }
+  return r.seeds[best];
+}
+
+}  // namespace wingflock

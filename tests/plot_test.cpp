@@ -1,0 +1,106 @@
+// scripts/plot, run as a user would, on real run folders.
+
+#include "wingflock/run_folder.hpp"
+#include "wingflock/scenario_io.hpp"
+
+#include "test_support.hpp"
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace wingflock {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A path in single quotes for the shell.
+std::string q(const fs::path& p) {
+  std::string s = "'";
+  s += p.string();
+  s += "'";
+  return s;
+}
+
+/// Words joined by spaces. (Built by appending: GCC 12 warns falsely, -Wrestrict, on
+/// `const char* + std::string` chains; its PR 105651.)
+std::string words(std::initializer_list<std::string> parts) {
+  std::string s;
+  for (const std::string& p : parts) {
+    if (!s.empty()) s += ' ';
+    s += p;
+  }
+  return s;
+}
+
+class Plot : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           (std::string("wingflock-plot-") +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  int plot(const std::string& args, std::string* err = nullptr) const {
+    const std::string cmd = words({q(test::source_dir() / "scripts" / "plot"), args, ">",
+                                   q(dir_ / "out.txt"), "2>", q(dir_ / "err.txt")});
+    const int status = std::system(cmd.c_str());
+    if (err) {
+      std::ifstream in(dir_ / "err.txt");
+      std::stringstream s;
+      s << in.rdbuf();
+      *err = s.str();
+    }
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(Plot, DrawsEveryFigureForTwoRuns) {
+  for (const char* method : {"normal", "proposed"}) {
+    const bool normal = std::string(method) == "normal";
+    const Scenario s = load_scenario_file(
+        test::paper_scenario("case2"),
+        {{"simulation.duration", "6"},
+         {"control.flocking", normal ? "normal" : "altitude-consensus"},
+         {"control.avoidance", normal ? "apf" : "lm-apf"}});
+    (void)run_to_folder(s, dir_ / method);
+  }
+  std::string err;
+  ASSERT_EQ(plot(words({q(dir_ / "normal"), q(dir_ / "proposed"), "--out", q(dir_ / "fig")}), &err),
+            0) << err;
+  for (const char* name : {"snapshots", "states", "errors", "lambda2"}) {
+    for (const char* ext : {".png", ".svg"}) {
+      const fs::path f = dir_ / "fig" / (std::string(name) + ext);
+      EXPECT_TRUE(fs::exists(f)) << f;
+      EXPECT_GT(fs::exists(f) ? fs::file_size(f) : 0, 10000u) << f;
+    }
+  }
+}
+
+TEST_F(Plot, FolderThatIsNotARunFailsClearly) {
+  fs::create_directories(dir_ / "empty");
+  std::string err;
+  EXPECT_EQ(plot(q(dir_ / "empty"), &err), 3);
+  EXPECT_NE(err.find("not a run folder (no summary.json"), std::string::npos) << err;
+  EXPECT_EQ(plot(q(dir_ / "missing"), &err), 3);
+  EXPECT_NE(err.find("not a folder"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir_ / "empty" / "figures"));
+}
+
+TEST_F(Plot, MalformedRunFileIsNamed) {
+  const Scenario s = load_scenario_file(test::paper_scenario("case1"), {{"simulation.duration", "1"}});
+  (void)run_to_folder(s, dir_ / "run");
+  std::ofstream(dir_ / "run" / "timeseries.csv", std::ios::app) << "1,2,oops\n";
+  std::string err;
+  EXPECT_EQ(plot(q(dir_ / "run"), &err), 3);
+  EXPECT_NE(err.find("timeseries.csv"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace wingflock

@@ -1,0 +1,97 @@
+#include "wingflock/reproduce.hpp"
+
+#include "test_support.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace wingflock {
+namespace {
+
+/// A tiny reproduction: 3 seeds, every variant, the two paper cases shortened to 10 s.
+const Reproduction& tiny() {
+  static const Reproduction r = [] {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / "wingflock-reproduce-test";
+    fs::create_directories(dir);
+    std::vector<fs::path> files;
+    for (const char* name : {"case1", "case2"}) {
+      const Scenario s = load_scenario_file(test::paper_scenario(name), {{"simulation.duration", "10"}});
+      files.push_back(dir / (std::string(name) + ".yaml"));
+      std::ofstream(files.back()) << to_yaml(s);
+    }
+    return run_reproduction(files, ablation_variants(), 3, 11, 2);
+  }();
+  return r;
+}
+
+std::size_t lines(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+TEST(Reproduce, RunsEveryCaseVariantAndSeed) {
+  const Reproduction& r = tiny();
+  EXPECT_EQ(r.cases, (std::vector<std::string>{"case1", "case2"}));
+  EXPECT_EQ(r.variants.size(), 6u);
+  EXPECT_EQ(r.seeds, (std::vector<std::uint64_t>{11, 12, 13}));
+  EXPECT_EQ(r.runs.size(), 2u * 6u * 3u);
+  // The variants really differ, and seeds within a variant too.
+  EXPECT_NE(r.at(0, r.variant("normal"), 0).e_q_bar, r.at(0, r.variant("proposed"), 0).e_q_bar);
+  EXPECT_NE(r.at(0, r.variant("proposed"), 0).kappa_bar,
+            r.at(0, r.variant("proposed/B"), 0).kappa_bar);
+  EXPECT_NE(r.at(1, 0, 0).e_q_bar, r.at(1, 0, 1).e_q_bar);
+}
+
+TEST(Reproduce, Table3FilesAreWellFormed) {
+  const Reproduction& r = tiny();
+  const std::string csv = table3_csv(r);
+  EXPECT_TRUE(csv.starts_with("case,method,metric,paper,n,mean,sd,ci95_low,ci95_high\n"));
+  EXPECT_EQ(lines(csv), 1u + 2 * 2 * 4);
+  EXPECT_NE(csv.find("case1,normal,e_q_bar,4.57,3,"), std::string::npos);
+  EXPECT_NE(csv.find("case2,proposed,Lambda,0.9909,3,"), std::string::npos);
+  // Each row's interval contains its mean.
+  std::stringstream rows(csv);
+  std::string line;
+  std::getline(rows, line);
+  while (std::getline(rows, line)) {
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string cell; std::getline(cs, cell, ',');) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 9u) << line;
+    EXPECT_LE(std::stod(cells[7]), std::stod(cells[5])) << line;
+    EXPECT_GE(std::stod(cells[8]), std::stod(cells[5])) << line;
+  }
+  const std::string paired = table3_paired_csv(r);
+  EXPECT_EQ(lines(paired), 1u + 2 * 4);
+  const std::string md = table3_markdown(r);
+  EXPECT_NE(md.find("| case1 | normal |"), std::string::npos);
+  EXPECT_NE(md.find("paper 4.57"), std::string::npos);
+  EXPECT_NE(md.find("| case2 | Lambda [%] |"), std::string::npos);
+}
+
+TEST(Reproduce, AblationFilesAreWellFormed) {
+  const Reproduction& r = tiny();
+  const std::string csv = ablation_csv(r);
+  EXPECT_EQ(lines(csv), 1u + 2 * 6 * ablation_metrics().size());
+  EXPECT_NE(csv.find("case2,proposed/B,kappa_bar,3,"), std::string::npos);
+  const std::string md = ablation_markdown(r);
+  EXPECT_NE(md.find("**case1**"), std::string::npos);
+  EXPECT_NE(md.find("| altitude-consensus+apf/B |"), std::string::npos);
+}
+
+TEST(Reproduce, RepresentativeSeedIsOneOfTheSeeds) {
+  const Reproduction& r = tiny();
+  for (std::size_t c = 0; c < r.cases.size(); ++c) {
+    const std::uint64_t s = representative_seed(r, c);
+    EXPECT_TRUE(std::find(r.seeds.begin(), r.seeds.end(), s) != r.seeds.end());
+  }
+}
+
+TEST(Reproduce, VariantsAreThePairingsAndTheGainReadings) {
+  const auto v = ablation_variants();
+  ASSERT_EQ(v.size(), 6u);
+  EXPECT_EQ(v[0].name, "normal");
+  EXPECT_EQ(v[3].name, "proposed");
+  EXPECT_EQ(v[5].overrides.size(), 4u);  // the pairing and c_ql, c_pl
+}
+
+}  // namespace
+}  // namespace wingflock
