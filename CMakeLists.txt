@@ -4,6 +4,7 @@ project(wingflock VERSION 0.1.0 LANGUAGES CXX)
 option(WINGFLOCK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(WINGFLOCK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(WINGFLOCK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(WINGFLOCK_FUZZ "Build the libFuzzer targets (needs clang; implies the sanitizers)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -25,9 +26,18 @@ find_package(Threads REQUIRED)
 # whatever the optimiser chooses.
 set(WINGFLOCK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion)
 add_compile_options(-ffp-contract=off)
-if(WINGFLOCK_SANITIZE)
+if(WINGFLOCK_SANITIZE OR WINGFLOCK_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # The instrumentation makes GCC 12 see uninitialised std::optional members in variants
+    # that are initialised (false positives); the sanitizers themselves check the real thing.
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
+endif()
+if(WINGFLOCK_FUZZ)
+  # Coverage instrumentation everywhere, the fuzzer's main only in the fuzz targets.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 add_library(wingflock
@@ -70,4 +80,8 @@ endif()
 
 if(WINGFLOCK_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+
+if(WINGFLOCK_FUZZ)
+  add_subdirectory(fuzz)
 endif()

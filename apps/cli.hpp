@@ -16,8 +16,9 @@ enum Exit : int {
   exit_internal = 1,   ///< a bug: an unexpected exception
   exit_usage = 2,      ///< bad command line
   exit_data = 3,       ///< a scenario (file or --set) was rejected
-  exit_io = 4,         ///< a file or folder could not be read or written
-  exit_numerical = 5,  ///< the simulation diverged (non-finite state)
+  exit_missing = 4,    ///< an input file is missing or cannot be read
+  exit_io = 5,         ///< an output folder or file could not be created or written
+  exit_numerical = 6,  ///< the run diverged or left the envelope (the folder is marked failed)
 };
 
 /// Progress on stderr, only when it is a terminal and the work has taken over a second.

@@ -10,6 +10,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <optional>
 
 namespace {
@@ -111,8 +112,8 @@ int cmd_check(const ScenarioOptions& opts) {
 int main(int argc, char** argv) {
   CLI::App app{
       "wingflock: fixed-wing UAV swarm flocking with altitude consensus (Zhang & Duan, 2016).\n"
-      "Exit codes: 0 ok, 1 internal error, 2 usage, 3 bad scenario, 4 I/O error, "
-      "5 numerical failure."};
+      "Exit codes: 0 ok, 1 internal error, 2 usage, 3 bad scenario, 4 missing input file, "
+      "5 output I/O error, 6 numerical failure."};
   app.require_subcommand(1);
 
   ScenarioOptions run_opts;
@@ -163,6 +164,9 @@ int main(int argc, char** argv) {
     if (*run) return cmd_run(run_opts, out);
     if (*check) return cmd_check(check_opts);
     if (*reproduce) return cli::run_reproduce(repro);
+  } catch (const ScenarioFileError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return cli::exit_missing;
   } catch (const ScenarioError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return cli::exit_data;
@@ -172,8 +176,14 @@ int main(int argc, char** argv) {
   } catch (const NumericalError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return cli::exit_numerical;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "error: out of memory (a smaller swarm or shorter run may fit)\n");
+    return cli::exit_internal;
   } catch (const std::exception& e) {
     fmt::print(stderr, "internal error: {}\n", e.what());
+    return cli::exit_internal;
+  } catch (...) {
+    fmt::print(stderr, "internal error: unknown exception\n");
     return cli::exit_internal;
   }
   return cli::exit_usage;

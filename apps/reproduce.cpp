@@ -46,7 +46,7 @@ int run_reproduce(const ReproduceOptions& options) {
     if (entry.path().extension() == ".yaml") files.push_back(entry.path());
   }
   if (list_error) {
-    throw ScenarioError(fmt::format("{}: cannot list the scenario folder: {}", folder.string(),
+    throw ScenarioFileError(fmt::format("{}: cannot list the scenario folder: {}", folder.string(),
                                     list_error.message()));
   }
   if (files.empty()) {

@@ -24,7 +24,9 @@ std::vector<RunMetrics> run_batch(std::span<const Scenario> jobs, unsigned threa
   const auto worker = [&] {
     for (std::size_t k = next++; k < jobs.size() && !failed; k = next++) {
       try {
-        results[k] = simulate(jobs[k]).metrics;
+        RunHooks hooks;
+        hooks.keep_series = false;  // the metrics are all a batch keeps
+        results[k] = simulate(jobs[k], hooks).metrics;
       } catch (...) {
         const std::lock_guard lock(error_mutex);
         if (!error) error = std::current_exception();

@@ -22,14 +22,15 @@ std::uint64_t hash_state(const SwarmState& state) {
   return h;
 }
 
-RunResult simulate(const Scenario& scenario, const SnapshotSink& on_snapshot,
-                   const ProgressSink& on_progress) {
+RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
+  const SnapshotSink& on_snapshot = hooks.on_snapshot;
+  const ProgressSink& on_progress = hooks.on_progress;
   const auto start = std::chrono::steady_clock::now();
   const std::int64_t steps = scenario.simulation.steps();
   const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
 
   RunResult result;
-  result.series.reserve(static_cast<std::size_t>(steps));
+  if (hooks.keep_series) result.series.reserve(static_cast<std::size_t>(steps));
   SwarmState state = initial_state(scenario, scenario.simulation.seed);
   Workspace ws = make_workspace(scenario);
   RunMetricsAccumulator accumulator(n);
@@ -43,9 +44,11 @@ RunResult simulate(const Scenario& scenario, const SnapshotSink& on_snapshot,
     // The sink sees snapshot k with the commands that were applied from it.
     if (on_snapshot) on_snapshot(before, ws);
     collisions.clear();
-    result.series.push_back(measure_step(scenario, before.t, before.uav, ws.graph, ws.leader,
-                                         state.uav, collisions));
-    accumulator.add(result.series.back(), collisions, ws.clamps);
+    const StepMetrics m =
+        measure_step(scenario, before.t, before.uav, ws.graph, ws.leader, state.uav, collisions);
+    accumulator.add(m, collisions, ws.clamps);
+    if (hooks.on_step) hooks.on_step(m);
+    if (hooks.keep_series) result.series.push_back(m);
     if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
   }
   if (on_snapshot) {

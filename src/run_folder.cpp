@@ -2,11 +2,13 @@
 
 #include "wingflock/scenario_io.hpp"
 
+#include "text_file.hpp"
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <fstream>
+#include <optional>
 #include <system_error>
 
 namespace wingflock {
@@ -23,43 +25,40 @@ fs::path default_run_folder(const fs::path& root, const Scenario& scenario) {
 
 namespace {
 
-/// A buffered text file that reports failures as OutputError naming the file.
-class TextFile {
- public:
-  explicit TextFile(fs::path path) : path_(std::move(path)), out_(path_, std::ios::binary) {
-    if (!out_) throw OutputError(fmt::format("{}: cannot create the file", path_.string()));
-  }
-  fmt::memory_buffer& buffer() { return buffer_; }
-  /// Writes the buffer out when it has grown past a few megabytes.
-  void flush_if_large() {
-    if (buffer_.size() > (4u << 20)) flush();
-  }
-  void flush() {
-    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
-    buffer_.clear();
-    if (!out_) throw OutputError(fmt::format("{}: write failed", path_.string()));
-  }
-  void close() {
-    flush();
-    out_.close();
-    if (!out_) throw OutputError(fmt::format("{}: write failed", path_.string()));
-  }
-
- private:
-  fs::path path_;
-  std::ofstream out_;
-  fmt::memory_buffer buffer_;
-};
-
-void write_text(const fs::path& path, const std::string& text) {
-  TextFile file(path);
-  file.buffer().append(text.data(), text.data() + text.size());
-  file.close();
-}
-
 /// A number for JSON: finite values as they are, +-inf (no obstacle, one UAV) as null.
 nlohmann::ordered_json json_number(double v) {
   return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+/// Rough size of what a run writes [bytes]: about 190 bytes a states.csv row and 330 a
+/// timeseries.csv row (17-digit numbers); enough to refuse a run that cannot fit on the disk.
+double estimated_output_bytes(const Scenario& sc) {
+  const OutputParams& out = sc.output;
+  const auto steps = static_cast<double>(sc.simulation.steps());
+  double bytes = 330.0 * steps + 64.0 * 1024.0;
+  if (out.states_every > 0 && sc.swarm.n_uav <= out.states_max_uav) {
+    const double snapshots = std::floor(steps / static_cast<double>(out.states_every)) + 2.0;
+    bytes += 190.0 * snapshots * static_cast<double>(sc.swarm.n_uav);
+  }
+  return bytes;
+}
+
+/// failed.json: why and where a run stopped. The folder then has no summary.json.
+std::string failure_json(const Scenario& scenario, const std::string& error,
+                         const NumericalError* numerical) {
+  nlohmann::ordered_json j;
+  j["schema"] = 1;
+  j["status"] = "failed";
+  j["scenario"] = scenario.name;
+  j["seed"] = scenario.simulation.seed;
+  j["error"] = error;
+  if (numerical) {
+    j["step"] = numerical->step;
+    j["t"] = numerical->t;
+    j["uav"] = numerical->uav;
+    j["quantity"] = numerical->quantity;
+  }
+  return j.dump(2) + "\n";
 }
 
 }  // namespace
@@ -111,59 +110,94 @@ RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
     throw OutputError(fmt::format("{}: the run folder exists already (choose another --out, or "
                                   "remove it)", folder.string()));
   }
+  // Refuse a run whose files cannot fit, before anything is written.
+  const fs::path parent = fs::absolute(folder, ec).parent_path();
+  for (fs::path p = parent; !p.empty(); p = p.parent_path()) {
+    if (fs::exists(p, ec)) {
+      const fs::space_info space = fs::space(p, ec);
+      const double need = estimated_output_bytes(scenario);
+      if (!ec && need > static_cast<double>(space.available)) {
+        throw OutputError(fmt::format(
+            "{}: the run would write about {:.1f} GB but only {:.1f} GB are free there (raise "
+            "output.states_every or lower output.states_max_uav)", folder.string(), need / 1e9,
+            static_cast<double>(space.available) / 1e9));
+      }
+      break;
+    }
+    if (p == p.parent_path()) break;
+  }
   if (!fs::create_directories(folder, ec) || ec) {
     throw OutputError(fmt::format("{}: cannot create the run folder: {}", folder.string(),
                                   ec ? ec.message() : "unknown error"));
   }
 
-  write_text(folder / "scenario.yaml", to_yaml(scenario));
+  try {
+    detail::write_text_file(folder / "scenario.yaml", to_yaml(scenario));
 
-  // states.csv: one row per UAV per recorded snapshot, streamed while the run goes.
-  const OutputParams& out = scenario.output;
-  const bool record = out.states_every > 0 && scenario.swarm.n_uav <= out.states_max_uav;
-  std::optional<TextFile> states;
-  if (record) {
-    states.emplace(folder / "states.csv");
-    fmt::format_to(std::back_inserter(states->buffer()),
-                   "t,uav,x,y,h,V,psi,hdot,V_c,psi_c,h_c,nu\n");
-  }
-  const std::int64_t last = scenario.simulation.steps();
-  const SnapshotSink sink = [&](const SwarmState& s, const Workspace& ws) {
-    if (s.step % out.states_every != 0 && s.step != last) return;
-    auto& buf = states->buffer();
-    for (std::size_t i = 0; i < s.uav.size(); ++i) {
-      const VehicleState& v = s.uav[i];
-      const Command& c = ws.command[i];
-      fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, i,
-                     v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[i]);
+    // states.csv: one row per UAV per recorded snapshot, streamed while the run goes.
+    const OutputParams& out = scenario.output;
+    const bool record = out.states_every > 0 && scenario.swarm.n_uav <= out.states_max_uav;
+    std::optional<detail::TextFile> states;
+    if (record) {
+      states.emplace(folder / "states.csv");
+      fmt::format_to(std::back_inserter(states->buffer()),
+                     "t,uav,x,y,h,V,psi,hdot,V_c,psi_c,h_c,nu\n");
     }
-    states->flush_if_large();
-  };
+    const std::int64_t last = scenario.simulation.steps();
+    RunHooks hooks;
+    hooks.on_progress = on_progress;
+    hooks.keep_series = false;
+    if (record) {
+      hooks.on_snapshot = [&](const SwarmState& s, const Workspace& ws) {
+        if (s.step % out.states_every != 0 && s.step != last) return;
+        auto& buf = states->buffer();
+        for (std::size_t i = 0; i < s.uav.size(); ++i) {
+          const VehicleState& v = s.uav[i];
+          const Command& c = ws.command[i];
+          fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, i,
+                         v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[i]);
+        }
+        states->flush_if_large();
+      };
+    }
 
-  RunResult result = simulate(scenario, record ? sink : SnapshotSink{}, on_progress);
-  if (states) states->close();
+    // timeseries.csv: one row per step, streamed too.
+    detail::TextFile series(folder / "timeseries.csv");
+    fmt::format_to(std::back_inserter(series.buffer()),
+                   "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
+                   "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L,"
+                   "xdot_L,ydot_L,hdot_L\n");
+    const double n = static_cast<double>(scenario.swarm.n_uav);
+    hooks.on_step = [&](const StepMetrics& m) {
+      fmt::format_to(std::back_inserter(series.buffer()),
+                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t, m.e_q, m.e_h,
+                     m.kappa, m.lambda2, m.connected ? 1 : 0, m.components, m.min_separation,
+                     m.min_clearance, m.inside, static_cast<double>(m.degree_sum) / n,
+                     m.leader.x(), m.leader.y(), m.leader.z(), m.leader_velocity.x(),
+                     m.leader_velocity.y(), m.leader_velocity.z());
+      series.flush_if_large();
+    };
 
-  // timeseries.csv: one row per step.
-  TextFile series(folder / "timeseries.csv");
-  auto& buf = series.buffer();
-  fmt::format_to(std::back_inserter(buf),
-                 "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
-                 "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L,"
-                 "xdot_L,ydot_L,hdot_L\n");
-  const double n = static_cast<double>(scenario.swarm.n_uav);
-  for (const StepMetrics& m : result.series) {
-    fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                   m.t, m.e_q, m.e_h, m.kappa, m.lambda2, m.connected ? 1 : 0, m.components,
-                   m.min_separation, m.min_clearance, m.inside,
-                   static_cast<double>(m.degree_sum) / n, m.leader.x(), m.leader.y(),
-                   m.leader.z(), m.leader_velocity.x(), m.leader_velocity.y(),
-                   m.leader_velocity.z());
+    RunResult result;
+    try {
+      result = simulate(scenario, hooks);
+    } catch (const NumericalError& e) {
+      // Keep what was written (the .partial files hold the run up to the failure) and mark
+      // the folder as failed; it never gets a summary.
+      if (states) states->flush();
+      series.flush();
+      detail::write_text_file(folder / "failed.json", failure_json(scenario, e.what(), &e));
+      throw;
+    }
+    if (states) states->close();
+    series.close();
+
+    // Last: the summary marks the folder as holding a complete run.
+    detail::write_text_file(folder / "summary.json", summary_json(scenario, result));
+    return result;
+  } catch (const detail::WriteError& e) {
+    throw OutputError(e.what());
   }
-  series.close();
-
-  // Last: the summary marks the folder as holding a complete run.
-  write_text(folder / "summary.json", summary_json(scenario, result));
-  return result;
 }
 
 }  // namespace wingflock

@@ -1,6 +1,7 @@
 #include "wingflock/scenario_io.hpp"
 
 #include <fmt/format.h>
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -599,6 +600,7 @@ void io_fields(IO& io, SimulationParams& s) {
   io.field("duration", s.duration, positive);
   io.field("integrator", s.integrator);
   io.field("seed", s.seed);
+  io.field("max_distance", s.max_distance, positive);
 }
 
 template <class IO>
@@ -917,6 +919,7 @@ void apply_override(YAML::Node root, const Override& o) {
     throw ScenarioError(fmt::format("--set {}={}: {}: {}", o.path, o.value, path, what));
   };
   YAML::Node value;
+  if (o.value.find('\0') != std::string::npos) fail(o.path, "the value holds a NUL byte");
   try {
     value = YAML::Load(o.value);
   } catch (const YAML::Exception& e) {
@@ -976,13 +979,34 @@ Scenario load(const YAML::Node& root, Context& ctx, const std::string& default_n
   return s;
 }
 
+/// Scenario files are small; anything larger is not one (and would only cost memory).
+constexpr std::size_t max_scenario_bytes = 16u << 20;
+
+/// Rejects what is not a YAML text before the parser sees it: too large, or binary.
+void check_text(std::string_view text, const std::string& origin) {
+  if (text.size() > max_scenario_bytes) {
+    throw ScenarioError(fmt::format("{}: {} bytes is too large for a scenario (expected at most "
+                                    "{} MiB)", origin, text.size(), max_scenario_bytes >> 20));
+  }
+  const std::size_t nul = text.find('\0');
+  if (nul != std::string_view::npos) {
+    throw ScenarioError(fmt::format("{}: a NUL byte at offset {}: this is not a text file "
+                                    "(expected a YAML scenario)", origin, nul));
+  }
+}
+
 Scenario load_with_overrides(const std::string& text, const std::string& origin,
                              const std::vector<Override>& overrides,
                              const std::string& default_name) {
+  check_text(text, origin);
   Context ctx(origin, overrides);
   YAML::Node root;
   try {
     root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    throw ScenarioError(fmt::format("{}:{}:{}: syntax error: nested {} levels deep, past the "
+                                    "parser's limit (expected a scenario, a few levels deep)",
+                                    origin, e.mark.line + 1, e.mark.column + 1, e.depth()));
   } catch (const YAML::ParserException& e) {
     throw ScenarioError(fmt::format("{}:{}:{}: syntax error: {}", origin, e.mark.line + 1,
                                     e.mark.column + 1, e.msg));
@@ -1011,11 +1035,24 @@ Scenario load_scenario_text(std::string_view yaml, const std::string& origin,
 
 Scenario load_scenario_file(const std::filesystem::path& path,
                             const std::vector<Override>& overrides) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ScenarioFileError(fmt::format("{}: is a folder (expected a scenario file)", path.string()));
+  }
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > max_scenario_bytes) {
+    throw ScenarioError(fmt::format("{}: {} bytes is too large for a scenario (expected at most "
+                                    "{} MiB)", path.string(), size, max_scenario_bytes >> 20));
+  }
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(fmt::format("{}: cannot read the file", path.string()));
+  if (!in) {
+    throw ScenarioFileError(fmt::format("{}: cannot read the file: {}", path.string(),
+                                        std::filesystem::exists(path, ec) ? "permission denied"
+                                                                          : "no such file"));
+  }
   std::stringstream buffer;
   buffer << in.rdbuf();
-  if (in.bad()) throw ScenarioError(fmt::format("{}: cannot read the file", path.string()));
+  if (in.bad()) throw ScenarioFileError(fmt::format("{}: cannot read the file", path.string()));
   return load_with_overrides(buffer.str(), path.string(), overrides, path.stem().string());
 }
 

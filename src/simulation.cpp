@@ -8,10 +8,10 @@
 namespace wingflock {
 
 NumericalError::NumericalError(std::int64_t step_, double t_, std::size_t uav_,
-                               const std::string& quantity_)
+                               const std::string& quantity_, const std::string& problem)
     : std::runtime_error("numerical failure at step " + std::to_string(step_) + " (t = " +
-                         std::to_string(t_) + " s): UAV " + std::to_string(uav_) + " has " +
-                         quantity_ + " non-finite"),
+                         std::to_string(t_) + " s): UAV " + std::to_string(uav_) + ": " +
+                         problem),
       step(step_),
       t(t_),
       uav(uav_),
@@ -104,13 +104,26 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
                          ws.command[i], dt, ws.clamp_bits[i]);
   }
 
-  // Check: the only throw of the loop is a numerical-health failure; clamps are counted.
+  // Check: the only throw of the loop is a numerical-health failure (non-finite, or beyond the
+  // envelope, where a run means nothing); clamps are counted.
   ws.clamps = {};
+  const double reach = scenario.simulation.max_distance;
   for (std::size_t i = 0; i < n; ++i) {
-    if (const char* field = non_finite_field(ws.next[i])) {
-      throw NumericalError(state.step, state.t, i, field);
+    const VehicleState& v = ws.next[i];
+    if (const char* field = non_finite_field(v)) {
+      throw NumericalError(state.step, state.t, i, field, std::string(field) + " is not finite");
     }
-    if (!std::isfinite(ws.nu_next[i])) throw NumericalError(state.step, state.t, i, "nu");
+    if (!std::isfinite(ws.nu_next[i])) {
+      throw NumericalError(state.step, state.t, i, "nu", "nu is not finite");
+    }
+    for (const auto& [name, value] : {std::pair{"x", v.x}, {"y", v.y}, {"h", v.h}}) {
+      if (std::abs(value) > reach) {
+        throw NumericalError(state.step, state.t, i, name,
+                             std::string(name) + " = " + std::to_string(value) +
+                                 " m is beyond simulation.max_distance = " +
+                                 std::to_string(reach) + " m");
+      }
+    }
     ws.clamps.add(ws.clamp_bits[i]);
   }
 

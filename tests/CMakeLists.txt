@@ -18,12 +18,17 @@ add_executable(wingflock_tests
   scenario_io_test.cpp
   simulation_test.cpp
   stats_test.cpp
+  text_file_test.cpp
   vehicle_test.cpp
 )
 target_compile_options(wingflock_tests PRIVATE ${WINGFLOCK_WARNINGS})
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 warns falsely on `"text" + std::string + ...` chains at -O2 (its bug 105651).
+  target_compile_options(wingflock_tests PRIVATE -Wno-restrict)
+endif()
 target_compile_definitions(wingflock_tests PRIVATE
   WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   WINGFLOCK_CLI="$<TARGET_FILE:wingflock_cli>")
-target_link_libraries(wingflock_tests PRIVATE wingflock::wingflock GTest::gtest_main)
+target_link_libraries(wingflock_tests PRIVATE wingflock::wingflock GTest::gtest_main fmt::fmt)
 add_dependencies(wingflock_tests wingflock_cli)
 gtest_discover_tests(wingflock_tests DISCOVERY_TIMEOUT 60)

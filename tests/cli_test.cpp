@@ -4,10 +4,14 @@
 
 #include "test_support.hpp"
 
+#include <csignal>
 #include <cstdlib>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
 
 namespace wingflock {
 namespace {
@@ -50,6 +54,10 @@ class Cli : public ::testing::Test {
     return (dir_ / name).string();
   }
   std::string case1() const { return test::paper_scenario("case1").string(); }
+  /// A minimal valid scenario (lines 1-2) with `extra` from line 3 on.
+  static std::string doc_with(const std::string& extra) {
+    return "leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: []\n" + extra;
+  }
 
   fs::path dir_;
 };
@@ -93,14 +101,14 @@ TEST_F(Cli, CheckValidatesOnly) {
   EXPECT_NE(ok.out.find("ok"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir_ / "runs"));
   const Outcome missing = run("check nowhere.yaml");
-  EXPECT_EQ(missing.code, 3);
-  EXPECT_NE(missing.err.find("nowhere.yaml: cannot read the file"), std::string::npos);
+  EXPECT_EQ(missing.code, 4);
+  EXPECT_NE(missing.err.find("nowhere.yaml: cannot read the file: no such file"), std::string::npos);
 }
 
-TEST_F(Cli, ExistingOutputFolderExitsFour) {
+TEST_F(Cli, ExistingOutputFolderExitsFive) {
   fs::create_directories(dir_ / "taken");
   const Outcome o = run("run " + case1() + " --set simulation.duration=1 --out taken");
-  EXPECT_EQ(o.code, 4);
+  EXPECT_EQ(o.code, 5);
   EXPECT_NE(o.err.find("exists already"), std::string::npos) << o.err;
 }
 
@@ -133,7 +141,128 @@ TEST_F(Cli, ReproduceWritesTablesRunsAndFiguresTheSameForAnyJobCount) {
   }
   EXPECT_FALSE(fs::exists(dir_ / "two" / "figures"));
   // An existing output folder is refused before any run.
-  EXPECT_EQ(run("reproduce --seeds 1 --scenarios short --out one").code, 4);
+  EXPECT_EQ(run("reproduce --seeds 1 --scenarios short --out one").code, 5);
+}
+
+struct BadCall {
+  const char* what;
+  std::string args;   // after `wingflock`, run in the test's folder
+  int code;
+  std::string message;  // the exact first line on stderr
+};
+
+TEST_F(Cli, EveryClassOfBadInputHasItsMessageAndExitCode) {
+  write("empty.yaml", "");
+  {
+    std::ofstream bin(dir_ / "binary.yaml", std::ios::binary);
+    bin << "leader: x\n" << '\0' << "\x01\xff\xfe";
+  }
+  write("deep.yaml", std::string(3000, '[') + std::string(3000, ']'));
+  write("syntax.yaml", "vehicle: [1, 2\n");
+  write("huge.yaml", doc_with("swarm:\n  n_uav: 1e12\n"));
+  write("long.yaml", doc_with("simulation:\n  duration: 1e9\n"));
+  write("nan.yaml", doc_with("vehicle:\n  tau_v: .nan\n"));
+  write("range.yaml", doc_with("vehicle:\n  g: 1e400\n"));
+  fs::create_directories(dir_ / "folder.yaml");
+  write("plain", "a regular file");
+  const std::vector<BadCall> calls{
+      {"empty file", "check empty.yaml", 3,
+       "error: empty.yaml: (document): the scenario is empty (expected a map of scenario keys, "
+       "see docs/scenario-format.md)"},
+      {"binary file", "check binary.yaml", 3,
+       "error: binary.yaml: a NUL byte at offset 10: this is not a text file (expected a YAML "
+       "scenario)"},
+      {"deep nesting", "check deep.yaml", 3,
+       "error: deep.yaml:1:1: syntax error: nested 500 levels deep, past the parser's limit "
+       "(expected a scenario, a few levels deep)"},
+      {"syntax error", "check syntax.yaml", 3,
+       "error: syntax.yaml:2:1: syntax error: end of sequence flow not found"},
+      {"absurd swarm", "check huge.yaml", 3,
+       "error: huge.yaml:4:10: swarm.n_uav: 1e12 is out of range (expected an integer in [1, "
+       "10000000])"},
+      {"absurd duration", "check long.yaml", 3,
+       "error: long.yaml:4:13: simulation.duration: 1000000000 s is 40000000000 steps of dt = 0.025 s "
+       "(expected 1 to 10^9 steps)"},
+      {"NaN", "check nan.yaml", 3,
+       "error: nan.yaml:4:10: vehicle.tau_v: `.nan` is not finite (expected a number > 0)"},
+      {"beyond double range", "check range.yaml", 3,
+       "error: range.yaml:4:6: vehicle.g: `1e400` is out of the range of a double (expected a "
+       "number > 0)"},
+      {"bad --set", "check " + case1() + " --set swarm.n_uav", 3,
+       "error: --set swarm.n_uav: expected key.path=value"},
+      {"missing file", "run nowhere.yaml", 4,
+       "error: nowhere.yaml: cannot read the file: no such file"},
+      {"folder for a file", "check folder.yaml", 4,
+       "error: folder.yaml: is a folder (expected a scenario file)"},
+      {"output under a regular file", "run " + case1() + " --out plain/run", 5,
+       "error: plain/run: cannot create the run folder: Not a directory"},
+      {"unknown flag", "run " + case1() + " --frobnicate", 2,
+       "The following argument was not expected: --frobnicate"},
+      {"bad flag value", "reproduce --seeds 0", 2,
+       "--seeds: Value 0 not in range 1 to 100000"},
+  };
+  for (const BadCall& c : calls) {
+    const Outcome o = run(c.args);
+    EXPECT_EQ(o.code, c.code) << c.what << ": " << o.err;
+    EXPECT_EQ(o.err.substr(0, o.err.find('\n')), c.message) << c.what;
+    EXPECT_FALSE(fs::exists(dir_ / "runs")) << c.what;
+  }
+}
+
+TEST_F(Cli, DivergedRunIsMarkedFailedAndKeepsItsData) {
+  // The swarm passes x = 200 m at about t = 18 s: beyond the envelope.
+  const Outcome o = run("run " + case1() + " --set simulation.max_distance=200 --out failed");
+  EXPECT_EQ(o.code, 6);
+  EXPECT_NE(o.err.find("m is beyond simulation.max_distance = 200"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "failed" / "summary.json"));
+  const std::string failed = slurp(dir_ / "failed" / "failed.json");
+  EXPECT_NE(failed.find("\"status\": \"failed\""), std::string::npos) << failed;
+  EXPECT_NE(failed.find("\"quantity\": \"x\""), std::string::npos) << failed;
+  // What was written up to the failure is kept, under names that say it is not complete.
+  const std::string series = slurp(dir_ / "failed" / "timeseries.csv.partial");
+  EXPECT_GT(std::count(series.begin(), series.end(), '\n'), 100);
+  EXPECT_TRUE(fs::exists(dir_ / "failed" / "states.csv.partial"));
+  EXPECT_FALSE(fs::exists(dir_ / "failed" / "timeseries.csv"));
+}
+
+TEST_F(Cli, KilledRunNeverLeavesTheSummaryOfAnIncompleteRun) {
+  // A run of about a second, killed by SIGKILL at random moments (and some never).
+  std::mt19937_64 gen(2026);
+  std::uniform_int_distribution<int> delay_ms(0, 1600);
+  int complete = 0, incomplete = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const fs::path out = dir_ / ("k" + std::to_string(trial));
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string scenario = case1();
+      const std::string folder = out.string();
+      if (freopen("/dev/null", "w", stdout) == nullptr || freopen("/dev/null", "w", stderr) == nullptr) _exit(99);
+      execl(WINGFLOCK_CLI, "wingflock", "run", scenario.c_str(), "--set", "swarm.n_uav=150",
+            "--set", "simulation.duration=16", "--out", folder.c_str(), static_cast<char*>(nullptr));
+      _exit(98);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(gen)));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (fs::exists(out / "summary.json")) {
+      ++complete;
+      // A summary means every file is complete: 640 steps, 641 snapshots of 150 UAVs.
+      const std::string series = slurp(out / "timeseries.csv");
+      EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 1 + 640) << trial;
+      const std::string states = slurp(out / "states.csv");
+      EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 150 * 641) << trial;
+      EXPECT_NE(slurp(out / "summary.json").find("\"wall_time_s\""), std::string::npos) << trial;
+    } else {
+      ++incomplete;
+      EXPECT_FALSE(fs::exists(out / "timeseries.csv") && fs::exists(out / "states.csv") &&
+                   fs::exists(out / "summary.json.partial"))
+          << trial;
+    }
+  }
+  EXPECT_GT(incomplete, 0) << "no kill landed mid-run; the run may have become too fast";
+  RecordProperty("complete_runs", complete);
 }
 
 TEST_F(Cli, UsageErrorsExitTwoAndHelpExitsZero) {

@@ -88,7 +88,7 @@ TEST_F(Plot, FolderThatIsNotARunFailsClearly) {
   std::string err;
   EXPECT_EQ(plot(q(dir_ / "empty"), &err), 3);
   EXPECT_NE(err.find("not a run folder (no summary.json"), std::string::npos) << err;
-  EXPECT_EQ(plot(q(dir_ / "missing"), &err), 3);
+  EXPECT_EQ(plot(q(dir_ / "missing"), &err), 4);
   EXPECT_NE(err.find("not a folder"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(dir_ / "empty" / "figures"));
 }

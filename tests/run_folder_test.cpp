@@ -97,12 +97,15 @@ TEST(RunFolder, FilesHaveTheSpecColumnsAndRows) {
                           "\"Lambda\"", "\"clamps\"", "\"wall_time_s\"", "\"steps\": 80"}) {
     EXPECT_NE(summary.find(key), std::string::npos) << key;
   }
-  EXPECT_EQ(r.series.size(), 80u);
+  EXPECT_EQ(r.metrics.steps, 80);
 }
 
 TEST(RunFolder, NumbersReadBackExactly) {
   TempDir tmp;
-  const RunResult r = run_to_folder(short_case("case1", 1.0), tmp.path() / "run");
+  const Scenario sc = short_case("case1", 1.0);
+  (void)run_to_folder(sc, tmp.path() / "run");
+  const RunResult r = simulate(sc);  // the same run, its series kept in memory
+  ASSERT_EQ(r.series.size(), 40u);
   std::ifstream in(tmp.path() / "run" / "timeseries.csv");
   std::string line;
   std::getline(in, line);

@@ -48,7 +48,9 @@ TEST(Run, ConstraintsHoldAtEveryStepOfFullPaperRuns) {
         }
         previous = s.uav;
       };
-      const RunResult r = simulate(sc, check);
+      RunHooks hooks;
+      hooks.on_snapshot = check;
+      const RunResult r = simulate(sc, hooks);
       EXPECT_EQ(snapshots, sc.simulation.steps() + 1);
       EXPECT_EQ(r.metrics.steps, 3200);
       EXPECT_EQ(r.series.size(), 3200u);

@@ -169,8 +169,8 @@ TEST(ScenarioIo, MissingFileIsNamed) {
   try {
     (void)load_scenario_file("/nonexistent/x.yaml");
     FAIL();
-  } catch (const ScenarioError& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/x.yaml: cannot read the file");
+  } catch (const ScenarioFileError& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/x.yaml: cannot read the file: no such file");
   }
 }
 

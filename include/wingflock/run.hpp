@@ -19,8 +19,19 @@ using SnapshotSink = std::function<void(const SwarmState&, const Workspace&)>;
 /// Called now and then with the number of steps done and the total.
 using ProgressSink = std::function<void(std::int64_t done, std::int64_t total)>;
 
+/// Called with the metrics of every step as soon as they are measured.
+using StepSink = std::function<void(const StepMetrics&)>;
+
+/// What a run reports while it goes, and what it keeps.
+struct RunHooks {
+  SnapshotSink on_snapshot;  ///< every snapshot with its commands (optional)
+  StepSink on_step;          ///< every step's metrics (optional)
+  ProgressSink on_progress;  ///< progress (optional)
+  bool keep_series = true;   ///< keep every step's metrics in RunResult::series (memory O(steps))
+};
+
 struct RunResult {
-  std::vector<StepMetrics> series;  ///< (steps) metrics of every step k = 0 .. steps - 1
+  std::vector<StepMetrics> series;  ///< (steps) metrics of every step k = 0 .. steps - 1, if kept
   RunMetrics metrics;               ///< run-level metrics
   SwarmState final_state;           ///< state at T
   std::uint64_t state_hash = 0;     ///< FNV-1a hash of the final state's bytes
@@ -28,9 +39,8 @@ struct RunResult {
 };
 
 /// Runs the scenario from the initial draw of scenario.simulation.seed. Throws NumericalError
-/// if a state becomes non-finite.
-[[nodiscard]] RunResult simulate(const Scenario& scenario, const SnapshotSink& on_snapshot = {},
-                                 const ProgressSink& on_progress = {});
+/// if a state becomes non-finite or leaves the envelope.
+[[nodiscard]] RunResult simulate(const Scenario& scenario, const RunHooks& hooks = {});
 
 /// FNV-1a 64-bit hash of the state's time, vehicle states and damping, byte by byte.
 [[nodiscard]] std::uint64_t hash_state(const SwarmState& state);

@@ -21,9 +21,12 @@ class OutputError : public std::runtime_error {
 [[nodiscard]] std::filesystem::path default_run_folder(const std::filesystem::path& root,
                                                        const Scenario& scenario);
 
-/// Runs the scenario and writes its folder. The folder must not exist (OutputError
-/// otherwise); scenario.yaml is written first, states.csv while the run goes, timeseries.csv
-/// after it and summary.json last, so a folder with a summary holds a complete run.
+/// Runs the scenario and writes its folder. The folder must not exist, and the disk must have
+/// room for the estimated output (OutputError otherwise). scenario.yaml is written first,
+/// states.csv and timeseries.csv while the run goes, summary.json last; each file appears
+/// under its name only when complete (written as `<name>.partial`, then renamed), so a
+/// folder with a summary holds a complete run. A run that fails numerically keeps its
+/// .partial files, gets a failed.json naming step, time, UAV and quantity, and rethrows.
 RunResult run_to_folder(const Scenario& scenario, const std::filesystem::path& folder,
                         const ProgressSink& on_progress = {});
 

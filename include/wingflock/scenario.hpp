@@ -20,6 +20,7 @@ struct SimulationParams {
   double duration = 80.0;                  ///< simulated time T [s], a whole number of steps
   Integrator integrator = Integrator::rk4; ///< scheme of the vehicle ODE over one step
   std::uint64_t seed = 1;                  ///< seed of the initial-state draw
+  double max_distance = 1e7;               ///< envelope: |x|, |y|, |h| beyond it stop the run [m]
 
   /// Number of steps, round(duration / dt); validation ensures it is exact to 1e-9.
   [[nodiscard]] std::int64_t steps() const;

@@ -20,6 +20,12 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The scenario file is missing, a folder, or cannot be read (a ScenarioError too).
+class ScenarioFileError : public ScenarioError {
+ public:
+  using ScenarioError::ScenarioError;
+};
+
 /// One `--set key.path=value` override; value is YAML (a number, a word, `[1, 2]`, ...).
 struct Override {
   std::string path;   ///< dotted key path, list items by index: `obstacles.0.radius`
@@ -34,7 +40,8 @@ struct Override {
 [[nodiscard]] Scenario load_scenario_text(std::string_view yaml, const std::string& origin,
                                           const std::vector<Override>& overrides = {});
 
-/// Loads a scenario file; a name-less file takes its file stem as name. Throws ScenarioError.
+/// Loads a scenario file; a name-less file takes its file stem as name. Throws
+/// ScenarioFileError when it cannot be read, ScenarioError when its content is rejected.
 [[nodiscard]] Scenario load_scenario_file(const std::filesystem::path& path,
                                           const std::vector<Override>& overrides = {});
 

@@ -34,14 +34,15 @@ struct Workspace {
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
 };
 
-/// The run cannot go on: a state became non-finite.
+/// The run cannot go on: a state became non-finite or left the envelope.
 class NumericalError : public std::runtime_error {
  public:
-  NumericalError(std::int64_t step, double t, std::size_t uav, const std::string& quantity);
+  NumericalError(std::int64_t step, double t, std::size_t uav, const std::string& quantity,
+                 const std::string& problem);
   std::int64_t step;     ///< step index k of the failing advance
   double t;              ///< time t_k [s]
   std::size_t uav;       ///< UAV index
-  std::string quantity;  ///< name of the non-finite field
+  std::string quantity;  ///< name of the failing field: x, y, h, V, psi, hdot or nu
 };
 
 /// The swarm at t = 0, drawn from `seed` (SPEC 5). Per UAV, in index order, the draws are
@@ -56,8 +57,8 @@ class NumericalError : public std::runtime_error {
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
 /// One step from t_k to t_k+1: compute_commands, then advance every UAV under its held command,
-/// check that the new states are finite (throws NumericalError), and commit them with the new
-/// damping. Results do not depend on the order in which UAVs are processed.
+/// check that the new states are finite and within simulation.max_distance of the origin
+/// (throws NumericalError), and commit them with the new damping. Results do not depend on the order in which UAVs are processed.
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
 }  // namespace wingflock

@@ -1,0 +1,7 @@
+# libFuzzer targets (clang only): cmake --preset fuzz && cmake --build --preset fuzz
+foreach(target scenario override)
+  add_executable(wingflock_${target}_fuzz ${target}_fuzz.cpp)
+  target_link_libraries(wingflock_${target}_fuzz PRIVATE wingflock::wingflock)
+  target_compile_options(wingflock_${target}_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_options(wingflock_${target}_fuzz PRIVATE -fsanitize=fuzzer)
+endforeach()

@@ -1,0 +1,3 @@
+vehicle:
+  tau_v: 3
+  tau_v: 4

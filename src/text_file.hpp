@@ -1,0 +1,70 @@
+#pragma once
+// Internal: a text file written whole or not at all. It is written to `<path>.partial` and
+// renamed to `<path>` by close(), so a reader never sees a half-written file under its real
+// name; a run killed midway leaves only `.partial` files.
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+namespace wingflock::detail {
+
+/// A file could not be written; what() names it. (run_folder turns it into OutputError.)
+class WriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class TextFile {
+ public:
+  explicit TextFile(std::filesystem::path path)
+      : path_(std::move(path)), partial_(path_.string() + ".partial"), out_(partial_, std::ios::binary) {
+    if (!out_) fail("cannot create the file");
+  }
+  TextFile(const TextFile&) = delete;
+  TextFile& operator=(const TextFile&) = delete;
+
+  fmt::memory_buffer& buffer() { return buffer_; }
+
+  /// Writes the buffer out once it has grown past a few megabytes.
+  void flush_if_large() {
+    if (buffer_.size() > (4u << 20)) flush();
+  }
+  void flush() {
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    buffer_.clear();
+    out_.flush();
+    if (!out_) fail("write failed (is the disk full?)");
+  }
+  /// Flushes, closes and renames the file to its real name.
+  void close() {
+    flush();
+    out_.close();
+    if (!out_) fail("write failed (is the disk full?)");
+    std::error_code ec;
+    std::filesystem::rename(partial_, path_, ec);
+    if (ec) fail("cannot rename " + partial_.filename().string() + ": " + ec.message());
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw WriteError(fmt::format("{}: {}", path_.string(), what));
+  }
+
+  std::filesystem::path path_;
+  std::filesystem::path partial_;
+  std::ofstream out_;
+  fmt::memory_buffer buffer_;
+};
+
+/// Writes a whole text file through TextFile.
+inline void write_text_file(const std::filesystem::path& path, const std::string& text) {
+  TextFile file(path);
+  file.buffer().append(text.data(), text.data() + text.size());
+  file.close();
+}
+
+}  // namespace wingflock::detail
