@@ -84,8 +84,15 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   // Graph: algebraic connectivity and exact connectivity by search.
   m.components = static_cast<std::int64_t>(connected_components(graph));
   m.connected = m.components == 1;
-  // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs the solver.
-  m.lambda2 = m.connected ? algebraic_connectivity(graph) : 0.0;
+  // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs the solver,
+  // and the dense one only up to lambda2_max_n UAVs (its memory is N^2, its time N^3).
+  if (!m.connected) {
+    m.lambda2 = 0.0;
+  } else if (static_cast<std::int64_t>(n) <= scenario.metrics.lambda2_max_n) {
+    m.lambda2 = algebraic_connectivity(graph);
+  } else {
+    m.lambda2 = std::numeric_limits<double>::quiet_NaN();
+  }
   m.degree_sum = static_cast<std::int64_t>(graph.indices.size());
 
   // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an
@@ -133,8 +140,11 @@ void RunMetricsAccumulator::add(const StepMetrics& m,
   sum_.kappa_bar += m.kappa;
   sum_.e_q_bar += m.e_q;
   sum_.e_h_bar += m.e_h;
-  sum_.lambda2_mean += m.lambda2;
-  sum_.lambda2_min = std::min(sum_.lambda2_min, m.lambda2);
+  if (!std::isnan(m.lambda2)) {
+    ++lambda2_steps_;
+    sum_.lambda2_mean += m.lambda2;
+    sum_.lambda2_min = std::min(sum_.lambda2_min, m.lambda2);
+  }
   connected_steps_ += m.connected ? 1 : 0;
   sum_.min_separation = std::min(sum_.min_separation, m.min_separation);
   sum_.min_obstacle_clearance = std::min(sum_.min_obstacle_clearance, m.min_clearance);
@@ -153,7 +163,11 @@ RunMetrics RunMetricsAccumulator::result() const {
   r.kappa_bar /= steps;
   r.e_q_bar /= steps;
   r.e_h_bar /= steps;
-  r.lambda2_mean /= steps;
+  if (lambda2_steps_ > 0) {
+    r.lambda2_mean /= static_cast<double>(lambda2_steps_);
+  } else {
+    r.lambda2_mean = r.lambda2_min = std::numeric_limits<double>::quiet_NaN();
+  }
   r.Lambda = static_cast<double>(connected_steps_) / steps;
   r.collisions = static_cast<std::int64_t>(pairs_.size());
   r.mean_neighbors = degree_sum_ / (steps * static_cast<double>(n_uav_));

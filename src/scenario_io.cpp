@@ -744,6 +744,7 @@ void io_fields(IO& io, Cylinder& c) {
 template <class IO>
 void io_fields(IO& io, MetricsParams& m) {
   io.field("collision_radius", m.collision_radius, positive);
+  io.field("lambda2_max_n", m.lambda2_max_n, nonnegative);
 }
 
 template <class IO>

@@ -115,6 +115,24 @@ TEST(MeasureStep, SeparationOfAnEdgelessGraphAndCollisions) {
   EXPECT_EQ(collisions[0], std::make_pair(0, 1));
 }
 
+TEST(MeasureStep, Lambda2IsLeftOutAboveItsSizeLimit) {
+  Scenario sc;
+  sc.obstacles.clear();
+  const std::vector<VehicleState> uav{{0, 0, 100, 10, 0, 0}, {10, 0, 100, 10, 0, 0}, {20, 0, 100, 10, 0, 0}};
+  std::vector<Vec3> q{uav[0].position(), uav[1].position(), uav[2].position()};
+  NeighborGraph g;
+  find_neighbors_brute_force(q, sc.control.r, g);
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  EXPECT_NEAR(measure_step(sc, 0, uav, g, {}, uav, collisions).lambda2, 3.0, 1e-12);  // K_3: all within r
+  sc.metrics.lambda2_max_n = 2;
+  const StepMetrics m = measure_step(sc, 0, uav, g, {}, uav, collisions);
+  EXPECT_TRUE(std::isnan(m.lambda2));
+  EXPECT_TRUE(m.connected);  // connectivity is still exact
+  RunMetricsAccumulator acc(3);
+  acc.add(m, {}, {});
+  EXPECT_TRUE(std::isnan(acc.result().lambda2_mean));
+}
+
 TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
   RunMetricsAccumulator acc(4);
   StepMetrics a;

@@ -33,7 +33,7 @@ struct StepMetrics {
   double e_q = 0.0;             ///< ||mean_i [x_i, y_i] - [x_L, y_L]|| [m]
   double e_h = 0.0;             ///< |mean_i h_i - h_L| [m]
   double kappa = 0.0;           ///< maneuvering index over [t_k, t_k + dt] [-]
-  double lambda2 = 0.0;         ///< algebraic connectivity of the neighbour graph [-]
+  double lambda2 = 0.0;         ///< algebraic connectivity [-]; NaN: not computed (N too large)
   bool connected = false;       ///< the graph is connected (graph search)
   std::int64_t components = 0;  ///< number of connected components
   double min_separation = 0.0;  ///< smallest 3D distance between two UAVs [m]; +inf if N = 1
@@ -59,8 +59,8 @@ struct RunMetrics {
   double e_q_bar = 0.0;            ///< mean of e_q(t)
   double e_h_bar = 0.0;            ///< mean of e_h(t)
   double Lambda = 0.0;             ///< fraction of steps with a connected graph, in [0, 1]
-  double lambda2_min = 0.0;        ///< smallest lambda2(t)
-  double lambda2_mean = 0.0;       ///< mean lambda2(t)
+  double lambda2_min = 0.0;        ///< smallest lambda2(t) over the steps it was computed; NaN if none
+  double lambda2_mean = 0.0;       ///< mean lambda2(t) over those steps; NaN if none
   double min_separation = 0.0;     ///< smallest pairwise 3D distance over the run [m]
   std::int64_t collisions = 0;     ///< distinct pairs that ever came closer than the radius
   std::int64_t collision_steps = 0;   ///< steps with at least one such pair
@@ -84,6 +84,7 @@ class RunMetricsAccumulator {
   std::size_t n_uav_;
   RunMetrics sum_;
   double degree_sum_ = 0.0;
+  std::int64_t lambda2_steps_ = 0;
   std::int64_t connected_steps_ = 0;
   std::set<std::pair<std::int32_t, std::int32_t>> pairs_;
 };

@@ -45,6 +45,7 @@ struct SwarmParams {
 /// Parameters of the metrics that are not the paper's (SPEC 6).
 struct MetricsParams {
   double collision_radius = 1.0;  ///< two UAVs closer than this collide [m], <= r
+  std::int64_t lambda2_max_n = 1000;  ///< lambda2 (dense, O(N^3)) only up to this many UAVs
 };
 
 /// What a run folder records.
