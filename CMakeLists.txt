@@ -5,6 +5,7 @@ option(WINGFLOCK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(WINGFLOCK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(WINGFLOCK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WINGFLOCK_FUZZ "Build the libFuzzer targets (needs clang; implies the sanitizers)" OFF)
+option(WINGFLOCK_OPENMP "Run the per-UAV loops of the step on OpenMP threads" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -21,6 +22,11 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math: Student t for the statistics
 find_package(Threads REQUIRED)
+if(WINGFLOCK_OPENMP)
+  find_package(OpenMP REQUIRED)     # GCC's libgomp: the per-UAV loops of the step
+else()
+  add_compile_options(-Wno-unknown-pragmas)  # the loops then run on one thread
+endif()
 
 # Warnings on; no fused multiply-add contraction, so that results are bitwise reproducible
 # whatever the optimiser chooses.
@@ -64,7 +70,7 @@ target_include_directories(wingflock PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_compile_options(wingflock PRIVATE ${WINGFLOCK_WARNINGS})
 target_link_libraries(wingflock
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen $<$<BOOL:${WINGFLOCK_OPENMP}>:OpenMP::OpenMP_CXX>
   PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
 
 add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp)

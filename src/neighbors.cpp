@@ -1,5 +1,12 @@
 #include "wingflock/neighbors.hpp"
 
+#include "parallel.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <array>
+#include <numeric>
+
 namespace wingflock {
 
 void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph& graph) {
@@ -15,6 +22,74 @@ void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph
     }
     graph.offsets[i + 1] = static_cast<std::int64_t>(graph.indices.size());
   }
+}
+
+void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
+                         NeighborGrid& grid) {
+  const std::size_t n = q.size();
+  const double r2 = r * r;
+  graph.offsets.assign(n + 1, 0);
+  graph.indices.clear();
+  if (n == 0) return;
+
+  // Cells a hair wider than r: with |dx| <= r the two cell indices differ by at most 1 even
+  // after the rounding of (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
+  const double h = r * (1.0 + 1e-9);
+  Vec3 lo = q[0];
+  for (const Vec3& p : q) lo = lo.cwiseMin(p);
+  std::array<std::uint64_t, 3> dims{1, 1, 1};
+  const auto coord = [&](const Vec3& p, int k) {
+    return static_cast<std::uint64_t>(std::floor((p(k) - lo(k)) / h)) + 1;  // >= 1: room for -1
+  };
+  for (const Vec3& p : q) {
+    for (int k = 0; k < 3; ++k) dims[static_cast<std::size_t>(k)] = std::max(dims[static_cast<std::size_t>(k)], coord(p, k) + 2);
+  }
+  const auto key = [&](std::uint64_t cx, std::uint64_t cy, std::uint64_t cz) {
+    return (cx * dims[1] + cy) * dims[2] + cz;
+  };
+
+  // Sort: UAVs by (cell key, index).
+  grid.cell.resize(n);
+  grid.order.resize(n);
+  grid.sorted_cell.resize(n);
+  detail::parallel_for(n, [&](std::size_t i) { grid.cell[i] = key(coord(q[i], 0), coord(q[i], 1), coord(q[i], 2)); });
+  std::iota(grid.order.begin(), grid.order.end(), 0);
+  std::sort(grid.order.begin(), grid.order.end(), [&](std::int32_t a, std::int32_t b) {
+    const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+    return grid.cell[ua] != grid.cell[ub] ? grid.cell[ua] < grid.cell[ub] : a < b;
+  });
+  for (std::size_t k = 0; k < n; ++k) grid.sorted_cell[k] = grid.cell[static_cast<std::size_t>(grid.order[k])];
+
+  // Visits the candidates of UAV i: the 3 x 3 columns of cells around its own, each a
+  // contiguous key range [z - 1, z + 1] of the sorted list.
+  const auto visit = [&](std::size_t i, auto&& take) {
+    const std::uint64_t cx = coord(q[i], 0), cy = coord(q[i], 1), cz = coord(q[i], 2);
+    for (std::uint64_t x = cx - 1; x <= cx + 1; ++x) {
+      for (std::uint64_t y = cy - 1; y <= cy + 1; ++y) {
+        const auto first = std::lower_bound(grid.sorted_cell.begin(), grid.sorted_cell.end(), key(x, y, cz - 1));
+        const auto last = std::upper_bound(first, grid.sorted_cell.end(), key(x, y, cz + 1));
+        for (auto it = first; it != last; ++it) {
+          const auto j = static_cast<std::size_t>(grid.order[static_cast<std::size_t>(it - grid.sorted_cell.begin())]);
+          if (j != i && (q[i] - q[j]).squaredNorm() <= r2) take(j);
+        }
+      }
+    }
+  };
+
+  // Pass 1: degrees; then offsets; pass 2: rows, sorted ascending as brute force leaves them.
+  detail::parallel_for(n, [&](std::size_t i) {
+    std::int64_t degree = 0;
+    visit(i, [&](std::size_t) { ++degree; });
+    graph.offsets[i + 1] = degree;
+  });
+  for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
+  graph.indices.resize(static_cast<std::size_t>(graph.offsets[n]));
+  detail::parallel_for(n, [&](std::size_t i) {
+    auto* row = graph.indices.data() + graph.offsets[i];
+    std::size_t k = 0;
+    visit(i, [&](std::size_t j) { row[k++] = static_cast<std::int32_t>(j); });
+    std::sort(row, row + k);
+  });
 }
 
 }  // namespace wingflock

@@ -2,10 +2,19 @@
 
 #include "wingflock/rng.hpp"
 
+#include "parallel.hpp"
+
 #include <cmath>
 #include <string>
 
 namespace wingflock {
+
+namespace {
+
+/// Below this many UAVs the brute-force neighbour search beats the grid (bench/run_bench.cpp).
+constexpr std::size_t grid_min_uav = 128;
+
+}  // namespace
 
 NumericalError::NumericalError(std::int64_t step_, double t_, std::size_t uav_,
                                const std::string& quantity_, const std::string& problem)
@@ -53,29 +62,37 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
   const std::size_t n = state.uav.size();
 
   // Sense: the double-integrator view of the snapshot, the neighbour graph, the leader.
-  for (std::size_t i = 0; i < n; ++i) {
+  // Every per-UAV loop below is parallel: each UAV writes only its own entries and reads the
+  // snapshot, so the result is the same bit for bit for any number of threads.
+  detail::parallel_for(n, [&](std::size_t i) {
     ws.q[i] = state.uav[i].position();
     ws.p[i] = state.uav[i].velocity();
+  });
+  // Both searches give the same graph bit for bit; below a few hundred UAVs testing every pair
+  // is faster than sorting cells.
+  if (n < grid_min_uav) {
+    find_neighbors_brute_force(ws.q, scenario.control.r, ws.graph);
+  } else {
+    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid);
   }
-  find_neighbors_brute_force(ws.q, scenario.control.r, ws.graph);
   ws.leader = sample_leader(scenario.leader, state.t);
 
   // Decide: flocking terms plus the obstacle term (eq. 8 or eq. 18 + 21). Every UAV reads
   // the same snapshot; its damping nu goes to separate storage.
   const Kinematics kin{ws.q, ws.p};
-  for (std::size_t i = 0; i < n; ++i) {
+  detail::parallel_for(n, [&](std::size_t i) {
     ws.nu_next[i] = state.nu[i];
     ws.u[i] = flocking_acceleration(scenario.control, kin, ws.graph, ws.leader, i) +
               avoidance_acceleration(scenario.control, scenario.obstacles, ws.q[i],
                                      ws.nu_next[i]);
-  }
+  });
 
   // Command: acceleration to autopilot commands (eq. 14-16), speed command clamped.
-  for (std::size_t i = 0; i < n; ++i) {
+  detail::parallel_for(n, [&](std::size_t i) {
     ws.clamp_bits[i] = 0;
     ws.command[i] = command_from_acceleration(scenario.vehicle, state.uav[i], ws.u[i],
                                               ws.clamp_bits[i]);
-  }
+  });
 }
 
 namespace {
@@ -99,10 +116,10 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   compute_commands(scenario, state, ws);
 
   // Advance: every UAV under its held command (zero-order hold), into separate storage.
-  for (std::size_t i = 0; i < n; ++i) {
+  detail::parallel_for(n, [&](std::size_t i) {
     ws.next[i] = advance(scenario.vehicle, scenario.simulation.integrator, state.uav[i],
                          ws.command[i], dt, ws.clamp_bits[i]);
-  }
+  });
 
   // Check: the only throw of the loop is a numerical-health failure (non-finite, or beyond the
   // envelope, where a run means nothing); clamps are counted.

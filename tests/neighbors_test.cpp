@@ -2,6 +2,9 @@
 
 #include "test_support.hpp"
 
+#include <cmath>
+#include <random>
+
 namespace wingflock {
 namespace {
 
@@ -33,6 +36,56 @@ TEST(Neighbors, GraphIsSymmetricAndSorted) {
       EXPECT_LE((q[i] - q[static_cast<std::size_t>(j)]).norm(), 12.0);
     }
   }
+}
+
+/// The grid's graph must equal brute force's exactly: offsets and indices, element for element.
+void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
+  NeighborGraph brute, grid;
+  NeighborGrid scratch;
+  find_neighbors_brute_force(q, r, brute);
+  find_neighbors_grid(q, r, grid, scratch);
+  EXPECT_EQ(grid.offsets, brute.offsets) << what;
+  EXPECT_EQ(grid.indices, brute.indices) << what;
+}
+
+TEST(NeighborsGrid, MatchesBruteForceOnRandomSwarms) {
+  std::mt19937_64 gen(4);
+  for (const double extent : {10.0, 80.0, 400.0, 2e6}) {
+    std::uniform_real_distribution<double> uni(-extent, extent);
+    std::vector<Vec3> q;
+    for (int k = 0; k < 700; ++k) q.emplace_back(uni(gen), uni(gen), 100.0 + 0.1 * uni(gen));
+    expect_same_graph(q, 25.0, "random");
+  }
+}
+
+TEST(NeighborsGrid, PairsExactlyAtRadiusAndOnCellBorders) {
+  // A lattice of spacing exactly r: every axis neighbour sits at distance r, on a cell border
+  // (cells are r (1 + 1e-9) wide); diagonal ones at r sqrt(2) are out.
+  std::vector<Vec3> q;
+  for (int x = -3; x <= 3; ++x) {
+    for (int y = -3; y <= 3; ++y) {
+      for (int z = 0; z < 3; ++z) q.emplace_back(25.0 * x, 25.0 * y, 100.0 + 25.0 * z);
+    }
+  }
+  expect_same_graph(q, 25.0, "lattice at r");
+  NeighborGraph g;
+  NeighborGrid scratch;
+  find_neighbors_grid(q, 25.0, g, scratch);
+  EXPECT_EQ(g.degree(3 * (3 * 7 + 3) + 1), 6u);  // an inner point: its 6 axis neighbours
+  // Points straddling cell borders by an ulp, and at exactly r across a border.
+  const double b = 25.0 * (1.0 + 1e-9);
+  expect_same_graph({{0, 0, 0}, {std::nextafter(b, 0.0), 0, 0}, {b, 0, 0}, {b + 25.0, 0, 0},
+                     {-25.0, 0, 0}, {0, 25.0, 0}, {0, 0, -25.0}},
+                    25.0, "borders");
+}
+
+TEST(NeighborsGrid, EveryoneInOneCellAndEdgeCases) {
+  std::vector<Vec3> q;
+  for (int k = 0; k < 50; ++k) q.emplace_back(0.01 * k, 0.02 * k, 100.0);
+  expect_same_graph(q, 25.0, "one cell");
+  expect_same_graph({}, 25.0, "empty");
+  expect_same_graph({{1, 2, 3}}, 25.0, "one UAV");
+  expect_same_graph({{1, 2, 3}, {1, 2, 3}}, 25.0, "coincident");
 }
 
 }  // namespace

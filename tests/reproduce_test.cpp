@@ -4,6 +4,7 @@
 
 #include <fstream>
 #include <sstream>
+#include <unistd.h>
 
 namespace wingflock {
 namespace {
@@ -12,7 +13,9 @@ namespace {
 const Reproduction& tiny() {
   static const Reproduction r = [] {
     namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / "wingflock-reproduce-test";
+    // One folder per process: CTest runs the tests of this file in parallel processes.
+    const fs::path dir =
+        fs::temp_directory_path() / ("wingflock-reproduce-test-" + std::to_string(getpid()));
     fs::create_directories(dir);
     std::vector<fs::path> files;
     for (const char* name : {"case1", "case2"}) {
@@ -20,7 +23,9 @@ const Reproduction& tiny() {
       files.push_back(dir / (std::string(name) + ".yaml"));
       std::ofstream(files.back()) << to_yaml(s);
     }
-    return run_reproduction(files, ablation_variants(), 3, 11, 2);
+    Reproduction runs = run_reproduction(files, ablation_variants(), 3, 11, 2);
+    fs::remove_all(dir);
+    return runs;
   }();
   return r;
 }

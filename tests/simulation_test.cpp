@@ -1,6 +1,12 @@
 #include "wingflock/simulation.hpp"
 
+#include "wingflock/run.hpp"
+
 #include "test_support.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include <numeric>
 
@@ -77,6 +83,26 @@ TEST(Step, RelabellingUavsPermutesTheNextState) {
     EXPECT_NEAR(a.psi, b.psi, 1e-9);
     EXPECT_NEAR(r.nu[k], s.nu[perm[k]], 1e-9 * std::max(1.0, s.nu[perm[k]]));
   }
+}
+
+TEST(Step, OneTwoAndFourThreadsGiveTheSameBits) {
+#ifdef _OPENMP
+  Scenario sc;
+  sc.swarm.n_uav = 300;  // enough UAVs for every thread to get work
+  const auto run = [&](int threads) {
+    omp_set_num_threads(threads);
+    SwarmState s = initial_state(sc, 9);
+    Workspace ws = make_workspace(sc);
+    for (int k = 0; k < 60; ++k) step(sc, s, ws);
+    return hash_state(s);
+  };
+  const std::uint64_t one = run(1);
+  EXPECT_EQ(run(2), one);
+  EXPECT_EQ(run(4), one);
+  omp_set_num_threads(omp_get_num_procs());
+#else
+  GTEST_SKIP() << "built without OpenMP";
+#endif
 }
 
 TEST(Step, NonFiniteStateStopsWithTheStepTimeUavAndQuantity) {

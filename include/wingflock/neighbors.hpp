@@ -31,4 +31,17 @@ struct NeighborGraph {
 /// The test compares squared distances, which is symmetric in i and j bit for bit.
 void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph& graph);
 
+/// Scratch storage of the grid search, reused from step to step.
+struct NeighborGrid {
+  std::vector<std::uint64_t> cell;        ///< (n_uav) cell key of each UAV
+  std::vector<std::int32_t> order;        ///< (n_uav) UAV indices sorted by (cell, index)
+  std::vector<std::uint64_t> sorted_cell; ///< (n_uav) cell keys in that order
+};
+
+/// The same graph as find_neighbors_brute_force, bit for bit (same test, same order), by a
+/// uniform grid of cubic cells a little larger than r: a UAV's neighbours lie in its own cell
+/// and the 26 around it. O(n log n) per step (a sort of cell keys), parallel over UAVs.
+void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
+                         NeighborGrid& grid);
+
 }  // namespace wingflock

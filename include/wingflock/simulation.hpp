@@ -25,6 +25,7 @@ struct Workspace {
   std::vector<Vec3> q;              ///< (n_uav) positions [x, y, h] [m] at t_k
   std::vector<Vec3> p;              ///< (n_uav) velocities [m/s] at t_k
   NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
+  NeighborGrid grid;                ///< scratch of the grid neighbour search
   LeaderSample leader;              ///< leader at t_k
   std::vector<Vec3> u;              ///< (n_uav) commanded acceleration [m/s^2] (eq. 8 / 18, 21)
   std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
