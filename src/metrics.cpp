@@ -64,7 +64,8 @@ double maneuvering_index(const VehicleParams& vehicle, double dt,
 StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
                          const NeighborGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
-                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions) {
+                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
+                         Lambda2Memo* memo) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   const std::size_t n = now.size();
   StepMetrics m;
@@ -89,7 +90,19 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   if (!m.connected) {
     m.lambda2 = 0.0;
   } else if (static_cast<std::int64_t>(n) <= scenario.metrics.lambda2_max_n) {
-    m.lambda2 = algebraic_connectivity(graph);
+    if (memo && memo->valid && memo->graph.offsets == graph.offsets &&
+        memo->graph.indices == graph.indices) {
+      m.lambda2 = memo->value;
+      ++memo->hits;
+    } else {
+      m.lambda2 = algebraic_connectivity(graph);
+      if (memo) {
+        memo->graph = graph;
+        memo->value = m.lambda2;
+        memo->valid = true;
+        ++memo->solves;
+      }
+    }
   } else {
     m.lambda2 = std::numeric_limits<double>::quiet_NaN();
   }

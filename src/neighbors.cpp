@@ -48,28 +48,51 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     return (cx * dims[1] + cy) * dims[2] + cz;
   };
 
-  // Sort: UAVs by (cell key, index).
+  // Sort UAVs by (cell key, index): by counting into a dense cell table when the bounding box
+  // holds few cells per UAV, else by a comparison sort searched with binary searches.
   grid.cell.resize(n);
   grid.order.resize(n);
-  grid.sorted_cell.resize(n);
   detail::parallel_for(n, [&](std::size_t i) { grid.cell[i] = key(coord(q[i], 0), coord(q[i], 1), coord(q[i], 2)); });
-  std::iota(grid.order.begin(), grid.order.end(), 0);
-  std::sort(grid.order.begin(), grid.order.end(), [&](std::int32_t a, std::int32_t b) {
-    const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
-    return grid.cell[ua] != grid.cell[ub] ? grid.cell[ua] < grid.cell[ub] : a < b;
-  });
-  for (std::size_t k = 0; k < n; ++k) grid.sorted_cell[k] = grid.cell[static_cast<std::size_t>(grid.order[k])];
+  const double cells = static_cast<double>(dims[0]) * static_cast<double>(dims[1]) * static_cast<double>(dims[2]);
+  const bool dense = cells <= 4.0 * static_cast<double>(n) + 1024.0;
+  if (dense) {
+    grid.cell_start.assign(static_cast<std::size_t>(cells) + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++grid.cell_start[grid.cell[i] + 1];
+    for (std::size_t c = 1; c < grid.cell_start.size(); ++c) grid.cell_start[c] += grid.cell_start[c - 1];
+    std::vector<std::int64_t>& fill = grid.cell_start;  // advanced per cell, then restored
+    for (std::size_t i = 0; i < n; ++i) {
+      grid.order[static_cast<std::size_t>(fill[grid.cell[i]]++)] = static_cast<std::int32_t>(i);
+    }
+    for (std::size_t c = grid.cell_start.size() - 1; c > 0; --c) grid.cell_start[c] = grid.cell_start[c - 1];
+    grid.cell_start[0] = 0;
+  } else {
+    grid.sorted_cell.resize(n);
+    std::iota(grid.order.begin(), grid.order.end(), 0);
+    std::sort(grid.order.begin(), grid.order.end(), [&](std::int32_t a, std::int32_t b) {
+      const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+      return grid.cell[ua] != grid.cell[ub] ? grid.cell[ua] < grid.cell[ub] : a < b;
+    });
+    for (std::size_t k = 0; k < n; ++k) grid.sorted_cell[k] = grid.cell[static_cast<std::size_t>(grid.order[k])];
+  }
 
   // Visits the candidates of UAV i: the 3 x 3 columns of cells around its own, each a
-  // contiguous key range [z - 1, z + 1] of the sorted list.
+  // contiguous key range [z - 1, z + 1], hence a contiguous stretch of `order`.
   const auto visit = [&](std::size_t i, auto&& take) {
     const std::uint64_t cx = coord(q[i], 0), cy = coord(q[i], 1), cz = coord(q[i], 2);
     for (std::uint64_t x = cx - 1; x <= cx + 1; ++x) {
       for (std::uint64_t y = cy - 1; y <= cy + 1; ++y) {
-        const auto first = std::lower_bound(grid.sorted_cell.begin(), grid.sorted_cell.end(), key(x, y, cz - 1));
-        const auto last = std::upper_bound(first, grid.sorted_cell.end(), key(x, y, cz + 1));
-        for (auto it = first; it != last; ++it) {
-          const auto j = static_cast<std::size_t>(grid.order[static_cast<std::size_t>(it - grid.sorted_cell.begin())]);
+        std::size_t first = 0, last = 0;
+        if (dense) {
+          first = static_cast<std::size_t>(grid.cell_start[key(x, y, cz - 1)]);
+          last = static_cast<std::size_t>(grid.cell_start[key(x, y, cz + 1) + 1]);
+        } else {
+          const auto begin = grid.sorted_cell.begin();
+          const auto at = std::lower_bound(begin, grid.sorted_cell.end(), key(x, y, cz - 1));
+          first = static_cast<std::size_t>(at - begin);
+          last = static_cast<std::size_t>(std::upper_bound(at, grid.sorted_cell.end(), key(x, y, cz + 1)) - begin);
+        }
+        for (std::size_t k = first; k < last; ++k) {
+          const auto j = static_cast<std::size_t>(grid.order[k]);
           if (j != i && (q[i] - q[j]).squaredNorm() <= r2) take(j);
         }
       }

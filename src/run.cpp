@@ -36,6 +36,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   RunMetricsAccumulator accumulator(n);
   SwarmState before;  // snapshot k, kept while the state moves on to k + 1
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  Lambda2Memo lambda2_memo;
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
   for (std::int64_t k = 0; k < steps; ++k) {
@@ -45,7 +46,8 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
     if (on_snapshot) on_snapshot(before, ws);
     collisions.clear();
     const StepMetrics m =
-        measure_step(scenario, before.t, before.uav, ws.graph, ws.leader, state.uav, collisions);
+        measure_step(scenario, before.t, before.uav, ws.graph, ws.leader, state.uav, collisions,
+                     &lambda2_memo);
     accumulator.add(m, collisions, ws.clamps);
     if (hooks.on_step) hooks.on_step(m);
     if (hooks.keep_series) result.series.push_back(m);

@@ -133,6 +133,29 @@ TEST(MeasureStep, Lambda2IsLeftOutAboveItsSizeLimit) {
   EXPECT_TRUE(std::isnan(acc.result().lambda2_mean));
 }
 
+TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
+  Scenario sc;
+  sc.obstacles.clear();
+  std::vector<VehicleState> uav{{0, 0, 100, 10, 0, 0}, {20, 0, 100, 10, 0, 0}, {40, 0, 100, 10, 0, 0}};
+  const auto graph_of_swarm = [&] {
+    std::vector<Vec3> q;
+    for (const auto& v : uav) q.push_back(v.position());
+    NeighborGraph g;
+    find_neighbors_brute_force(q, sc.control.r, g);
+    return g;
+  };
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  Lambda2Memo memo;
+  const NeighborGraph path3 = graph_of_swarm();
+  EXPECT_NEAR(measure_step(sc, 0, uav, path3, {}, uav, collisions, &memo).lambda2, 1.0, 1e-12);
+  uav[2].x = 41.0;  // moved, same graph
+  EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo).lambda2, 1.0, 1e-12);
+  EXPECT_EQ(memo.hits, 1);
+  uav[2].x = 24.0;  // now every pair is within r: K_3
+  EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo).lambda2, 3.0, 1e-12);
+  EXPECT_EQ(memo.solves, 2);
+}
+
 TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
   RunMetricsAccumulator acc(4);
   StepMetrics a;

@@ -79,6 +79,22 @@ TEST(NeighborsGrid, PairsExactlyAtRadiusAndOnCellBorders) {
                     25.0, "borders");
 }
 
+TEST(NeighborsGrid, DenseAndSparseTablesAgree) {
+  // A compact swarm takes the dense cell table, a widely spread one the sorted keys; both
+  // must match brute force (MatchesBruteForceOnRandomSwarms covers both extents too).
+  std::vector<Vec3> compact, spread;
+  for (int k = 0; k < 400; ++k) {
+    compact.emplace_back(3.0 * (k % 20), 3.0 * (k / 20), 100.0);
+    spread.emplace_back(1e5 * (k % 20), 1e5 * (k / 20) + (k % 3), 100.0 + 7.0 * (k % 2));
+  }
+  expect_same_graph(compact, 25.0, "dense table");
+  expect_same_graph(spread, 25.0, "sorted keys");
+  NeighborGraph g;
+  NeighborGrid scratch;
+  find_neighbors_grid(compact, 25.0, g, scratch);
+  EXPECT_FALSE(scratch.cell_start.empty());
+}
+
 TEST(NeighborsGrid, EveryoneInOneCellAndEdgeCases) {
   std::vector<Vec3> q;
   for (int k = 0; k < 50; ++k) q.emplace_back(0.01 * k, 0.02 * k, 100.0);

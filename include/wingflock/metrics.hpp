@@ -44,13 +44,24 @@ struct StepMetrics {
   Vec3 leader_velocity = Vec3::Zero();  ///< p_L(t_k) [m/s]
 };
 
+/// The last graph whose lambda2 was computed, and that value: a graph that has not changed
+/// since has the same Laplacian, hence the same lambda2, bit for bit.
+struct Lambda2Memo {
+  NeighborGraph graph;  ///< graph of the remembered value
+  double value = 0.0;   ///< its lambda2
+  bool valid = false;   ///< a value is remembered
+  std::int64_t hits = 0;    ///< steps that reused it
+  std::int64_t solves = 0;  ///< steps that ran the eigen-solver
+};
+
 /// Measures the snapshot `now` at t_k, with its neighbour graph and leader sample, and the
 /// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
-/// appended to `collisions` as (i, j) with i < j.
+/// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of an unchanged graph is
+/// reused instead of solved again (the result is the same).
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
-    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions);
+    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr);
 
 /// Run-level metrics (Table 3 and beyond), accumulated step by step.
 struct RunMetrics {

@@ -35,12 +35,15 @@ void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph
 struct NeighborGrid {
   std::vector<std::uint64_t> cell;        ///< (n_uav) cell key of each UAV
   std::vector<std::int32_t> order;        ///< (n_uav) UAV indices sorted by (cell, index)
-  std::vector<std::uint64_t> sorted_cell; ///< (n_uav) cell keys in that order
+  std::vector<std::uint64_t> sorted_cell; ///< (n_uav) cell keys in that order (sparse grids)
+  std::vector<std::int64_t> cell_start;   ///< (cells + 1) start of each cell in order (dense grids)
 };
 
 /// The same graph as find_neighbors_brute_force, bit for bit (same test, same order), by a
 /// uniform grid of cubic cells a little larger than r: a UAV's neighbours lie in its own cell
-/// and the 26 around it. O(n log n) per step (a sort of cell keys), parallel over UAVs.
+/// and the 26 around it. When the swarm's bounding box has at most a few cells per UAV, the
+/// UAVs are counting-sorted into a dense cell table (O(n)); otherwise cell keys are sorted and
+/// searched (O(n log n)). Parallel over UAVs.
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
                          NeighborGrid& grid);
 
