@@ -24,23 +24,10 @@ struct Outcome {
   std::string err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 class Cli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           (std::string("wingflock-cli-") +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
 
   Outcome run(const std::string& args) const {
     const std::string cmd = std::string("cd '") + dir_.string() + "' && '" + WINGFLOCK_CLI +
@@ -59,7 +46,8 @@ class Cli : public ::testing::Test {
     return "leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: []\n" + extra;
   }
 
-  fs::path dir_;
+  test::TempDir tmp_;
+  const fs::path& dir_ = tmp_.path();
 };
 
 TEST_F(Cli, RunWritesTheFolderAndPrintsMetrics) {

@@ -36,14 +36,6 @@ std::string words(std::initializer_list<std::string> parts) {
 
 class Plot : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           (std::string("wingflock-plot-") +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
 
   int plot(const std::string& args, std::string* err = nullptr) const {
     const std::string cmd = words({q(test::source_dir() / "scripts" / "plot"), args, ">",
@@ -58,7 +50,8 @@ class Plot : public ::testing::Test {
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
 
-  fs::path dir_;
+  test::TempDir tmp_;
+  const fs::path& dir_ = tmp_.path();
 };
 
 TEST_F(Plot, DrawsEveryFigureForTwoRuns) {

@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <random>
+#include <sstream>
 #include <string>
 
 namespace wingflock::test {
@@ -16,6 +18,34 @@ namespace wingflock::test {
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
 inline std::filesystem::path paper_scenario(const std::string& name) {
   return source_dir() / "scenarios" / "paper" / (name + ".yaml");
+}
+
+/// A fresh, empty folder for the current test, named after it, removed at the end. (Each test
+/// runs in its own process under CTest, so the name is unique.)
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = std::filesystem::temp_directory_path() /
+            (std::string("wingflock-") + info->test_suite_name() + "-" + info->name());
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// The whole content of a file ("" when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 /// Central-difference gradient of a scalar field.
