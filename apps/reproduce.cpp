@@ -13,20 +13,12 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 
 namespace wingflock::cli {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-void write_file(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  out.close();
-  if (!out) throw OutputError(fmt::format("{}: write failed", path.string()));
-}
 
 std::string quoted(const fs::path& p) {
   std::string out = "'";
@@ -84,14 +76,14 @@ int run_reproduce(const ReproduceOptions& options) {
     throw OutputError(fmt::format("{}: cannot create the folder: {}", out.string(),
                                   ec ? ec.message() : "unknown error"));
   }
-  write_file(out / "table3.csv", table3_csv(r));
-  write_file(out / "table3_paired.csv", table3_paired_csv(r));
+  write_text_file(out / "table3.csv", table3_csv(r));
+  write_text_file(out / "table3_paired.csv", table3_paired_csv(r));
   std::string preface;
   for (const std::string& set : options.sets) preface += fmt::format("Override in every run: `{}`.\n", set);
   if (!preface.empty()) preface += "\n";
-  write_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r));
-  write_file(out / "ablation.csv", ablation_csv(r));
-  write_file(out / "ablation.md", "# Ablation\n\n" + preface + ablation_markdown(r));
+  write_text_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r));
+  write_text_file(out / "ablation.csv", ablation_csv(r));
+  write_text_file(out / "ablation.md", "# Ablation\n\n" + preface + ablation_markdown(r));
 
   // One representative seed per case, both methods, as run folders and figures.
   std::string figures_note;

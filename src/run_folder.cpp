@@ -63,6 +63,14 @@ std::string failure_json(const Scenario& scenario, const std::string& error,
 
 }  // namespace
 
+void write_text_file(const fs::path& path, const std::string& text) {
+  try {
+    detail::write_text_file(path, text);
+  } catch (const detail::WriteError& e) {
+    throw OutputError(e.what());
+  }
+}
+
 std::string summary_json(const Scenario& scenario, const RunResult& result) {
   const RunMetrics& m = result.metrics;
   nlohmann::ordered_json j;

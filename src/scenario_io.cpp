@@ -591,6 +591,73 @@ class Writer {
 };
 
 // ---------------------------------------------------------------------------------------------
+// The checker: the same field lists once more, applying each field's Check to a scenario that
+// did not come through the reader (one built in code). Values read from a file were checked
+// as they were read, so for them it finds nothing.
+
+class Checker {
+ public:
+  Checker(const Context& ctx, std::string path) : ctx_(ctx), path_(std::move(path)) {}
+
+  template <class T>
+  void field(const char* key, const T& value, Check check = any_number) {
+    const std::string path = child_path(path_, key);
+    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, int> ||
+                  std::is_same_v<T, std::int64_t>) {
+      number(path, static_cast<double>(value), check);
+    } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+      if (value) number(path, *value, check);
+    } else if constexpr (std::is_same_v<T, Vec2> || std::is_same_v<T, Vec3>) {
+      for (Eigen::Index k = 0; k < value.size(); ++k) number(path, value(k), check);
+    } else if constexpr (std::is_same_v<T, std::vector<Vec2>>) {
+      for (std::size_t k = 0; k < value.size(); ++k) {
+        for (Eigen::Index c = 0; c < 2; ++c) number(fmt::format("{}.{}", path, k), value[k](c), check);
+      }
+    }
+    // Text, booleans, seeds and choices cannot be out of range once they are in a Scenario.
+  }
+  void required(const char*, const char*) {}
+
+  template <class T>
+  void section(const char* key, T& value) {
+    Checker child(ctx_, child_path(path_, key));
+    child.write(value);
+  }
+  template <class... Alts>
+  void section(const char* key, std::variant<Alts...>& value, bool) {
+    Checker child(ctx_, child_path(path_, key));
+    child.write(value);
+  }
+  template <class T>
+  void list(const char* key, std::vector<T>& value, bool = false) {
+    for (std::size_t k = 0; k < value.size(); ++k) {
+      Checker item(ctx_, fmt::format("{}.{}", child_path(path_, key), k));
+      item.write(value[k]);
+    }
+  }
+
+  template <class T>
+  void write(T& value) { io_fields(*this, value); }
+  template <class... Alts>
+  void write(std::variant<Alts...>& value) {
+    std::visit([this](auto& alt) { io_fields(*this, alt); }, value);
+  }
+
+ private:
+  void number(const std::string& path, double v, Check check) const {
+    if (!std::isfinite(v)) {
+      ctx_.fail(path, fmt::format("{} is not finite (expected {})", v, check.expected));
+    }
+    if (check.ok && !check.ok(v)) {
+      ctx_.fail(path, fmt::format("{} is out of range (expected {})", v, check.expected));
+    }
+  }
+
+  const Context& ctx_;
+  std::string path_;
+};
+
+// ---------------------------------------------------------------------------------------------
 // Field lists: the one place that names the keys of each struct (docs/scenario-format.md
 // mirrors them). The checks here are per-field; relations between fields are in validate().
 
@@ -777,28 +844,14 @@ void validate(const Scenario& s, const Context& ctx) {
   const auto require = [&](bool ok, const std::string& path, const std::string& what) {
     if (!ok) ctx.fail(path, what);
   };
-  // Per-field ranges, repeated here for scenarios built in code.
-  for (const auto& [path, value] :
-       {std::pair{"vehicle.tau_v", v.tau_v}, {"vehicle.tau_psi", v.tau_psi},
-        {"vehicle.tau_hd", v.tau_hd}, {"vehicle.tau_h", v.tau_h}, {"vehicle.v_min", v.v_min},
-        {"vehicle.n_max", v.n_max}, {"vehicle.climb_max", v.climb_max}, {"vehicle.g", v.g},
-        {"simulation.dt", s.simulation.dt}, {"simulation.duration", s.simulation.duration},
-        {"control.r", s.control.r}, {"control.d", s.control.d},
-        {"control.s_min", s.control.s_min}, {"control.potential.eta", s.control.potential.eta},
-        {"control.potential.rho0", s.control.potential.rho0},
-        {"control.potential.rho_min", s.control.potential.rho_min},
-        {"control.lm_apf.nu_min", s.control.lm_apf.nu_min},
-        {"metrics.collision_radius", s.metrics.collision_radius}}) {
-    require(std::isfinite(value) && value > 0.0, path,
-            fmt::format("{} is out of range (expected a number > 0)", num(value)));
-  }
-  require(v.glide_max < 0.0, "vehicle.glide_max",
-          fmt::format("{} is out of range (expected a number < 0)", num(v.glide_max)));
+  // Each field's own range, by the field lists (a no-op for values read from a file).
+  Scenario copy = s;  // the field lists take non-const references
+  Checker checker(ctx, "");
+  checker.write(copy);
+
   require(v.v_min < v.v_max, "vehicle.v_min",
           fmt::format("{} is not below vehicle.v_max = {} (expected v_min < v_max) [m/s]",
                       num(v.v_min), num(v.v_max)));
-  require(s.swarm.n_uav >= 1 && s.swarm.n_uav <= 10'000'000, "swarm.n_uav",
-          fmt::format("{} is out of range (expected an integer in [1, 10000000])", s.swarm.n_uav));
 
   // Time grid.
   const SimulationParams& sim = s.simulation;
@@ -850,8 +903,6 @@ void validate(const Scenario& s, const Context& ctx) {
           fmt::format("{} is outside [control.lm_apf.nu_min, control.lm_apf.nu_max] = [{}, {}] "
                       "(expected nu_min <= nu_init <= nu_max)", num(lm.nu_init), num(lm.nu_min),
                       num(lm.nu_max)));
-  require(lm.max_iterations >= 1, "control.lm_apf.max_iterations",
-          fmt::format("{} is out of range (expected an integer >= 1)", lm.max_iterations));
   require(s.metrics.collision_radius <= c.r, "metrics.collision_radius",
           fmt::format("{} exceeds control.r = {} (expected collision_radius <= r) [m]",
                       num(s.metrics.collision_radius), num(c.r)));
@@ -860,8 +911,6 @@ void validate(const Scenario& s, const Context& ctx) {
   if (const auto* poly = std::get_if<PolylineTrajectory>(&s.leader)) {
     require(poly->waypoints.size() >= 2, "leader.waypoints",
             fmt::format("{} waypoint(s) given (expected at least 2)", poly->waypoints.size()));
-    require(poly->speed > 0.0, "leader.speed",
-            fmt::format("{} is out of range (expected a number > 0)", num(poly->speed)));
     const std::size_t n = poly->waypoints.size();
     const std::size_t legs = poly->closed ? n : n - 1;
     for (std::size_t k = 0; k < legs; ++k) {
@@ -890,9 +939,6 @@ void validate(const Scenario& s, const Context& ctx) {
               fmt::format("{} is not below obstacles.{}.top = {} (expected bottom < top) [m]",
                           num(cyl->bottom.value_or(0.0)), k, num(cyl->top.value_or(0.0))));
     }
-    const double radius = std::visit([](const auto& o) { return o.radius; }, s.obstacles[k]);
-    require(radius > 0.0, fmt::format("obstacles.{}.radius", k),
-            fmt::format("{} is out of range (expected a number > 0)", num(radius)));
   }
   const LeaderSample start = sample_leader(s.leader, 0.0);
   for (std::size_t k = 0; k < s.obstacles.size(); ++k) {

@@ -29,12 +29,7 @@ TEST(Run, ConstraintsHoldAtEveryStepOfFullPaperRuns) {
           const VehicleState& v = s.uav[i];
           ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.h) &&
                       std::isfinite(v.psi) && std::isfinite(s.nu[i]));
-          ASSERT_GE(v.V, vp.v_min);
-          ASSERT_LE(v.V, vp.v_max);
-          ASSERT_GE(v.hdot, vp.glide_max);
-          ASSERT_LE(v.hdot, vp.climb_max);
-          ASSERT_GT(v.psi, -std::numbers::pi);
-          ASSERT_LE(v.psi, std::numbers::pi);
+          ASSERT_TRUE(test::within_bands(vp, v)) << "UAV " << i << " at t = " << s.t;
           ASSERT_GE(ws.command[i].V_c, vp.v_min);
           ASSERT_LE(ws.command[i].V_c, vp.v_max);
           ASSERT_GE(s.nu[i], sc.control.lm_apf.nu_min);

@@ -5,6 +5,7 @@
 #include "test_support.hpp"
 
 #include <filesystem>
+#include <limits>
 
 namespace wingflock {
 namespace {
@@ -163,6 +164,30 @@ TEST(ScenarioIo, OverridesApplyAndTheirErrorsNameTheFlag) {
   } catch (const ScenarioError& e) {
     EXPECT_STREQ(e.what(), "--set swarm.n_uav: expected key.path=value");
   }
+}
+
+TEST(ScenarioIo, ScenariosBuiltInCodeGetEveryFieldCheck) {
+  const auto error_of_code = [](Scenario s) {
+    try {
+      validate_scenario(s);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(error_of_code(Scenario{}), "(accepted)");
+  Scenario gain;
+  gain.control.normal.c1 = -1.0;
+  EXPECT_EQ(error_of_code(gain), "control.normal.c1: -1 is out of range (expected a number >= 0)");
+  Scenario nan;
+  nan.vehicle.tau_v = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(error_of_code(nan), "vehicle.tau_v: nan is not finite (expected a number > 0)");
+  Scenario radius;
+  radius.obstacles = {Sphere{{0, 50, 100}, 4}, Cylinder{{9, 9}, -2, {}, {}}};
+  EXPECT_EQ(error_of_code(radius), "obstacles.1.radius: -2 is out of range (expected a number > 0)");
+  Scenario point;
+  std::get<PolylineTrajectory>(point.leader).waypoints[2].x() = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(error_of_code(point), "leader.waypoints.2: inf is not finite (expected a finite number)");
 }
 
 TEST(ScenarioIo, MissingFileIsNamed) {

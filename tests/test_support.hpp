@@ -3,12 +3,14 @@
 
 #include "wingflock/math.hpp"
 #include "wingflock/scenario.hpp"
+#include "wingflock/vehicle.hpp"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <string>
@@ -46,6 +48,21 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// Constraints (2) and (4) and the heading range hold for a state: V in [v_min, v_max], hdot in
+/// [glide, climb], psi in (-pi, pi].
+inline ::testing::AssertionResult within_bands(const VehicleParams& vp, const VehicleState& v) {
+  if (v.V < vp.v_min || v.V > vp.v_max) {
+    return ::testing::AssertionFailure() << "V = " << v.V << " outside [" << vp.v_min << ", " << vp.v_max << "]";
+  }
+  if (v.hdot < vp.glide_max || v.hdot > vp.climb_max) {
+    return ::testing::AssertionFailure() << "hdot = " << v.hdot << " outside [" << vp.glide_max << ", " << vp.climb_max << "]";
+  }
+  if (!(v.psi > -std::numbers::pi && v.psi <= std::numbers::pi)) {
+    return ::testing::AssertionFailure() << "psi = " << v.psi << " outside (-pi, pi]";
+  }
+  return ::testing::AssertionSuccess();
 }
 
 /// Central-difference gradient of a scalar field.

@@ -82,12 +82,7 @@ TEST(Vehicle, AdvanceKeepsEveryConstraintUnderExtremeCommands) {
       unsigned clamps = 0;
       const Command c = command_from_acceleration(vp, s, u, clamps);
       const VehicleState n = advance(vp, integrator, s, c, 0.025, clamps);
-      ASSERT_GE(n.V, vp.v_min);
-      ASSERT_LE(n.V, vp.v_max);
-      ASSERT_GE(n.hdot, vp.glide_max);
-      ASSERT_LE(n.hdot, vp.climb_max);
-      ASSERT_GT(n.psi, -std::numbers::pi);
-      ASSERT_LE(n.psi, std::numbers::pi);
+      ASSERT_TRUE(test::within_bands(vp, n)) << "step " << k;
       ASSERT_LE(std::abs(wrap_angle(n.psi - s.psi)),
                 vp.max_turn_rate(std::min(s.V, n.V)) * 0.025 * (1 + 1e-6));  // the RK4 stages see airspeeds within ~1e-8 of the step's ends
       s = n;

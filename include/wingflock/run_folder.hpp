@@ -30,6 +30,10 @@ class OutputError : public std::runtime_error {
 RunResult run_to_folder(const Scenario& scenario, const std::filesystem::path& folder,
                         const ProgressSink& on_progress = {});
 
+/// Writes a whole text file as `<path>.partial`, renamed to `path` when complete, so no reader
+/// sees it half-written. Throws OutputError naming the file.
+void write_text_file(const std::filesystem::path& path, const std::string& text);
+
 /// The summary.json text of a finished run (schema 1).
 [[nodiscard]] std::string summary_json(const Scenario& scenario, const RunResult& result);
 
