@@ -6,6 +6,9 @@ option(WINGFLOCK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(WINGFLOCK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WINGFLOCK_FUZZ "Build the libFuzzer targets (needs clang; implies the sanitizers)" OFF)
 option(WINGFLOCK_OPENMP "Run the per-UAV loops of the step on OpenMP threads" ON)
+set(WINGFLOCK_VIEWER AUTO CACHE STRING
+    "Build the browser viewer of `wingflock view` (Node.js + viewer/node_modules): AUTO, ON, OFF")
+set_property(CACHE WINGFLOCK_VIEWER PROPERTY STRINGS AUTO ON OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -55,6 +58,7 @@ add_library(wingflock
   src/neighbors.cpp
   src/obstacles.cpp
   src/potentials.cpp
+  src/replay.cpp
   src/reproduce.cpp
   src/run.cpp
   src/run_folder.cpp
@@ -73,11 +77,37 @@ target_link_libraries(wingflock
   PUBLIC Eigen3::Eigen $<$<BOOL:${WINGFLOCK_OPENMP}>:OpenMP::OpenMP_CXX>
   PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
 
-add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp)
+add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp apps/view.cpp)
 set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
 target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
 target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt)
+
+# The viewer template of `wingflock view`: three.js and uPlot bundled by esbuild from
+# viewer/node_modules (scripts/install-deps runs `npm ci` there), put beside the binary.
+# Without Node.js the C++ build goes on and `view` says what to install.
+set(WINGFLOCK_VIEWER_BUILT OFF)
+if(NOT WINGFLOCK_VIEWER STREQUAL "OFF")
+  find_program(NODE_EXECUTABLE node)
+  set(viewer_dir ${PROJECT_SOURCE_DIR}/viewer)
+  if(NODE_EXECUTABLE AND EXISTS ${viewer_dir}/node_modules/esbuild)
+    file(GLOB viewer_sources CONFIGURE_DEPENDS ${viewer_dir}/src/*)
+    add_custom_command(
+      OUTPUT ${CMAKE_BINARY_DIR}/viewer.html
+      COMMAND ${NODE_EXECUTABLE} ${viewer_dir}/build.mjs ${CMAKE_BINARY_DIR}/viewer.html
+      DEPENDS ${viewer_sources} ${viewer_dir}/build.mjs ${viewer_dir}/package-lock.json
+      COMMENT "Bundling the 3D viewer (esbuild)"
+      VERBATIM)
+    add_custom_target(viewer ALL DEPENDS ${CMAKE_BINARY_DIR}/viewer.html)
+    set(WINGFLOCK_VIEWER_BUILT ON)
+  elseif(WINGFLOCK_VIEWER STREQUAL "ON")
+    message(FATAL_ERROR "WINGFLOCK_VIEWER=ON needs Node.js and viewer/node_modules: run "
+                        "scripts/install-deps")
+  else()
+    message(STATUS "3D viewer not built (needs Node.js and viewer/node_modules: run "
+                   "scripts/install-deps); `wingflock view` will say so")
+  endif()
+endif()
 
 if(WINGFLOCK_BUILD_TESTS)
   enable_testing()

@@ -1,10 +1,14 @@
 #pragma once
 /// Shared pieces of the wingflock command-line tool.
 
+#include "wingflock/replay.hpp"
 #include "wingflock/run.hpp"
 
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -50,5 +54,31 @@ struct ReproduceOptions {
 
 /// `wingflock reproduce`: Table 3 with statistics, the ablation, and the figures.
 int run_reproduce(const ReproduceOptions& options);
+
+struct ViewOptions {
+  std::vector<std::string> runs;  ///< one or two run folders
+  std::string out;                ///< the HTML file; default: in the first run folder
+  std::int64_t max_uav = 1000;    ///< UAVs drawn per run (an even sample beyond)
+  double max_mb = 48.0;           ///< size budget of the file [MB]
+  std::string viewer;             ///< viewer template; default: viewer.html beside the binary
+};
+
+/// `wingflock view`: one self-contained HTML replay of one or two runs.
+int run_view(const ViewOptions& options);
+
+/// The viewer template: `given`, or viewer.html beside this binary (the build puts it there
+/// when Node.js is present).
+std::filesystem::path viewer_path(const std::string& given = {});
+/// Its text; none when the file is missing.
+std::optional<std::string> load_viewer(const std::filesystem::path& path);
+inline constexpr const char* viewer_missing =
+    "the 3D viewer is not built. It needs Node.js and npm: install them (apt install nodejs "
+    "npm), run scripts/install-deps, and build again; or pass --viewer FILE";
+
+/// Writes the replay page of the run folders to `out` (RunFolderError, std::length_error,
+/// OutputError); returns what it kept of each run.
+ReplayPayload write_replay(const std::string& page_template,
+                           std::span<const std::filesystem::path> runs,
+                           const std::filesystem::path& out, const ReplayOptions& options = {});
 
 }  // namespace wingflock::cli

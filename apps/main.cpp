@@ -153,6 +153,29 @@ int main(int argc, char** argv) {
   reproduce->add_option("--plot-script", repro.plot_script,
                         "Figure script to call (default: scripts/plot of this source tree)");
 
+  cli::ViewOptions view_opts;
+  CLI::App* view = app.add_subcommand(
+      "view",
+      "Write a self-contained 3D replay (one HTML file, no server, no network) of one run "
+      "folder, or of two side by side on one clock");
+  view->add_option("RUN", view_opts.runs, "One or two run folders (written by `wingflock run`)")
+      ->required()
+      ->expected(1, 2);
+  view->add_option("-o,--out", view_opts.out,
+                   "HTML file to write, replaced if it exists (default: replay.html in the "
+                   "first run folder, or replay-vs-RUN2.html for two)");
+  view->add_option("--max-uav", view_opts.max_uav,
+                   "UAVs drawn per run; a larger swarm is shown by an even sample, stated on "
+                   "screen")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  view->add_option("--max-mb", view_opts.max_mb,
+                   "Size budget of the file in MB; frames are thinned in time to fit")
+      ->check(CLI::Range(1.0, 2000.0))
+      ->capture_default_str();
+  view->add_option("--viewer", view_opts.viewer,
+                   "Viewer template (default: viewer.html beside the wingflock binary)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -164,6 +187,7 @@ int main(int argc, char** argv) {
     if (*run) return cmd_run(run_opts, out);
     if (*check) return cmd_check(check_opts);
     if (*reproduce) return cli::run_reproduce(repro);
+    if (*view) return cli::run_view(view_opts);
   } catch (const ScenarioFileError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return cli::exit_missing;

@@ -6,6 +6,7 @@
 #include "wingflock/run_folder.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <sys/wait.h>
 
@@ -85,8 +86,10 @@ int run_reproduce(const ReproduceOptions& options) {
   write_text_file(out / "ablation.csv", ablation_csv(r));
   write_text_file(out / "ablation.md", "# Ablation\n\n" + preface + ablation_markdown(r));
 
-  // One representative seed per case, both methods, as run folders and figures.
+  // One representative seed per case, both methods, as run folders, figures and a replay.
   std::string figures_note;
+  const std::optional<std::string> viewer = load_viewer(viewer_path());
+  std::vector<std::string> replays;
   for (std::size_t c = 0; c < r.cases.size(); ++c) {
     const std::uint64_t seed = representative_seed(r, c);
     std::vector<fs::path> runs;
@@ -98,6 +101,10 @@ int run_reproduce(const ReproduceOptions& options) {
       sc.simulation.seed = seed;
       runs.push_back(out / "runs" / fmt::format("{}-{}-seed{}", r.cases[c], method, seed));
       (void)run_to_folder(sc, runs.back());
+    }
+    if (viewer) {
+      replays.push_back((out / fmt::format("replay-{}.html", r.cases[c])).string());
+      (void)write_replay(*viewer, runs, replays.back());
     }
     if (!options.figures) continue;
     const fs::path script = options.plot_script.empty()
@@ -119,6 +126,11 @@ int run_reproduce(const ReproduceOptions& options) {
   fmt::print("{} runs ({} seeds x {} variants x {} cases) in {:.1f} s, {:.1f} s in all.\n",
              r.runs.size(), r.seeds.size(), r.variants.size(), r.cases.size(), run_seconds, total);
   fmt::print("Tables, ablation, representative runs and figures: {}\n", out.string());
+  if (viewer) {
+    fmt::print("3D replays, normal | proposed (open in a browser): {}\n", fmt::join(replays, ", "));
+  } else {
+    fmt::print("3D replays: not written ({})\n", viewer_missing);
+  }
   if (!figures_note.empty()) {
     fmt::print(stderr, "warning: {}\n", figures_note);
     return exit_io;

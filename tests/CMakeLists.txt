@@ -12,6 +12,7 @@ add_executable(wingflock_tests
   obstacles_test.cpp
   plot_test.cpp
   potentials_test.cpp
+  replay_test.cpp
   reproduce_test.cpp
   run_folder_test.cpp
   run_test.cpp
@@ -29,6 +30,26 @@ endif()
 target_compile_definitions(wingflock_tests PRIVATE
   WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   WINGFLOCK_CLI="$<TARGET_FILE:wingflock_cli>")
-target_link_libraries(wingflock_tests PRIVATE wingflock::wingflock GTest::gtest_main fmt::fmt)
+target_link_libraries(wingflock_tests PRIVATE wingflock::wingflock GTest::gtest_main fmt::fmt
+  nlohmann_json::nlohmann_json)
 add_dependencies(wingflock_tests wingflock_cli)
 gtest_discover_tests(wingflock_tests DISCOVERY_TIMEOUT 60)
+
+# The 3D replay in a headless browser: Debian's Chromium driven by playwright-core.
+if(WINGFLOCK_VIEWER_BUILT)
+  add_test(NAME viewer.data
+           COMMAND ${NODE_EXECUTABLE} --test ${PROJECT_SOURCE_DIR}/viewer/test/data.test.mjs)
+  find_program(CHROMIUM_EXECUTABLE chromium)
+  if(CHROMIUM_EXECUTABLE)
+    add_test(NAME viewer.browser
+             COMMAND ${NODE_EXECUTABLE} --test ${PROJECT_SOURCE_DIR}/viewer/test/browser.test.mjs)
+    set_tests_properties(viewer.browser PROPERTIES
+      TIMEOUT 600
+      ENVIRONMENT "WINGFLOCK=$<TARGET_FILE:wingflock_cli>;WINGFLOCK_SOURCE_DIR=${PROJECT_SOURCE_DIR};CHROMIUM=${CHROMIUM_EXECUTABLE};WINGFLOCK_SCREENSHOTS=${CMAKE_BINARY_DIR}/screenshots")
+  elseif(WINGFLOCK_VIEWER STREQUAL "ON")
+    message(FATAL_ERROR "WINGFLOCK_VIEWER=ON: the browser test needs Debian's chromium "
+                        "(scripts/install-deps installs it)")
+  else()
+    message(STATUS "browser test of the viewer skipped: no chromium")
+  endif()
+endif()

@@ -262,5 +262,45 @@ TEST_F(Cli, UsageErrorsExitTwoAndHelpExitsZero) {
   EXPECT_NE(help.out.find("--avoidance"), std::string::npos);
 }
 
+TEST_F(Cli, ViewWritesOneSelfContainedPage) {
+  ASSERT_EQ(run("run " + case1() + " --seed 2 --set simulation.duration=1 --out a").code, 0);
+  ASSERT_EQ(run("run " + case1() + " --seed 3 --set simulation.duration=1 --out b").code, 0);
+  const std::string viewer = write("viewer.html", "<html><script>__WINGFLOCK_DATA__</script></html>");
+  const Outcome one = run("view a --viewer " + viewer);
+  ASSERT_EQ(one.code, 0) << one.err;
+  EXPECT_NE(one.out.find("a: 20 of 20 UAVs, 41 of 41 frames"), std::string::npos) << one.out;
+  const std::string page = slurp(dir_ / "a" / "replay.html");
+  EXPECT_EQ(page.rfind("<html><script>{\"format\":\"wingflock-replay\"", 0), 0u) << page.substr(0, 80);
+  EXPECT_NE(page.find("</script></html>"), std::string::npos);
+
+  const Outcome two = run("view a b --viewer " + viewer);
+  ASSERT_EQ(two.code, 0) << two.err;
+  EXPECT_TRUE(fs::exists(dir_ / "a" / "replay-vs-b.html"));
+  EXPECT_EQ(run("view a b --viewer " + viewer + " -o pair.html").code, 0);
+  EXPECT_TRUE(fs::exists(dir_ / "pair.html"));
+}
+
+TEST_F(Cli, ViewNamesWhatIsMissing) {
+  const Outcome no_viewer = run("view . --viewer missing.html");
+  EXPECT_EQ(no_viewer.code, 4);
+  EXPECT_NE(no_viewer.err.find("missing.html: the 3D viewer is not built"), std::string::npos)
+      << no_viewer.err;
+  const std::string viewer = write("viewer.html", "__WINGFLOCK_DATA__");
+  const Outcome no_run = run("view nowhere --viewer " + viewer);
+  EXPECT_EQ(no_run.code, 4);
+  EXPECT_NE(no_run.err.find("nowhere: no such run folder"), std::string::npos) << no_run.err;
+  ASSERT_EQ(run("run " + case1() + " --set simulation.duration=1 --set output.states_every=0 "
+                "--out quiet").code, 0);
+  const Outcome no_states = run("view quiet --viewer " + viewer);
+  EXPECT_EQ(no_states.code, 4);
+  EXPECT_NE(no_states.err.find("quiet: no states.csv"), std::string::npos) << no_states.err;
+  EXPECT_FALSE(fs::exists(dir_ / "quiet" / "replay.html"));
+  EXPECT_EQ(run("view a b c --viewer " + viewer).code, 2);
+  const std::string broken = write("broken.html", "<html></html>");
+  ASSERT_EQ(run("run " + case1() + " --set simulation.duration=1 --out a").code, 0);
+  EXPECT_EQ(run("view a --viewer " + broken).code, 3);
+  EXPECT_EQ(run("view a --viewer " + viewer + " --max-mb 0.5").code, 2);
+}
+
 }  // namespace
 }  // namespace wingflock
