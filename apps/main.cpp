@@ -25,6 +25,8 @@ struct ScenarioOptions {
   std::string flocking;
   std::string avoidance;
   std::optional<unsigned long long> seed;
+  std::optional<std::int64_t> n_uav;
+  std::optional<double> duration;
   std::vector<std::string> sets;
 
   void add_to(CLI::App& app) {
@@ -39,6 +41,13 @@ struct ScenarioOptions {
     app.add_option("--avoidance", avoidance, "Obstacle avoidance, overrides --method's half")
         ->check(CLI::IsMember({"apf", "lm-apf"}));
     app.add_option("--seed", seed, "Seed of the initial draw (default: the scenario's)");
+    app.add_option("--n-uav", n_uav,
+                   "Number of UAVs (= --set swarm.n_uav=N); a scenario with "
+                   "swarm.scale_from_n_uav (scenarios/scale/) scales its geometry to keep its "
+                   "density");
+    app.add_option("--duration", duration,
+                   "Simulated time in seconds, a whole number of steps (= --set "
+                   "simulation.duration=S)");
     app.add_option("--set", sets,
                    "Override a scenario key: key.path=value (YAML value), repeatable; e.g. "
                    "--set swarm.n_uav=50 --set obstacles.0.radius=10")
@@ -58,6 +67,8 @@ struct ScenarioOptions {
     if (!flocking.empty()) out.push_back({"control.flocking", flocking});
     if (!avoidance.empty()) out.push_back({"control.avoidance", avoidance});
     if (seed) out.push_back({"simulation.seed", std::to_string(*seed)});
+    if (n_uav) out.push_back({"swarm.n_uav", std::to_string(*n_uav)});
+    if (duration) out.push_back({"simulation.duration", fmt::format("{}", *duration)});
     for (const std::string& s : sets) out.push_back(parse_override(s));
     return out;
   }

@@ -2,7 +2,9 @@
 //   cmake --preset release -DWINGFLOCK_BUILD_BENCHMARKS=ON && cmake --build --preset release
 //   build/release/bench/wingflock_bench
 
+#include "wingflock/metrics.hpp"
 #include "wingflock/run.hpp"
+#include "wingflock/simulation.hpp"
 #include "wingflock/scenario_io.hpp"
 
 #include <benchmark/benchmark.h>
@@ -82,28 +84,97 @@ void BM_NeighborsGrid(benchmark::State& state) {
 }
 BENCHMARK(BM_NeighborsGrid)->Arg(20)->Arg(1000)->Arg(10000)->Arg(100000);
 
-/// The step at paper density with 1 or 2 threads: {N, threads}.
-void BM_StepThreads(benchmark::State& state) {
-  Scenario sc = paper("case1", "proposed");
-  sc.swarm.n_uav = state.range(0);
-  const double half = 40.0 * std::sqrt(static_cast<double>(sc.swarm.n_uav) / 20.0);
-  sc.swarm.init.box_min = {-half, -half, 90.0};
-  sc.swarm.init.box_max = {half, half, 110.0};
+/// The scale family (scenarios/scale/case1.yaml: the paper's density at any N) with `threads`
+/// OpenMP threads, and a state advanced `warmup` steps from the initial draw.
+struct ScaleSetup {
+  Scenario sc;
+  SwarmState s;
+  Workspace ws;
+  ScaleSetup(std::int64_t n, int threads) {
+    sc = load_scenario_file(
+        std::filesystem::path(WINGFLOCK_SOURCE_DIR) / "scenarios" / "scale" / "case1.yaml",
+        {{"swarm.n_uav", std::to_string(n)}});
 #ifdef _OPENMP
-  omp_set_num_threads(static_cast<int>(state.range(1)));
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
 #endif
-  SwarmState s = initial_state(sc, 1);
-  Workspace ws = make_workspace(sc);
-  for (auto _ : state) step(sc, s, ws);
-  state.counters["agent_steps/s"] = benchmark::Counter(
-      static_cast<double>(sc.swarm.n_uav), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["neighbours"] = static_cast<double>(ws.graph.indices.size()) / static_cast<double>(sc.swarm.n_uav);
+    s = initial_state(sc, 1);
+    ws = make_workspace(sc);
+  }
+  ScaleSetup(const ScaleSetup&) = delete;
+  ScaleSetup& operator=(const ScaleSetup&) = delete;
+  ~ScaleSetup() {
 #ifdef _OPENMP
-  omp_set_num_threads(omp_get_num_procs());
+    omp_set_num_threads(omp_get_num_procs());
 #endif
+  }
+  /// Agent-steps per second, neighbours per UAV and bytes per UAV of state and workspace.
+  void report(benchmark::State& state) const {
+    const auto n = static_cast<double>(sc.swarm.n_uav);
+    state.counters["agent_steps/s"] =
+        benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+    state.counters["neighbours"] = static_cast<double>(ws.graph.indices.size()) / n;
+    const MemoryUse m = memory_use(s, ws);
+    state.counters["B/UAV"] = static_cast<double>(m.state + m.workspace) / n;
+    state.counters["graph_B/UAV"] = static_cast<double>(m.graph) / n;
+  }
+};
+
+/// The whole step (sense, decide, command, advance, check): {N, threads}.
+void BM_ScaleStep(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  for (auto _ : state) step(x.sc, x.s, x.ws);
+  x.report(state);
 }
-BENCHMARK(BM_StepThreads)->Args({1000, 1})->Args({1000, 2})->Args({10000, 1})->Args({10000, 2})
-    ->Args({100000, 1})->Args({100000, 2})->Unit(benchmark::kMillisecond);
+
+/// Sense, decide and command only (neighbours, flocking, avoidance): the step less advance.
+void BM_ScaleCommands(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  step(x.sc, x.s, x.ws);
+  for (auto _ : state) compute_commands(x.sc, x.s, x.ws);
+  x.report(state);
+}
+
+/// The neighbour graph alone, by the search the step uses at this size.
+void BM_ScaleNeighbours(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  step(x.sc, x.s, x.ws);
+  for (auto _ : state) {
+    if (x.s.uav.size() < 128) {
+      find_neighbors_brute_force(x.ws.q, x.sc.control.r, x.ws.graph);
+    } else {
+      find_neighbors_grid(x.ws.q, x.sc.control.r, x.ws.graph, x.ws.grid);
+    }
+  }
+  x.report(state);
+}
+
+/// The per-step metrics with connectivity and components (BFS), lambda2 excluded.
+void BM_ScaleMetrics(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  x.sc.metrics.lambda2_max_n = 0;
+  std::vector<VehicleState> now = x.s.uav;
+  step(x.sc, x.s, x.ws);
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  for (auto _ : state) {
+    collisions.clear();
+    benchmark::DoNotOptimize(
+        measure_step(x.sc, 0.0, now, x.ws.graph, x.ws.leader, x.s.uav, collisions).components);
+  }
+  x.report(state);
+}
+
+void scale_args(benchmark::internal::Benchmark* b) {
+  for (const std::int64_t n : {20, 1000, 10000, 100000, 1000000}) {
+    for (const std::int64_t threads : {1, 2}) b->Args({n, threads});
+  }
+  b->ArgNames({"N", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+BENCHMARK(BM_ScaleStep)->Apply(scale_args);
+BENCHMARK(BM_ScaleCommands)->Apply(scale_args);
+BENCHMARK(BM_ScaleNeighbours)->Apply(scale_args);
+BENCHMARK(BM_ScaleMetrics)->Apply(scale_args);
 
 /// lambda2 by the dense eigen-solver alone, the largest metric cost at paper size.
 void BM_Lambda2(benchmark::State& state) {

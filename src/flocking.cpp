@@ -2,9 +2,18 @@
 
 #include "wingflock/potentials.hpp"
 
+#include <cmath>
+
 namespace wingflock {
 
 namespace {
+
+/// The leader's position error as the feedback sees it: e itself, or saturated at L.
+Vec3 position_error(const ControlParams& cp, const Vec3& e) {
+  if (cp.leader_saturation <= 0.0) return e;
+  const double ratio = e.norm() / cp.leader_saturation;
+  return e / std::sqrt(1.0 + ratio * ratio);
+}
 
 /// Normal 3D flocking (eq. 8-13) without f_o:
 /// -c1 sum_j (p_i - p_j) - c2 sum_j grad U_f(||q_i - q_j||) - c4 (p_i - p_L) - c5 (q_i - q_L).
@@ -19,7 +28,7 @@ Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const Neigh
     potential += pair_gradient(cp.d, cp.s_min, kin.q[i] - kin.q[j]);
   }
   return -g.c1 * consensus - g.c2 * potential - g.c4 * (kin.p[i] - leader.p) -
-         g.c5 * (kin.q[i] - leader.q);
+         g.c5 * position_error(cp, kin.q[i] - leader.q);
 }
 
 /// Altitude-consensus flocking (eq. 18-21) without f_o. Horizontal channel: consensus and
@@ -48,7 +57,8 @@ Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const Ne
   const Vec3 p_bar = p_sum / count;
 
   // Eq. 18 (horizontal components only).
-  const Vec3 u_h = -g.c_p * consensus - g.c_q * potential - g.c_ql * (q_bar - leader.q) -
+  const Vec3 e_bar(q_bar.x() - leader.q.x(), q_bar.y() - leader.q.y(), 0.0);
+  const Vec3 u_h = -g.c_p * consensus - g.c_q * potential - g.c_ql * position_error(cp, e_bar) -
                    g.c_pl * (p_bar - leader.p);
   // Eq. 21 (vertical component only).
   const double u_z = -g.c_hd * consensus.z() - g.c_h * spacing.z() -

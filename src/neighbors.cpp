@@ -75,6 +75,10 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     for (std::size_t k = 0; k < n; ++k) grid.sorted_cell[k] = grid.cell[static_cast<std::size_t>(grid.order[k])];
   }
 
+  // Positions in cell order (exact copies), so a cell's candidates lie next to each other.
+  grid.sorted_q.resize(n);
+  detail::parallel_for(n, [&](std::size_t k) { grid.sorted_q[k] = q[static_cast<std::size_t>(grid.order[k])]; });
+
   // Visits the candidates of UAV i: the 3 x 3 columns of cells around its own, each a
   // contiguous key range [z - 1, z + 1], hence a contiguous stretch of `order`.
   const auto visit = [&](std::size_t i, auto&& take) {
@@ -93,25 +97,28 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
         }
         for (std::size_t k = first; k < last; ++k) {
           const auto j = static_cast<std::size_t>(grid.order[k]);
-          if (j != i && (q[i] - q[j]).squaredNorm() <= r2) take(j);
+          if (j != i && (q[i] - grid.sorted_q[k]).squaredNorm() <= r2) take(j);
         }
       }
     }
   };
 
   // Pass 1: degrees; then offsets; pass 2: rows, sorted ascending as brute force leaves them.
-  detail::parallel_for(n, [&](std::size_t i) {
+  // Both visit the UAVs in cell order, so that consecutive queries scan the same cells.
+  detail::parallel_for(n, [&](std::size_t k) {
+    const auto i = static_cast<std::size_t>(grid.order[k]);
     std::int64_t degree = 0;
     visit(i, [&](std::size_t) { ++degree; });
     graph.offsets[i + 1] = degree;
   });
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
   graph.indices.resize(static_cast<std::size_t>(graph.offsets[n]));
-  detail::parallel_for(n, [&](std::size_t i) {
+  detail::parallel_for(n, [&](std::size_t k) {
+    const auto i = static_cast<std::size_t>(grid.order[k]);
     auto* row = graph.indices.data() + graph.offsets[i];
-    std::size_t k = 0;
-    visit(i, [&](std::size_t j) { row[k++] = static_cast<std::int32_t>(j); });
-    std::sort(row, row + k);
+    std::size_t size = 0;
+    visit(i, [&](std::size_t j) { row[size++] = static_cast<std::int32_t>(j); });
+    std::sort(row, row + size);
   });
 }
 

@@ -12,6 +12,38 @@ std::vector<Obstacle> Scenario::paper_case1_obstacles() {
   return {Cylinder{{200.0, 30.0}, 8.0, {}, {}}, Cylinder{{200.0, -30.0}, 8.0, {}, {}}};
 }
 
+void scale_geometry(Scenario& s, double factor) {
+  for (Vec3* corner : {&s.swarm.init.box_min, &s.swarm.init.box_max}) {
+    corner->x() *= factor;
+    corner->y() *= factor;
+  }
+  if (auto* poly = std::get_if<PolylineTrajectory>(&s.leader)) {
+    for (Vec2& w : poly->waypoints) w *= factor;
+    for (AltitudeStep& step : poly->altitude_steps) step.t *= factor;
+  } else {
+    auto& harmonic = std::get<HarmonicTrajectory>(s.leader);
+    for (HarmonicAxis* axis : {&harmonic.x, &harmonic.y}) {
+      axis->offset *= factor;
+      for (HarmonicTerm& term : axis->terms) term.amp *= factor;
+    }
+    // Same speeds on a path `factor` times larger: every frequency slows down by `factor`.
+    for (HarmonicAxis* axis : {&harmonic.x, &harmonic.y, &harmonic.h}) {
+      for (HarmonicTerm& term : axis->terms) term.omega /= factor;
+    }
+  }
+  for (Obstacle& o : s.obstacles) {
+    if (auto* c = std::get_if<Cylinder>(&o)) {
+      c->axis *= factor;
+      c->radius *= factor;
+    } else {
+      auto& sphere = std::get<Sphere>(o);
+      sphere.center.x() *= factor;
+      sphere.center.y() *= factor;
+      sphere.radius *= factor;
+    }
+  }
+}
+
 const char* to_string(FlockingMethod m) {
   return m == FlockingMethod::normal ? "normal" : "altitude-consensus";
 }

@@ -685,6 +685,7 @@ template <class IO>
 void io_fields(IO& io, SwarmParams& s) {
   io.field("n_uav", s.n_uav, swarm_size);
   io.section("init", s.init);
+  io.field("scale_from_n_uav", s.scale_from_n_uav, nonnegative);
 }
 
 template <class IO>
@@ -749,6 +750,7 @@ void io_fields(IO& io, ControlParams& c) {
   io.field("r", c.r, positive);
   io.field("d", c.d, positive);
   io.field("s_min", c.s_min, positive);
+  io.field("leader_saturation", c.leader_saturation, nonnegative);
   io.section("normal", c.normal);
   io.section("altitude_consensus", c.altitude_consensus);
   io.section("potential", c.potential);
@@ -1022,6 +1024,11 @@ Scenario load(const YAML::Node& root, Context& ctx, const std::string& default_n
   Reader reader(ctx, root, "");
   io_fields(reader, s);
   reader.finish();
+  if (s.swarm.scale_from_n_uav > 0 && s.swarm.n_uav >= 1) {
+    scale_geometry(s, std::sqrt(static_cast<double>(s.swarm.n_uav) /
+                                static_cast<double>(s.swarm.scale_from_n_uav)));
+    s.swarm.scale_from_n_uav = 0;  // the resolved scenario holds the scaled geometry
+  }
   validate(s, ctx);
   return s;
 }

@@ -10,6 +10,24 @@
 namespace wingflock {
 
 namespace {
+template <class T>
+std::size_t bytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+}  // namespace
+
+MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
+  MemoryUse m;
+  m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu);
+  m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.u) +
+                bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
+                bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
+                bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q);
+  m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
+  return m;
+}
+
+namespace {
 
 /// Below this many UAVs the brute-force neighbour search beats the grid (bench/run_bench.cpp).
 constexpr std::size_t grid_min_uav = 128;

@@ -262,6 +262,22 @@ TEST_F(Cli, UsageErrorsExitTwoAndHelpExitsZero) {
   EXPECT_NE(help.out.find("--avoidance"), std::string::npos);
 }
 
+TEST_F(Cli, SizeAndDurationFlagsScaleTheScaleFamily) {
+  const std::string family = (test::source_dir() / "scenarios" / "scale" / "case1.yaml").string();
+  const Outcome o = run("run " + family + " --n-uav 80 --duration 0.5 --out s");
+  ASSERT_EQ(o.code, 0) << o.err;
+  const std::string yaml = slurp(dir_ / "s" / "scenario.yaml");
+  for (const char* line : {"n_uav: 80", "duration: 0.5", "box_min: [-80, -80, 90]",
+                           "scale_from_n_uav: 0", "axis: [400, 60], radius: 16"}) {
+    EXPECT_NE(yaml.find(line), std::string::npos) << line << "\n" << yaml;
+  }
+  // The resolved scenario runs as it is: same size, no second scaling.
+  const Outcome again = run("check s/scenario.yaml");
+  EXPECT_NE(again.out.find("80 UAVs, 20 steps"), std::string::npos) << again.out;
+  EXPECT_EQ(run("run " + family + " --n-uav 0").code, 3);
+  EXPECT_EQ(run("run " + family + " --duration 0.01").code, 3);  // not a whole number of steps
+}
+
 TEST_F(Cli, ViewWritesOneSelfContainedPage) {
   ASSERT_EQ(run("run " + case1() + " --seed 2 --set simulation.duration=1 --out a").code, 0);
   ASSERT_EQ(run("run " + case1() + " --seed 3 --set simulation.duration=1 --out b").code, 0);

@@ -142,5 +142,32 @@ TEST(Flocking, LoneUavTracksTheLeader) {
   EXPECT_TRUE(test::near_rel(accelerations(cp, s)[0], Vec3(-20 + 5, -40, -1 + 20), 1e-15));
 }
 
+TEST(Flocking, SaturatedLeaderFeedbackIsBoundedAndLinearNearTheLeader) {
+  Swarm s;
+  s.p = {{0, 0, 0}};
+  s.leader = {{0, 0, 100}, {0, 0, 0}};
+  ControlParams cp;
+  cp.flocking = FlockingMethod::normal;
+  cp.leader_saturation = 10.0;
+  // Far away: -c5 e / sqrt(1 + (|e| / L)^2), about c5 L = 20 m/s^2 in magnitude, never more.
+  s.q = {{3000, 4000, 100}};
+  const Vec3 far = accelerations(cp, s)[0];
+  EXPECT_LT(far.norm(), 2.0 * 10.0);
+  EXPECT_GT(far.norm(), 2.0 * 10.0 * 0.999);
+  EXPECT_TRUE(test::near_rel(far.normalized(), Vec3(-0.6, -0.8, 0), 1e-12));
+  // Close by: within 1e-4 of the linear law.
+  s.q = {{0.1, 0, 100}};
+  EXPECT_NEAR(accelerations(cp, s)[0].x(), -2.0 * 0.1, 2.0 * 0.1 * 1e-4);
+  // Altitude consensus saturates its horizontal local-average error only.
+  cp.flocking = FlockingMethod::altitude_consensus;
+  s.q = {{3000, 4000, 90}};
+  const Vec3 u = accelerations(cp, s)[0];
+  EXPECT_LT(std::hypot(u.x(), u.y()), 2.0 * 10.0);
+  EXPECT_DOUBLE_EQ(u.z(), -2.0 * (90.0 - 100.0));  // -c_hl (h - h_L), linear
+  // L = 0 is the paper's linear law.
+  cp.leader_saturation = 0.0;
+  EXPECT_DOUBLE_EQ(accelerations(cp, s)[0].x(), -2.0 * 3000.0);
+}
+
 }  // namespace
 }  // namespace wingflock

@@ -230,6 +230,45 @@ TEST(ScenarioIo, ResolvedYamlReadsBackBitForBit) {
   }
 }
 
+TEST(ScenarioIo, ScaleFamilyKeepsTheDensityAndNeverScalesTwice) {
+  const std::filesystem::path file = test::source_dir() / "scenarios" / "scale" / "case1.yaml";
+  const Scenario base = load_scenario_file(file);
+  EXPECT_EQ(base.swarm.scale_from_n_uav, 0);  // consumed
+  EXPECT_EQ(base.swarm.init.box_max, Vec3(40, 40, 110));  // N = 20: as written
+  const Scenario big = load_scenario_file(file, {{"swarm.n_uav", "2000"}});  // factor 10
+  EXPECT_EQ(big.swarm.init.box_min, Vec3(-400, -400, 90));
+  EXPECT_EQ(big.swarm.init.box_max, Vec3(400, 400, 110));
+  const auto& path = std::get<PolylineTrajectory>(big.leader);
+  EXPECT_EQ(path.waypoints[1], Vec2(2700, 0));
+  EXPECT_EQ(path.speed, 10.0);
+  EXPECT_EQ(path.altitude_steps[0].t, 250.0);
+  EXPECT_EQ(path.altitude_steps[0].h, 120.0);
+  const auto& tower = std::get<Cylinder>(big.obstacles[0]);
+  EXPECT_EQ(tower.axis, Vec2(2000, 300));
+  EXPECT_EQ(tower.radius, 80.0);
+  // Density: UAVs per square metre of the initial box stays 20 / 80^2.
+  const Vec3 side = big.swarm.init.box_max - big.swarm.init.box_min;
+  EXPECT_DOUBLE_EQ(2000.0 / (side.x() * side.y()), 20.0 / (80.0 * 80.0));
+  // The resolved form holds the scaled geometry: loading it again changes nothing.
+  const std::string yaml = to_yaml(big);
+  EXPECT_EQ(to_yaml(load_scenario_text(yaml, "resolved.yaml")), yaml);
+
+  // A harmonic leader keeps its speed on the larger path: q(t) of the scaled one at factor t
+  // is factor q(t) horizontally, and its velocity is the same.
+  Scenario h;
+  h.leader = paper_case2_trajectory();
+  Scenario h4 = h;
+  scale_geometry(h4, 4.0);
+  for (const double t : {0.0, 7.5, 31.0}) {
+    const LeaderSample a = sample_leader(h.leader, t);
+    const LeaderSample b = sample_leader(h4.leader, 4.0 * t);
+    EXPECT_NEAR(b.q.x(), 4.0 * a.q.x(), 1e-9);
+    EXPECT_NEAR(b.q.y(), 4.0 * a.q.y(), 1e-9);
+    EXPECT_NEAR(b.p.x(), a.p.x(), 1e-12);
+    EXPECT_NEAR(b.p.y(), a.p.y(), 1e-12);
+  }
+}
+
 TEST(ScenarioIo, EveryShippedScenarioLoadsAndRuns) {
   const auto files = shipped_scenarios();
   ASSERT_GE(files.size(), 2u);

@@ -1,6 +1,7 @@
 #include "wingflock/simulation.hpp"
 
 #include "wingflock/run.hpp"
+#include "wingflock/scenario_io.hpp"
 
 #include "test_support.hpp"
 
@@ -103,6 +104,22 @@ TEST(Step, OneTwoAndFourThreadsGiveTheSameBits) {
 #else
   GTEST_SKIP() << "built without OpenMP";
 #endif
+}
+
+TEST(Step, StateAndWorkspaceStayUnder300BytesPerUav) {
+  // The scale family at 10^4 UAVs (the paper's density), a few steps in.
+  const Scenario sc = load_scenario_file(test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+                                         {{"swarm.n_uav", "10000"}});
+  SwarmState s = initial_state(sc, 1);
+  Workspace ws = make_workspace(sc);
+  for (int k = 0; k < 3; ++k) step(sc, s, ws);
+  const MemoryUse m = memory_use(s, ws);
+  const double n = 1e4;
+  EXPECT_LT(static_cast<double>(m.state + m.workspace) / n, 300.0);
+  EXPECT_GE(static_cast<double>(m.state) / n, 56.0);  // 6 doubles of VehicleState + nu
+  // The graph: offsets and one int32 per neighbour (at least what it holds).
+  EXPECT_GE(m.graph, 8 * (10000 + 1) + 4 * ws.graph.indices.size());
+  EXPECT_EQ(m.total(), m.state + m.workspace + m.graph);
 }
 
 TEST(Step, NonFiniteStateStopsWithTheStepTimeUavAndQuantity) {

@@ -52,6 +52,10 @@ struct ControlParams {
   double r = 25.0;     ///< interaction (communication) radius r [m] (eq. 6)
   double d = 20.0;     ///< desired inter-UAV distance d [m] (eq. 7, 10)
   double s_min = 0.5;  ///< pair-potential singularity guard s_min [m] (SPEC 3)
+  /// Saturation length L of the leader's position feedback [m]; 0: linear, as the paper.
+  /// With L > 0 the position error e enters as e / sqrt(1 + (|e| / L)^2) (the sigma_1 of
+  /// Olfati-Saber 2006, scaled): linear near the leader, at most L in magnitude far from it.
+  double leader_saturation = 0.0;
   NormalFlockingParams normal;                  ///< gains of eq. 9 and 13
   AltitudeConsensusParams altitude_consensus;   ///< gains of eq. 18 and 21
   ObstaclePotentialParams potential;            ///< U_o of eq. 11 (both APFs)

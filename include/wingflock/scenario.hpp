@@ -40,6 +40,11 @@ struct InitialDraw {
 struct SwarmParams {
   std::int64_t n_uav = 20;  ///< number of UAVs N
   InitialDraw init;         ///< initial-state distribution
+  /// Density scaling: when > 0, the file's geometry (initial box, leader path, obstacles) is
+  /// drawn for this many UAVs, and loading scales it to n_uav by scale_geometry with factor
+  /// sqrt(n_uav / scale_from_n_uav), so the swarm keeps the file's density. The resolved
+  /// scenario holds the scaled geometry and 0 here, so it never scales twice.
+  std::int64_t scale_from_n_uav = 0;
 };
 
 /// Parameters of the metrics that are not the paper's (SPEC 6).
@@ -69,6 +74,12 @@ struct Scenario {
   /// Two cylinders of radius 8 m, unbounded in height, axes at (200, +-30) (SPEC 5, case 1).
   static std::vector<Obstacle> paper_case1_obstacles();
 };
+
+/// Scales the horizontal geometry by `factor` about the origin: x and y of the initial box, of
+/// the leader's path (polyline waypoints; harmonic offsets, rates and amplitudes) and of the
+/// obstacles (positions and radii). Speeds stay, so the leader's timing stretches by `factor`
+/// (harmonic frequencies and altitude-step times); altitudes, dt and the duration stay.
+void scale_geometry(Scenario& scenario, double factor);
 
 /// Names of the methods and the paper's two pairings (SPEC 5).
 [[nodiscard]] const char* to_string(FlockingMethod m);   ///< "normal" or "altitude-consensus"

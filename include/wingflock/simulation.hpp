@@ -35,6 +35,15 @@ struct Workspace {
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
 };
 
+/// Bytes held by a state and its workspace (allocated capacity, not just size).
+struct MemoryUse {
+  std::size_t state = 0;      ///< SwarmState: vehicle states and damping
+  std::size_t workspace = 0;  ///< Workspace without the neighbour graph
+  std::size_t graph = 0;      ///< the neighbour graph (CSR: grows with the neighbours per UAV)
+  [[nodiscard]] std::size_t total() const { return state + workspace + graph; }
+};
+[[nodiscard]] MemoryUse memory_use(const SwarmState& state, const Workspace& ws);
+
 /// The run cannot go on: a state became non-finite or left the envelope.
 class NumericalError : public std::runtime_error {
  public:
