@@ -23,6 +23,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Spectra 1.0 REQUIRED) # sparse eigen-solver: lambda2 of large swarms
 find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math: Student t for the statistics
 find_package(Threads REQUIRED)
 if(WINGFLOCK_OPENMP)
@@ -75,7 +76,8 @@ target_include_directories(wingflock PUBLIC
 target_compile_options(wingflock PRIVATE ${WINGFLOCK_WARNINGS})
 target_link_libraries(wingflock
   PUBLIC Eigen3::Eigen $<$<BOOL:${WINGFLOCK_OPENMP}>:OpenMP::OpenMP_CXX>
-  PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
+  PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Spectra::Spectra
+          Threads::Threads)
 
 add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp apps/view.cpp)
 set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)

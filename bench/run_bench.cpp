@@ -187,6 +187,18 @@ void BM_Lambda2(benchmark::State& state) {
 }
 BENCHMARK(BM_Lambda2)->Arg(20)->Arg(200);
 
+/// lambda2 by the sparse solver (Spectra) on the largest component of the scale family's graph.
+void BM_Lambda2Sparse(benchmark::State& state) {
+  ScaleSetup x(state.range(0), 1);
+  step(x.sc, x.s, x.ws);
+  const NeighborGraph g = largest_component(x.ws.graph);
+  for (auto _ : state) benchmark::DoNotOptimize(algebraic_connectivity_sparse(g));
+  state.counters["component"] = static_cast<double>(g.size());
+  state.counters["lambda2"] = algebraic_connectivity_sparse(g);
+}
+BENCHMARK(BM_Lambda2Sparse)->Arg(1000)->Arg(10000)->Arg(100000)->Arg(1000000)
+    ->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

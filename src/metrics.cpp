@@ -1,6 +1,8 @@
 #include "wingflock/metrics.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
+#include <Spectra/SymEigsSolver.h>
 
 #include <algorithm>
 #include <cmath>
@@ -22,6 +24,105 @@ double algebraic_connectivity(const NeighborGraph& graph) {
   // Eigenvalues come sorted ascending; round-off can leave lambda2 of a disconnected graph a
   // tiny negative number, which is reported as 0.
   return std::max(solver.eigenvalues()(1), 0.0);
+}
+
+namespace {
+
+/// y = P (L + eps I)^-1 P x, P = I - 1 1^T / n: Spectra's operator for the sparse lambda2.
+class DeflatedInverseLaplacian {
+ public:
+  using Scalar = double;
+  DeflatedInverseLaplacian(const NeighborGraph& graph, double eps) : n_(static_cast<Eigen::Index>(graph.size())) {
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(graph.indices.size() + graph.size());
+    for (std::size_t i = 0; i < graph.size(); ++i) {
+      const auto row = static_cast<int>(i);
+      entries.emplace_back(row, row, static_cast<double>(graph.degree(i)) + eps);
+      for (const std::int32_t j : graph.of(i)) entries.emplace_back(row, j, -1.0);
+    }
+    Eigen::SparseMatrix<double> L(n_, n_);
+    L.setFromTriplets(entries.begin(), entries.end());
+    cholesky_.compute(L);
+    if (cholesky_.info() != Eigen::Success) {
+      throw std::runtime_error("sparse lambda2: the Cholesky factorisation failed");
+    }
+  }
+  [[nodiscard]] Eigen::Index rows() const { return n_; }
+  [[nodiscard]] Eigen::Index cols() const { return n_; }
+  void perform_op(const double* x_in, double* y_out) const {
+    Eigen::Map<const Eigen::VectorXd> x(x_in, n_);
+    Eigen::Map<Eigen::VectorXd> y(y_out, n_);
+    y = cholesky_.solve((x.array() - x.mean()).matrix());
+    y.array() -= y.mean();
+  }
+
+ private:
+  Eigen::Index n_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> cholesky_;
+};
+
+}  // namespace
+
+double algebraic_connectivity_sparse(const NeighborGraph& graph) {
+  const std::size_t n = graph.size();
+  if (n < 2) return 0.0;
+  if (n < 8) return algebraic_connectivity(graph);  // Lanczos needs room for its basis
+  // The shift keeps L + eps I positive definite; its condition number stays about 1e8.
+  constexpr double eps = 1e-6;
+  DeflatedInverseLaplacian op(graph, eps);
+  const auto ni = static_cast<Eigen::Index>(n);
+  Spectra::SymEigsSolver<DeflatedInverseLaplacian> eigs(op, 1, std::min<Eigen::Index>(20, ni - 1));
+  eigs.init();
+  eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-12);
+  if (eigs.info() != Spectra::CompInfo::Successful) {
+    throw std::runtime_error("sparse lambda2: the Lanczos iteration did not converge");
+  }
+  return std::max(1.0 / eigs.eigenvalues()(0) - eps, 0.0);
+}
+
+NeighborGraph largest_component(const NeighborGraph& graph) {
+  const std::size_t n = graph.size();
+  std::vector<std::int32_t> label(n, -1);
+  std::vector<std::int32_t> stack;
+  std::int32_t best = -1;
+  std::size_t best_size = 0;
+  std::int32_t count = 0;
+  for (std::size_t start = 0; start < n; ++start) {
+    if (label[start] >= 0) continue;
+    std::size_t size = 0;
+    label[start] = count;
+    stack.assign(1, static_cast<std::int32_t>(start));
+    while (!stack.empty()) {
+      const auto v = static_cast<std::size_t>(stack.back());
+      stack.pop_back();
+      ++size;
+      for (const std::int32_t w : graph.of(v)) {
+        if (label[static_cast<std::size_t>(w)] < 0) {
+          label[static_cast<std::size_t>(w)] = count;
+          stack.push_back(w);
+        }
+      }
+    }
+    if (size > best_size) {
+      best_size = size;
+      best = count;
+    }
+    ++count;
+  }
+  // Renumber the chosen component's vertices in ascending order; rows stay sorted.
+  std::vector<std::int32_t> index(n, -1);
+  std::int32_t next = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    if (label[v] == best) index[v] = next++;
+  }
+  NeighborGraph sub;
+  sub.offsets.assign(1, 0);
+  for (std::size_t v = 0; v < n; ++v) {
+    if (label[v] != best) continue;
+    for (const std::int32_t w : graph.of(v)) sub.indices.push_back(index[static_cast<std::size_t>(w)]);
+    sub.offsets.push_back(static_cast<std::int64_t>(sub.indices.size()));
+  }
+  return sub;
 }
 
 std::size_t connected_components(const NeighborGraph& graph) {
@@ -85,26 +186,33 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   // Graph: algebraic connectivity and exact connectivity by search.
   m.components = static_cast<std::int64_t>(connected_components(graph));
   m.connected = m.components == 1;
-  // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs the solver,
-  // and the dense one only up to lambda2_max_n UAVs (its memory is N^2, its time N^3).
-  if (!m.connected) {
+  // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs a solver:
+  // the dense one up to lambda2_max_n UAVs (memory N^2, time N^3) at every step, above it the
+  // sparse one every lambda2_sparse_every-th step. The largest component gets the same.
+  const MetricsParams& mp = scenario.metrics;
+  const auto solve = [&](const NeighborGraph& g) {
+    return static_cast<std::int64_t>(g.size()) <= mp.lambda2_max_n ? algebraic_connectivity(g)
+                                                                    : algebraic_connectivity_sparse(g);
+  };
+  const bool dense = static_cast<std::int64_t>(n) <= mp.lambda2_max_n;
+  const std::int64_t k = std::llround(t / scenario.simulation.dt);
+  if (!dense && (mp.lambda2_sparse_every == 0 || k % mp.lambda2_sparse_every != 0)) {
+    m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
+  } else if (!m.connected) {
     m.lambda2 = 0.0;
-  } else if (static_cast<std::int64_t>(n) <= scenario.metrics.lambda2_max_n) {
-    if (memo && memo->valid && memo->graph.offsets == graph.offsets &&
-        memo->graph.indices == graph.indices) {
-      m.lambda2 = memo->value;
-      ++memo->hits;
-    } else {
-      m.lambda2 = algebraic_connectivity(graph);
-      if (memo) {
-        memo->graph = graph;
-        memo->value = m.lambda2;
-        memo->valid = true;
-        ++memo->solves;
-      }
-    }
+    m.lambda2_largest = solve(largest_component(graph));
+  } else if (dense && memo && memo->valid && memo->graph.offsets == graph.offsets &&
+             memo->graph.indices == graph.indices) {
+    m.lambda2 = m.lambda2_largest = memo->value;
+    ++memo->hits;
   } else {
-    m.lambda2 = std::numeric_limits<double>::quiet_NaN();
+    m.lambda2 = m.lambda2_largest = solve(graph);
+    if (dense && memo) {
+      memo->graph = graph;
+      memo->value = m.lambda2;
+      memo->valid = true;
+      ++memo->solves;
+    }
   }
   m.degree_sum = static_cast<std::int64_t>(graph.indices.size());
 
@@ -157,6 +265,7 @@ void RunMetricsAccumulator::add(const StepMetrics& m,
     ++lambda2_steps_;
     sum_.lambda2_mean += m.lambda2;
     sum_.lambda2_min = std::min(sum_.lambda2_min, m.lambda2);
+    sum_.lambda2_largest_mean += m.lambda2_largest;
   }
   connected_steps_ += m.connected ? 1 : 0;
   sum_.min_separation = std::min(sum_.min_separation, m.min_separation);
@@ -176,10 +285,13 @@ RunMetrics RunMetricsAccumulator::result() const {
   r.kappa_bar /= steps;
   r.e_q_bar /= steps;
   r.e_h_bar /= steps;
+  r.lambda2_samples = lambda2_steps_;
   if (lambda2_steps_ > 0) {
     r.lambda2_mean /= static_cast<double>(lambda2_steps_);
+    r.lambda2_largest_mean /= static_cast<double>(lambda2_steps_);
   } else {
-    r.lambda2_mean = r.lambda2_min = std::numeric_limits<double>::quiet_NaN();
+    r.lambda2_mean = r.lambda2_min = r.lambda2_largest_mean =
+        std::numeric_limits<double>::quiet_NaN();
   }
   r.Lambda = static_cast<double>(connected_steps_) / steps;
   r.collisions = static_cast<std::int64_t>(pairs_.size());

@@ -91,6 +91,12 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
       {"Lambda", m.Lambda},
       {"lambda2_min", json_number(m.lambda2_min)},
       {"lambda2_mean", json_number(m.lambda2_mean)},
+      {"lambda2_samples", m.lambda2_samples},
+      {"lambda2_solver",
+       scenario.swarm.n_uav <= scenario.metrics.lambda2_max_n ? "dense"
+       : scenario.metrics.lambda2_sparse_every > 0           ? "sparse"
+                                                             : "off"},
+      {"lambda2_largest_mean", json_number(m.lambda2_largest_mean)},
       {"min_separation", json_number(m.min_separation)},
       {"collisions", m.collisions},
       {"collision_steps", m.collision_steps},
@@ -174,15 +180,15 @@ RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
     fmt::format_to(std::back_inserter(series.buffer()),
                    "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
                    "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L,"
-                   "xdot_L,ydot_L,hdot_L\n");
+                   "xdot_L,ydot_L,hdot_L,lambda2_largest\n");
     const double n = static_cast<double>(scenario.swarm.n_uav);
     hooks.on_step = [&](const StepMetrics& m) {
       fmt::format_to(std::back_inserter(series.buffer()),
-                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t, m.e_q, m.e_h,
+                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t, m.e_q, m.e_h,
                      m.kappa, m.lambda2, m.connected ? 1 : 0, m.components, m.min_separation,
                      m.min_clearance, m.inside, static_cast<double>(m.degree_sum) / n,
                      m.leader.x(), m.leader.y(), m.leader.z(), m.leader_velocity.x(),
-                     m.leader_velocity.y(), m.leader_velocity.z());
+                     m.leader_velocity.y(), m.leader_velocity.z(), m.lambda2_largest);
       series.flush_if_large();
     };
 

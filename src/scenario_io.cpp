@@ -814,6 +814,7 @@ template <class IO>
 void io_fields(IO& io, MetricsParams& m) {
   io.field("collision_radius", m.collision_radius, positive);
   io.field("lambda2_max_n", m.lambda2_max_n, nonnegative);
+  io.field("lambda2_sparse_every", m.lambda2_sparse_every, nonnegative);
 }
 
 template <class IO>

@@ -1,5 +1,7 @@
 #include "wingflock/metrics.hpp"
 
+#include "wingflock/rng.hpp"
+
 #include "test_support.hpp"
 
 #include <numbers>
@@ -125,12 +127,93 @@ TEST(MeasureStep, Lambda2IsLeftOutAboveItsSizeLimit) {
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
   EXPECT_NEAR(measure_step(sc, 0, uav, g, {}, uav, collisions).lambda2, 3.0, 1e-12);  // K_3: all within r
   sc.metrics.lambda2_max_n = 2;
+  sc.metrics.lambda2_sparse_every = 0;  // no sparse samples either
   const StepMetrics m = measure_step(sc, 0, uav, g, {}, uav, collisions);
   EXPECT_TRUE(std::isnan(m.lambda2));
+  EXPECT_TRUE(std::isnan(m.lambda2_largest));
   EXPECT_TRUE(m.connected);  // connectivity is still exact
   RunMetricsAccumulator acc(3);
   acc.add(m, {}, {});
   EXPECT_TRUE(std::isnan(acc.result().lambda2_mean));
+}
+
+/// A random geometric graph: n points in a square of side `side`, linked within r = 25.
+NeighborGraph geometric(std::size_t n, double side, std::uint64_t seed) {
+  Rng rng(seed);
+  std::vector<Vec3> q(n);
+  for (Vec3& p : q) p = {rng.uniform(0, side), rng.uniform(0, side), rng.uniform(90, 110)};
+  NeighborGraph g;
+  find_neighbors_brute_force(q, 25.0, g);
+  return g;
+}
+
+TEST(AlgebraicConnectivity, SparseSolverAgreesWithTheDenseOne) {
+  int tested = 0;
+  for (const std::size_t n : {50u, 200u, 600u}) {
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const double side = 12.0 * std::sqrt(static_cast<double>(n));  // about 9 neighbours each
+      const NeighborGraph g = largest_component(geometric(n, side, seed));
+      if (g.size() < 20) continue;
+      const double dense = algebraic_connectivity(g);
+      const double sparse = algebraic_connectivity_sparse(g);
+      EXPECT_NEAR(sparse, dense, 1e-9 * dense) << n << " " << seed << " (" << g.size() << ")";
+      ++tested;
+    }
+  }
+  EXPECT_GE(tested, 8);
+  // Large sparse graphs with known values, past the dense solver's reach: the path P_n and
+  // the cycle C_n (2 - 2 cos(2 pi / n)), lambda2 down to 1e-7.
+  for (const std::size_t n : {2000u, 10000u}) {
+    const double exact = 2.0 * (1.0 - std::cos(std::numbers::pi / static_cast<double>(n)));
+    EXPECT_NEAR(algebraic_connectivity_sparse(path(n)), exact, 1e-6 * exact) << n;
+  }
+  std::vector<std::pair<int, int>> cycle;
+  for (int k = 0; k < 3000; ++k) cycle.emplace_back(k, (k + 1) % 3000);
+  const double exact = 2.0 * (1.0 - std::cos(2.0 * std::numbers::pi / 3000.0));
+  EXPECT_NEAR(algebraic_connectivity_sparse(graph_of(3000, cycle)), exact, 1e-6 * exact);
+  EXPECT_EQ(algebraic_connectivity_sparse(graph_of(1, {})), 0.0);
+}
+
+TEST(LargestComponent, KeepsTheBiggestAndRenumbersInOrder) {
+  // Components {0, 2, 5} (a path 0-2-5), {1, 3, 4, 6} (a star around 4), {7}.
+  const NeighborGraph g = graph_of(8, {{0, 2}, {2, 5}, {4, 1}, {4, 3}, {4, 6}});
+  const NeighborGraph big = largest_component(g);
+  ASSERT_EQ(big.size(), 4u);  // vertices 1, 3, 4, 6 -> 0, 1, 2, 3
+  EXPECT_EQ(big.offsets, (std::vector<std::int64_t>{0, 1, 2, 5, 6}));
+  EXPECT_EQ(big.indices, (std::vector<std::int32_t>{2, 2, 0, 1, 3, 2}));
+  EXPECT_NEAR(algebraic_connectivity(big), 1.0, 1e-12);  // a star
+  // Ties go to the component of the smallest vertex; a connected graph comes back as it is.
+  const NeighborGraph tie = largest_component(graph_of(4, {{1, 3}, {0, 2}}));
+  EXPECT_EQ(tie.size(), 2u);
+  EXPECT_EQ(largest_component(path(5)).indices, path(5).indices);
+}
+
+TEST(MeasureStep, SparseLambda2IsSampledAndCoversTheLargestComponent) {
+  Scenario sc;
+  sc.obstacles.clear();
+  sc.metrics.lambda2_max_n = 4;  // 6 UAVs: the sparse path
+  sc.metrics.lambda2_sparse_every = 3;
+  // Two groups: a line of 4 UAVs 20 m apart and a pair, 1 km away.
+  std::vector<VehicleState> uav;
+  for (const double x : {0.0, 20.0, 40.0, 60.0, 1000.0, 1020.0}) uav.push_back({x, 0, 100, 10, 0, 0});
+  std::vector<Vec3> q;
+  for (const auto& v : uav) q.push_back(v.position());
+  NeighborGraph g;
+  find_neighbors_brute_force(q, sc.control.r, g);
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  const double dt = sc.simulation.dt;
+  const StepMetrics sampled = measure_step(sc, 3 * dt, uav, g, {}, uav, collisions);
+  EXPECT_EQ(sampled.lambda2, 0.0);  // disconnected
+  EXPECT_NEAR(sampled.lambda2_largest, 2.0 * (1.0 - std::cos(std::numbers::pi / 4.0)), 1e-12);
+  const StepMetrics skipped = measure_step(sc, 4 * dt, uav, g, {}, uav, collisions);
+  EXPECT_TRUE(std::isnan(skipped.lambda2));
+  EXPECT_TRUE(std::isnan(skipped.lambda2_largest));
+  EXPECT_EQ(skipped.components, 2);  // every step
+  RunMetricsAccumulator acc(6);
+  acc.add(sampled, {}, {});
+  acc.add(skipped, {}, {});
+  EXPECT_EQ(acc.result().lambda2_samples, 1);
+  EXPECT_NEAR(acc.result().lambda2_largest_mean, sampled.lambda2_largest, 1e-15);
 }
 
 TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {

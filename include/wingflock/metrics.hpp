@@ -17,6 +17,18 @@ namespace wingflock {
 /// dense symmetric eigen-solver; 0 for fewer than two vertices.
 [[nodiscard]] double algebraic_connectivity(const NeighborGraph& graph);
 
+/// lambda_2 of a connected graph's Laplacian for graphs too large for the dense solver: Lanczos
+/// (Spectra) on P (L + eps I)^-1 P, P the projection off the constant vector (the eigenvector
+/// of eigenvalue 0), with L + eps I factorised once by sparse Cholesky (Eigen, AMD ordering).
+/// Its largest eigenvalue is 1 / (lambda_2 + eps). Agrees with the dense solver to about 1e-9
+/// relative (tested). Deterministic (fixed start vector). Throws std::runtime_error if the
+/// iteration does not converge. Memory: the Cholesky factor, a few times the edges.
+[[nodiscard]] double algebraic_connectivity_sparse(const NeighborGraph& graph);
+
+/// The subgraph induced by the largest connected component (the one with the smallest vertex
+/// among equals), its vertices renumbered in ascending order.
+[[nodiscard]] NeighborGraph largest_component(const NeighborGraph& graph);
+
 /// Number of connected components, by breadth-first search (exact, no tolerance).
 [[nodiscard]] std::size_t connected_components(const NeighborGraph& graph);
 
@@ -33,7 +45,8 @@ struct StepMetrics {
   double e_q = 0.0;             ///< ||mean_i [x_i, y_i] - [x_L, y_L]|| [m]
   double e_h = 0.0;             ///< |mean_i h_i - h_L| [m]
   double kappa = 0.0;           ///< maneuvering index over [t_k, t_k + dt] [-]
-  double lambda2 = 0.0;         ///< algebraic connectivity [-]; NaN: not computed (N too large)
+  double lambda2 = 0.0;         ///< algebraic connectivity [-]; NaN: not computed at this step
+  double lambda2_largest = 0.0; ///< lambda2 of the largest component [-] (= lambda2 when connected); NaN: not computed
   bool connected = false;       ///< the graph is connected (graph search)
   std::int64_t components = 0;  ///< number of connected components
   double min_separation = 0.0;  ///< smallest 3D distance between two UAVs [m]; +inf if N = 1
@@ -72,6 +85,8 @@ struct RunMetrics {
   double Lambda = 0.0;             ///< fraction of steps with a connected graph, in [0, 1]
   double lambda2_min = 0.0;        ///< smallest lambda2(t) over the steps it was computed; NaN if none
   double lambda2_mean = 0.0;       ///< mean lambda2(t) over those steps; NaN if none
+  std::int64_t lambda2_samples = 0;  ///< steps at which lambda2 was computed (all, below lambda2_max_n)
+  double lambda2_largest_mean = 0.0; ///< mean lambda2 of the largest component over those steps; NaN if none
   double min_separation = 0.0;     ///< smallest pairwise 3D distance over the run [m]
   std::int64_t collisions = 0;     ///< distinct pairs that ever came closer than the radius
   std::int64_t collision_steps = 0;   ///< steps with at least one such pair

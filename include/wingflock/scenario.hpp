@@ -50,7 +50,8 @@ struct SwarmParams {
 /// Parameters of the metrics that are not the paper's (SPEC 6).
 struct MetricsParams {
   double collision_radius = 1.0;  ///< two UAVs closer than this collide [m], <= r
-  std::int64_t lambda2_max_n = 1000;  ///< lambda2 (dense, O(N^3)) only up to this many UAVs
+  std::int64_t lambda2_max_n = 1000;  ///< lambda2 by the dense solver (O(N^3)) up to this many UAVs
+  std::int64_t lambda2_sparse_every = 40;  ///< above lambda2_max_n: sparse lambda2 every k-th step; 0: never
 };
 
 /// What a run folder records.
