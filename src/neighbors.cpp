@@ -103,23 +103,35 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     }
   };
 
-  // Pass 1: degrees; then offsets; pass 2: rows, sorted ascending as brute force leaves them.
-  // Both visit the UAVs in cell order, so that consecutive queries scan the same cells.
-  detail::parallel_for(n, [&](std::size_t k) {
-    const auto i = static_cast<std::size_t>(grid.order[k]);
-    std::int64_t degree = 0;
-    visit(i, [&](std::size_t) { ++degree; });
-    graph.offsets[i + 1] = degree;
-  });
+  // One search per UAV, in cell order (consecutive queries scan the same cells), in fixed
+  // chunks of `order` whatever the thread count: each chunk collects its rows, sorted
+  // ascending as brute force leaves them; then the offsets; then the rows move into place.
+  constexpr std::size_t chunk = 512;
+  const std::size_t chunks = (n + chunk - 1) / chunk;
+  if (grid.rows.size() < chunks) grid.rows.resize(chunks);
+  const auto chunk_end = [&](std::size_t c) { return std::min(n, (c + 1) * chunk); };
+  detail::parallel_for(chunks, [&](std::size_t c) {
+    std::vector<std::int32_t>& rows = grid.rows[c];
+    rows.clear();
+    for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
+      const auto i = static_cast<std::size_t>(grid.order[k]);
+      const std::size_t start = rows.size();
+      visit(i, [&](std::size_t j) { rows.push_back(static_cast<std::int32_t>(j)); });
+      std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start), rows.end());
+      graph.offsets[i + 1] = static_cast<std::int64_t>(rows.size() - start);
+    }
+  }, 2);
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
   graph.indices.resize(static_cast<std::size_t>(graph.offsets[n]));
-  detail::parallel_for(n, [&](std::size_t k) {
-    const auto i = static_cast<std::size_t>(grid.order[k]);
-    auto* row = graph.indices.data() + graph.offsets[i];
-    std::size_t size = 0;
-    visit(i, [&](std::size_t j) { row[size++] = static_cast<std::int32_t>(j); });
-    std::sort(row, row + size);
-  });
+  detail::parallel_for(chunks, [&](std::size_t c) {
+    const std::int32_t* from = grid.rows[c].data();
+    for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
+      const auto i = static_cast<std::size_t>(grid.order[k]);
+      const auto degree = static_cast<std::size_t>(graph.offsets[i + 1] - graph.offsets[i]);
+      std::copy(from, from + degree, graph.indices.begin() + graph.offsets[i]);
+      from += degree;
+    }
+  }, 2);
 }
 
 }  // namespace wingflock

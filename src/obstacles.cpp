@@ -8,11 +8,16 @@ namespace wingflock {
 
 namespace {
 
+// Each distance comes in two forms: with its derivatives, or (Derivatives = false) the signed
+// distance alone, computed by the same operations, hence the same bits, and cheaper.
+
+template <bool Derivatives>
 SurfaceDistance sphere_distance(const Sphere& sphere, const Vec3& q) {
   SurfaceDistance out;
   const Vec3 delta = q - sphere.center;
   const double dist = delta.norm();
   out.rho = dist - sphere.radius;
+  if constexpr (!Derivatives) return out;
   if (dist == 0.0) {
     // At the centre every direction is outward; pick +x (the Hessian has no meaning there).
     out.grad = Vec3::UnitX();
@@ -30,11 +35,12 @@ struct AxisDistance {
   Mat3 hess;
 };
 
+template <bool Derivatives>
 AxisDistance axis_distance(const Cylinder& c, const Vec3& q) {
   AxisDistance a{0.0, Vec3::UnitX(), Mat3::Zero()};
   const Vec3 delta{q.x() - c.axis.x(), q.y() - c.axis.y(), 0.0};
   a.s = delta.norm();
-  if (a.s == 0.0) return a;  // on the axis: deep inside, direction arbitrary
+  if (!Derivatives || a.s == 0.0) return a;  // on the axis: deep inside, direction arbitrary
   a.grad = delta / a.s;
   Mat3 horizontal = Mat3::Zero();
   horizontal(0, 0) = 1.0;
@@ -43,9 +49,10 @@ AxisDistance axis_distance(const Cylinder& c, const Vec3& q) {
   return a;
 }
 
+template <bool Derivatives>
 SurfaceDistance cylinder_distance(const Cylinder& c, const Vec3& q) {
   constexpr double none = -std::numeric_limits<double>::infinity();
-  const AxisDistance a = axis_distance(c, q);
+  const AxisDistance a = axis_distance<Derivatives>(c, q);
   const double dr = a.s - c.radius;  // > 0 outside the mantle
   const double below = c.bottom ? *c.bottom - q.z() : none;
   const double above = c.top ? q.z() - *c.top : none;
@@ -53,6 +60,11 @@ SurfaceDistance cylinder_distance(const Cylinder& c, const Vec3& q) {
   const Vec3 dz_grad = above >= below ? Vec3::UnitZ() : Vec3(-Vec3::UnitZ());
 
   SurfaceDistance out;
+  if constexpr (!Derivatives) {
+    // The same cases as below, rho only.
+    out.rho = dr > 0.0 && dz > 0.0 ? std::hypot(dr, dz) : std::max(dr, dz);
+    return out;
+  }
   if (dr > 0.0 && dz > 0.0) {
     // Beyond the rim: distance to the edge circle, rho = ||(dr, dz)||. From
     // rho grad rho = dr grad dr + dz grad dz, differentiate once more.
@@ -79,25 +91,34 @@ SurfaceDistance cylinder_distance(const Cylinder& c, const Vec3& q) {
   return out;
 }
 
-}  // namespace
-
-SurfaceDistance surface_distance(const Obstacle& obstacle, const Vec3& q) {
+template <bool Derivatives>
+SurfaceDistance distance(const Obstacle& obstacle, const Vec3& q) {
   return std::visit(
       [&](const auto& o) {
         if constexpr (std::is_same_v<std::decay_t<decltype(o)>, Sphere>) {
-          return sphere_distance(o, q);
+          return sphere_distance<Derivatives>(o, q);
         } else {
-          return cylinder_distance(o, q);
+          return cylinder_distance<Derivatives>(o, q);
         }
       },
       obstacle);
 }
 
+}  // namespace
+
+SurfaceDistance surface_distance(const Obstacle& obstacle, const Vec3& q) {
+  return distance<true>(obstacle, q);
+}
+
+double signed_distance(const Obstacle& obstacle, const Vec3& q) {
+  return distance<false>(obstacle, q).rho;
+}
+
 PotentialValue obstacle_potential(const ObstaclePotentialParams& params, const Obstacle& obstacle,
                                   const Vec3& q) {
   PotentialValue out;
+  if (signed_distance(obstacle, q) > params.rho0) return out;  // the common case: far away
   const SurfaceDistance sd = surface_distance(obstacle, q);
-  if (sd.rho > params.rho0) return out;
 
   // U(rho) = eta/2 (1/rho - 1/rho0)^2 (eq. 11), U' = -eta (1/rho - 1/rho0) / rho^2,
   // U'' = eta (3/rho^4 - 2/(rho0 rho^3)). Below rho_min U continues along its tangent:
@@ -132,7 +153,7 @@ PotentialValue obstacle_field(const ObstaclePotentialParams& params,
 
 double obstacle_clearance(std::span<const Obstacle> obstacles, const Vec3& q) {
   double best = std::numeric_limits<double>::infinity();
-  for (const Obstacle& o : obstacles) best = std::min(best, surface_distance(o, q).rho);
+  for (const Obstacle& o : obstacles) best = std::min(best, signed_distance(o, q));
   return best;
 }
 

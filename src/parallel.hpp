@@ -12,8 +12,8 @@ constexpr std::size_t parallel_min_items = 256;
 /// write only its own item's outputs, so the result is the same for any number of threads.
 /// Small loops run here, without entering the OpenMP runtime at all.
 template <class F>
-void parallel_for(std::size_t n, F&& f) {
-  if (n < parallel_min_items) {
+void parallel_for(std::size_t n, F&& f, std::size_t min_items = parallel_min_items) {
+  if (n < min_items) {
     for (std::size_t i = 0; i < n; ++i) f(i);
     return;
   }

@@ -23,6 +23,7 @@ MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
                 bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q);
+  for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
   m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
   return m;
 }

@@ -38,6 +38,7 @@ struct NeighborGrid {
   std::vector<std::uint64_t> sorted_cell; ///< (n_uav) cell keys in that order (sparse grids)
   std::vector<std::int64_t> cell_start;   ///< (cells + 1) start of each cell in order (dense grids)
   std::vector<Vec3> sorted_q;             ///< (n_uav) positions in that order: scans read memory in sequence
+  std::vector<std::vector<std::int32_t>> rows;  ///< rows found per chunk of `order`, before they move into the graph
 };
 
 /// The same graph as find_neighbors_brute_force, bit for bit (same test, same order), by a

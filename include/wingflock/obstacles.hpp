@@ -35,6 +35,9 @@ struct SurfaceDistance {
 
 [[nodiscard]] SurfaceDistance surface_distance(const Obstacle& obstacle, const Vec3& q);
 
+/// The rho of surface_distance alone, bit for bit, without the derivatives.
+[[nodiscard]] double signed_distance(const Obstacle& obstacle, const Vec3& q);
+
 /// Parameters of the repulsive potential U_o (eq. 11). Defaults are Table 2.
 struct ObstaclePotentialParams {
   double eta = 100.0;    ///< scaling factor eta [m^4/s^2] (eq. 11)
