@@ -20,10 +20,38 @@ double algebraic_connectivity(const NeighborGraph& graph) {
     L(row, row) = static_cast<double>(graph.degree(i));
     for (const std::int32_t j : graph.of(i)) L(row, j) = -1.0;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(L, Eigen::EigenvaluesOnly);
-  // Eigenvalues come sorted ascending; round-off can leave lambda2 of a disconnected graph a
-  // tiny negative number, which is reported as 0.
-  return std::max(solver.eigenvalues()(1), 0.0);
+  // Householder to tridiagonal T (same eigenvalues), then bisection on T's Sturm sequence
+  // for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
+  const Eigen::Tridiagonalization<Eigen::MatrixXd> tri(L);
+  const Eigen::VectorXd a = tri.diagonal();
+  const Eigen::VectorXd b = tri.subDiagonal();
+  // Number of eigenvalues of T below x: the negative pivots of T - x I (Sturm count).
+  const auto below = [&](double x) {
+    int count = 0;
+    double pivot = 1.0;
+    for (Eigen::Index i = 0; i < ni; ++i) {
+      const double coupling = i == 0 ? 0.0 : b(i - 1) * b(i - 1);
+      pivot = a(i) - x - (coupling == 0.0 ? 0.0 : coupling / (pivot != 0.0 ? pivot : 1e-300));
+      if (pivot < 0.0) ++count;
+    }
+    return count;
+  };
+  // Gershgorin: every eigenvalue lies in [lo, hi].
+  double lo = 0.0, hi = 0.0;
+  for (Eigen::Index i = 0; i < ni; ++i) {
+    const double r = (i > 0 ? std::abs(b(i - 1)) : 0.0) + (i + 1 < ni ? std::abs(b(i)) : 0.0);
+    lo = std::min(lo, a(i) - r);
+    hi = std::max(hi, a(i) + r);
+  }
+  const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * std::max(hi, 1.0);
+  for (int k = 0; k < 200 && hi - lo > tolerance; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (below(mid) >= 2 ? hi : lo) = mid;
+  }
+  // A disconnected graph's lambda2 is 0; round-off leaves it within the tolerance of 0, far
+  // below any connected graph's (>= 4 / n^2 for n vertices).
+  const double lambda2 = 0.5 * (lo + hi);
+  return lambda2 <= tolerance ? 0.0 : lambda2;
 }
 
 namespace {
