@@ -128,6 +128,20 @@ void BM_ScaleStep(benchmark::State& state) {
   x.report(state);
 }
 
+/// The same step, always from the initial draw (restored outside the timing), so that every
+/// N is measured at the paper's density, not at whatever the swarm has contracted to.
+void BM_ScaleStepFixedDensity(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  const SwarmState start = x.s;
+  for (auto _ : state) {
+    state.PauseTiming();
+    x.s = start;
+    state.ResumeTiming();
+    step(x.sc, x.s, x.ws);
+  }
+  x.report(state);
+}
+
 /// Sense, decide and command only (neighbours, flocking, avoidance): the step less advance.
 void BM_ScaleCommands(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
@@ -154,6 +168,7 @@ void BM_ScaleNeighbours(benchmark::State& state) {
 void BM_ScaleMetrics(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
   x.sc.metrics.lambda2_max_n = 0;
+  x.sc.metrics.lambda2_sparse_every = 0;  // lambda2 has its own benchmarks
   std::vector<VehicleState> now = x.s.uav;
   step(x.sc, x.s, x.ws);
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
@@ -172,6 +187,7 @@ void scale_args(benchmark::internal::Benchmark* b) {
   b->ArgNames({"N", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 BENCHMARK(BM_ScaleStep)->Apply(scale_args);
+BENCHMARK(BM_ScaleStepFixedDensity)->Apply(scale_args);
 BENCHMARK(BM_ScaleCommands)->Apply(scale_args);
 BENCHMARK(BM_ScaleNeighbours)->Apply(scale_args);
 BENCHMARK(BM_ScaleMetrics)->Apply(scale_args);
