@@ -44,6 +44,13 @@ function textSprite(text, worldHeight) {
   return sprite;
 }
 
+/** Sends the first `floats` values of a dynamic attribute to the GPU, not its whole capacity. */
+function upload(attribute, floats) {
+  attribute.clearUpdateRanges();
+  attribute.addUpdateRange(0, Math.max(floats, 1));
+  attribute.needsUpdate = true;
+}
+
 function lineFrom(points, color, width = 1) {
   const g = new THREE.BufferGeometry();
   g.setAttribute('position', new THREE.BufferAttribute(points, 3));
@@ -285,7 +292,7 @@ export class Pane {
       }
     }
     this.trails.geometry.setDrawRange(0, n / 3);
-    this.trails.geometry.attributes.position.needsUpdate = true;
+    upload(this.trails.geometry.attributes.position, n);
   }
 
   /** Links of the current step among the shown UAVs: pairs within r, by a uniform grid. */
@@ -295,36 +302,50 @@ export class Pane {
     const run = this.run;
     const r = run.radius;
     const q = this.scratch;
+    const n = run.shown;
+    // Integer cell coordinates from the sample's bounding box, one numeric key per cell.
+    const lo = [Infinity, Infinity, Infinity];
+    const hi = [-Infinity, -Infinity, -Infinity];
+    for (let k = 0; k < n; ++k) {
+      for (let c = 0; c < 3; ++c) {
+        lo[c] = Math.min(lo[c], q[3 * k + c]);
+        hi[c] = Math.max(hi[c], q[3 * k + c]);
+      }
+    }
+    const dims = hi.map((h, c) => Math.floor((h - lo[c]) / r) + 3);
+    const cellOf = (k, c) => Math.floor((q[3 * k + c] - lo[c]) / r) + 1;
+    const key = (x, y, z) => (x * dims[1] + y) * dims[2] + z;
     const cells = new Map();
-    const key = (i, j, l) => `${i},${j},${l}`;
-    for (let k = 0; k < run.shown; ++k) {
-      const c = key(Math.floor(q[3 * k] / r), Math.floor(q[3 * k + 1] / r), Math.floor(q[3 * k + 2] / r));
-      let list = cells.get(c);
-      if (!list) cells.set(c, (list = []));
-      list.push(k);
+    for (let k = 0; k < n; ++k) {
+      const c = key(cellOf(k, 0), cellOf(k, 1), cellOf(k, 2));
+      const list = cells.get(c);
+      if (list) list.push(k);
+      else cells.set(c, [k]);
     }
     const buffer = this.links.geometry.attributes.position.array;
     let count = 0;
     this.linksTruncated = false;
     const r2 = r * r;
-    outer: for (let k = 0; k < run.shown; ++k) {
-      const ci = Math.floor(q[3 * k] / r), cj = Math.floor(q[3 * k + 1] / r), cl = Math.floor(q[3 * k + 2] / r);
-      for (let di = -1; di <= 1; ++di) for (let dj = -1; dj <= 1; ++dj) for (let dl = -1; dl <= 1; ++dl) {
-        const list = cells.get(key(ci + di, cj + dj, cl + dl));
+    outer: for (let k = 0; k < n; ++k) {
+      const cx = cellOf(k, 0), cy = cellOf(k, 1), cz = cellOf(k, 2);
+      for (let dx = -1; dx <= 1; ++dx) for (let dy = -1; dy <= 1; ++dy) for (let dz = -1; dz <= 1; ++dz) {
+        const list = cells.get(key(cx + dx, cy + dy, cz + dz));
         if (!list) continue;
         for (const m of list) {
           if (m <= k) continue;
-          const dx = q[3 * m] - q[3 * k], dy = q[3 * m + 1] - q[3 * k + 1], dz = q[3 * m + 2] - q[3 * k + 2];
-          if (dx * dx + dy * dy + dz * dz > r2) continue;
+          const ex = q[3 * m] - q[3 * k], ey = q[3 * m + 1] - q[3 * k + 1], ez = q[3 * m + 2] - q[3 * k + 2];
+          if (ex * ex + ey * ey + ez * ez > r2) continue;
           if (count >= this.maxLinks) { this.linksTruncated = true; break outer; }
-          buffer.set([q[3 * k], q[3 * k + 1], q[3 * k + 2], q[3 * m], q[3 * m + 1], q[3 * m + 2]], count * 6);
+          const at = count * 6;
+          buffer[at] = q[3 * k]; buffer[at + 1] = q[3 * k + 1]; buffer[at + 2] = q[3 * k + 2];
+          buffer[at + 3] = q[3 * m]; buffer[at + 4] = q[3 * m + 1]; buffer[at + 5] = q[3 * m + 2];
           ++count;
         }
       }
     }
     this.linkCount = count;
     this.links.geometry.setDrawRange(0, count * 2);
-    this.links.geometry.attributes.position.needsUpdate = true;
+    upload(this.links.geometry.attributes.position, count * 6);
   }
 
   /** Keeps the camera's offset from the swarm mean, so the swarm stays in view. */

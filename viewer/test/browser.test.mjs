@@ -32,10 +32,9 @@ before(async () => {
   const case1 = join(source, 'scenarios/paper/case1.yaml');
   cli('run', case1, '--method', 'normal', '--seed', '7', '--out', join(work, 'normal'));
   cli('run', case1, '--method', 'proposed', '--seed', '7', '--out', join(work, 'proposed'));
-  // 10^4 UAVs at the paper's density: the box grows with sqrt(N / 20) (about 22.4 times).
-  cli('run', case1, '--method', 'normal', '--seed', '3', '--out', join(work, 'big'),
-    '--set', 'swarm.n_uav=10000', '--set', 'swarm.init.box_min=[-895, -895, 90]',
-    '--set', 'swarm.init.box_max=[895, 895, 110]', '--set', 'simulation.duration=6',
+  // 10^4 UAVs at the paper's density: the scale family grows the geometry with sqrt(N / 20).
+  cli('run', join(source, 'scenarios/scale/case1.yaml'), '--n-uav', '10000', '--duration', '6',
+    '--method', 'normal', '--seed', '3', '--out', join(work, 'big'),
     '--set', 'output.states_max_uav=10000', '--set', 'output.states_every=8');
   replays.pair = join(work, 'pair.html');
   cli('view', join(work, 'normal'), join(work, 'proposed'), '-o', replays.pair);
@@ -137,6 +136,22 @@ test('10^4 UAVs: a stated sample of 1000 drawn, under 50 MB, plays', async () =>
   const start = await positions(page, 0);
   await clickSlider(page, 0.9);
   assert.ok(moved(start, await positions(page, 0)) > 10);
+  // The work of one frame of playback: move everything to the next time, draw the pane.
+  // Reported, not asserted (software WebGL here; headless Chromium also paces
+  // requestAnimationFrame slowly, so a frame count would measure the pacing, not the page).
+  const frameMs = await page.evaluate(() => {
+    const { replay } = window.wingflockReplay;
+    const start = performance.now();
+    for (let k = 0; k < 30; ++k) {
+      replay.seek((k / 30) * replay.duration);
+      for (const pane of replay.panes) pane.render();
+    }
+    return (performance.now() - start) / 30;
+  });
+  console.log(`10^4-UAV replay (1000 drawn): ${frameMs.toFixed(1)} ms of work per frame (seek + draw)`);
+  await page.click('#play');
+  await page.waitForTimeout(500);
+  await page.click('#play');
   await page.waitForTimeout(300);
   await page.screenshot({ path: join(shots, 'replay-10k.png') });
   assert.deepEqual(errors, []);
