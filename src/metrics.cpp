@@ -248,10 +248,19 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   // edge whenever there is one; only an edgeless graph needs all pairs.
   const double collide2 = scenario.metrics.collision_radius * scenario.metrics.collision_radius;
   double min2 = inf;
-  if (graph.indices.empty()) {
+  if (graph.indices.empty() && n >= 2) {
+    // No pair within r: find the closest by the grid at radius 2r, 4r, ... The first radius
+    // that links some pair holds the closest pair among its edges (exact), in O(n) per try.
+    std::vector<Vec3> q(n);
+    for (std::size_t i = 0; i < n; ++i) q[i] = now[i].position();
+    NeighborGraph wide;
+    NeighborGrid grid;
+    for (double radius = 2.0 * scenario.control.r; wide.indices.empty(); radius *= 2.0) {
+      find_neighbors_grid(q, radius, wide, grid);
+    }
     for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = i + 1; j < n; ++j) {
-        min2 = std::min(min2, (now[i].position() - now[j].position()).squaredNorm());
+      for (const std::int32_t j : wide.of(i)) {
+        min2 = std::min(min2, (q[i] - q[static_cast<std::size_t>(j)]).squaredNorm());
       }
     }
   }

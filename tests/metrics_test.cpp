@@ -108,6 +108,22 @@ TEST(MeasureStep, SeparationOfAnEdgelessGraphAndCollisions) {
   find_neighbors_brute_force(q, sc.control.r, g);
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
   EXPECT_EQ(measure_step(sc, 0, far, g, {}, far, collisions).min_separation, 100.0);
+  // Many UAVs, none within r: the closest pair is still found exactly (the grid at wider
+  // radii), here against every pair.
+  std::vector<VehicleState> sparse;
+  Rng rng(5);
+  for (int k = 0; k < 300; ++k) {
+    sparse.push_back({rng.uniform(0, 1e5), rng.uniform(0, 1e5), rng.uniform(0, 1e3), 10, 0, 0});
+  }
+  q.clear();
+  for (const auto& v : sparse) q.push_back(v.position());
+  find_neighbors_brute_force(q, sc.control.r, g);
+  ASSERT_TRUE(g.indices.empty());
+  double closest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    for (std::size_t j = i + 1; j < q.size(); ++j) closest = std::min(closest, (q[i] - q[j]).norm());
+  }
+  EXPECT_EQ(measure_step(sc, 0, sparse, g, {}, sparse, collisions).min_separation, closest);
   const std::vector<VehicleState> close{{0, 0, 100, 10, 0, 0}, {0.6, 0, 100, 10, 0, 0}};
   q = {close[0].position(), close[1].position()};
   find_neighbors_brute_force(q, sc.control.r, g);
