@@ -1,5 +1,7 @@
 #include "wingflock/metrics.hpp"
 
+#include "parallel.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
 #include <Spectra/SymEigsSolver.h>
@@ -178,15 +180,33 @@ std::size_t connected_components(const NeighborGraph& graph) {
   return components;
 }
 
+namespace {
+
+/// UAV i's term of the maneuvering index (eq. 26).
+double kappa_term(const VehicleParams& vehicle, double dt, const VehicleState& now,
+                  const VehicleState& next) {
+  const double turn = std::abs(wrap_angle(next.psi - now.psi));
+  const double climb = std::abs(next.h - now.h);
+  return turn / (vehicle.max_turn_rate(now.V) * dt) + climb / (vehicle.climb_max * dt);
+}
+
+/// What one chunk of UAVs contributes to a step's metrics (all but the graph's).
+struct ChunkMetrics {
+  Vec3 position_sum = Vec3::Zero();
+  double kappa_sum = 0.0;
+  double min2 = std::numeric_limits<double>::infinity();  ///< smallest squared edge length
+  double min_clearance = std::numeric_limits<double>::infinity();
+  std::int64_t inside = 0;
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+};
+
+}  // namespace
+
 double maneuvering_index(const VehicleParams& vehicle, double dt,
                          std::span<const VehicleState> now, std::span<const VehicleState> next) {
   if (now.empty()) return 0.0;
   double sum = 0.0;
-  for (std::size_t i = 0; i < now.size(); ++i) {
-    const double turn = std::abs(wrap_angle(next[i].psi - now[i].psi));
-    const double climb = std::abs(next[i].h - now[i].h);
-    sum += turn / (vehicle.max_turn_rate(now[i].V) * dt) + climb / (vehicle.climb_max * dt);
-  }
+  for (std::size_t i = 0; i < now.size(); ++i) sum += kappa_term(vehicle, dt, now[i], next[i]);
   return sum / static_cast<double>(now.size());
 }
 
@@ -202,14 +222,47 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   m.leader = leader.q;
   m.leader_velocity = leader.p;
 
-  // Tracking errors of the swarm mean (SPEC 6).
+  // Every per-UAV quantity by chunks of UAVs in parallel, folded in chunk order (the same bits
+  // for any thread count; one chunk up to 4096 UAVs, the order of a serial loop): position
+  // and kappa sums, the shortest edge with the collisions, the obstacle clearance.
+  const double collide2 = scenario.metrics.collision_radius * scenario.metrics.collision_radius;
+  const auto chunks = detail::parallel_chunks<ChunkMetrics>(n, [&](std::size_t begin, std::size_t end) {
+    ChunkMetrics c;
+    for (std::size_t i = begin; i < end; ++i) {
+      const Vec3 q = now[i].position();
+      c.position_sum += q;
+      c.kappa_sum += kappa_term(scenario.vehicle, scenario.simulation.dt, now[i], next[i]);
+      for (const std::int32_t jj : graph.of(i)) {
+        const auto j = static_cast<std::size_t>(jj);
+        if (j <= i) continue;
+        const double d2 = (q - now[j].position()).squaredNorm();
+        c.min2 = std::min(c.min2, d2);
+        if (d2 < collide2) c.collisions.emplace_back(static_cast<std::int32_t>(i), jj);
+      }
+      const double rho = obstacle_clearance(scenario.obstacles, q);
+      c.min_clearance = std::min(c.min_clearance, rho);
+      if (rho <= 0.0) ++c.inside;
+    }
+    return c;
+  });
   Vec3 mean = Vec3::Zero();
-  for (const VehicleState& v : now) mean += v.position();
+  double kappa_sum = 0.0;
+  double min2 = inf;
+  m.min_clearance = inf;
+  for (const ChunkMetrics& c : chunks) {
+    mean += c.position_sum;
+    kappa_sum += c.kappa_sum;
+    min2 = std::min(min2, c.min2);
+    m.min_clearance = std::min(m.min_clearance, c.min_clearance);
+    m.inside += c.inside;
+    collisions.insert(collisions.end(), c.collisions.begin(), c.collisions.end());
+  }
+
+  // Tracking errors of the swarm mean (SPEC 6).
   mean /= static_cast<double>(n);
   m.e_q = std::hypot(mean.x() - leader.q.x(), mean.y() - leader.q.y());
   m.e_h = std::abs(mean.z() - leader.q.z());
-
-  m.kappa = maneuvering_index(scenario.vehicle, scenario.simulation.dt, now, next);
+  m.kappa = n == 0 ? 0.0 : kappa_sum / static_cast<double>(n);
 
   // Graph: algebraic connectivity and exact connectivity by search.
   m.components = static_cast<std::int64_t>(connected_components(graph));
@@ -245,9 +298,7 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   m.degree_sum = static_cast<std::int64_t>(graph.indices.size());
 
   // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an
-  // edge whenever there is one; only an edgeless graph needs all pairs.
-  const double collide2 = scenario.metrics.collision_radius * scenario.metrics.collision_radius;
-  double min2 = inf;
+  // edge whenever there is one (found above, with the collisions).
   if (graph.indices.empty() && n >= 2) {
     // No pair within r: find the closest by the grid at radius 2r, 4r, ... The first radius
     // that links some pair holds the closest pair among its edges (exact), in O(n) per try.
@@ -264,24 +315,7 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
       }
     }
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    for (const std::int32_t jj : graph.of(i)) {
-      const auto j = static_cast<std::size_t>(jj);
-      if (j <= i) continue;
-      const double d2 = (now[i].position() - now[j].position()).squaredNorm();
-      min2 = std::min(min2, d2);
-      if (d2 < collide2) collisions.emplace_back(static_cast<std::int32_t>(i), jj);
-    }
-  }
   m.min_separation = std::sqrt(min2);
-
-  // Obstacles.
-  m.min_clearance = inf;
-  for (const VehicleState& v : now) {
-    const double rho = obstacle_clearance(scenario.obstacles, v.position());
-    m.min_clearance = std::min(m.min_clearance, rho);
-    if (rho <= 0.0) ++m.inside;
-  }
   return m;
 }
 

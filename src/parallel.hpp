@@ -1,7 +1,9 @@
 #pragma once
 // Internal: the one place that runs per-UAV loops on OpenMP threads.
 
+#include <algorithm>
 #include <cstddef>
+#include <vector>
 
 namespace wingflock::detail {
 
@@ -19,6 +21,25 @@ void parallel_for(std::size_t n, F&& f, std::size_t min_items = parallel_min_ite
   }
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) f(i);
+}
+
+/// Items per chunk of parallel_chunks: a fixed partition, whatever the thread count.
+constexpr std::size_t reduction_chunk = 4096;
+
+/// Splits [0, n) into chunks of reduction_chunk items and returns f(begin, end) of each, in
+/// chunk order, computed in parallel. Folding the results in that order gives the same bits
+/// for any number of threads; with a single chunk, the same bits as a serial loop.
+template <class T, class F>
+std::vector<T> parallel_chunks(std::size_t n, F&& f) {
+  const std::size_t chunks = (n + reduction_chunk - 1) / reduction_chunk;
+  std::vector<T> out(chunks);
+  parallel_for(
+      chunks,
+      [&](std::size_t c) {
+        out[c] = f(c * reduction_chunk, std::min(n, (c + 1) * reduction_chunk));
+      },
+      2);
+  return out;
 }
 
 }  // namespace wingflock::detail

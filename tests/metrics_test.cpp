@@ -2,6 +2,10 @@
 
 #include "wingflock/rng.hpp"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "test_support.hpp"
 
 #include <numbers>
@@ -230,6 +234,68 @@ TEST(MeasureStep, SparseLambda2IsSampledAndCoversTheLargestComponent) {
   acc.add(skipped, {}, {});
   EXPECT_EQ(acc.result().lambda2_samples, 1);
   EXPECT_NEAR(acc.result().lambda2_largest_mean, sampled.lambda2_largest, 1e-15);
+}
+
+TEST(MeasureStep, ChunkedMetricsAreTheSameForAnyThreadCountAndMatchSerialSums) {
+  // 10^4 UAVs: three chunks of the parallel reduction.
+  Scenario sc;
+  sc.metrics.lambda2_max_n = 0;
+  sc.metrics.lambda2_sparse_every = 0;
+  sc.metrics.collision_radius = 5.0;
+  Rng rng(11);
+  std::vector<VehicleState> now, next;
+  std::vector<Vec3> q;
+  for (int k = 0; k < 10000; ++k) {
+    now.push_back({rng.uniform(-1500, 1500), rng.uniform(-1500, 1500), rng.uniform(90, 110),
+                   rng.uniform(5, 15), rng.uniform(-3, 3), 0});
+    next.push_back(now.back());
+    next.back().psi += 0.01;
+    next.back().h += 0.05;
+    q.push_back(now.back().position());
+  }
+  NeighborGraph g;
+  find_neighbors_brute_force(q, sc.control.r, g);
+  const auto measure = [&](int threads) {
+#ifdef _OPENMP
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+    const StepMetrics m = measure_step(sc, 0, now, g, {{0, 0, 100}, {}}, next, collisions);
+    return std::pair{m, collisions};
+  };
+  const auto [one, c1] = measure(1);
+  const auto [two, c2] = measure(2);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+  EXPECT_EQ(one.e_q, two.e_q);
+  EXPECT_EQ(one.kappa, two.kappa);
+  EXPECT_EQ(one.min_separation, two.min_separation);
+  EXPECT_EQ(one.min_clearance, two.min_clearance);
+  EXPECT_EQ(c1, c2);
+  // Against plain serial loops: sums to rounding, minima and collisions exactly.
+  Vec3 mean = Vec3::Zero();
+  for (const Vec3& p : q) mean += p;
+  mean /= 1e4;
+  EXPECT_NEAR(one.e_q, std::hypot(mean.x(), mean.y()), 1e-9);
+  EXPECT_NEAR(one.kappa, maneuvering_index(sc.vehicle, sc.simulation.dt, now, next), 1e-12);
+  double min2 = std::numeric_limits<double>::infinity(), clear = min2;
+  std::vector<std::pair<std::int32_t, std::int32_t>> pairs;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    clear = std::min(clear, obstacle_clearance(sc.obstacles, q[i]));
+    for (const std::int32_t j : g.of(i)) {
+      if (static_cast<std::size_t>(j) <= i) continue;
+      const double d2 = (q[i] - q[static_cast<std::size_t>(j)]).squaredNorm();
+      min2 = std::min(min2, d2);
+      if (d2 < 25.0) pairs.emplace_back(static_cast<std::int32_t>(i), j);
+    }
+  }
+  EXPECT_EQ(one.min_separation, std::sqrt(min2));
+  EXPECT_EQ(one.min_clearance, clear);
+  EXPECT_EQ(c1, pairs);
+  EXPECT_FALSE(pairs.empty());
 }
 
 TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
