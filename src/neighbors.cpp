@@ -120,7 +120,7 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
       std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start), rows.end());
       graph.offsets[i + 1] = static_cast<std::int64_t>(rows.size() - start);
     }
-  }, 2);
+  }, detail::parallel_min_chunks);
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
   graph.indices.resize(static_cast<std::size_t>(graph.offsets[n]));
   detail::parallel_for(chunks, [&](std::size_t c) {
@@ -131,7 +131,7 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
       std::copy(from, from + degree, graph.indices.begin() + graph.offsets[i]);
       from += degree;
     }
-  }, 2);
+  }, detail::parallel_min_chunks);
 }
 
 }  // namespace wingflock

@@ -9,6 +9,8 @@ namespace wingflock::detail {
 
 /// Below this many items a parallel loop costs more in thread start-up than it saves.
 constexpr std::size_t parallel_min_items = 256;
+/// The same for loops over chunks of hundreds of UAVs each: two are worth two threads.
+constexpr std::size_t parallel_min_chunks = 2;
 
 /// Calls f(i) for i in [0, n). Large loops are split statically over the OpenMP threads; f must
 /// write only its own item's outputs, so the result is the same for any number of threads.
@@ -38,7 +40,7 @@ std::vector<T> parallel_chunks(std::size_t n, F&& f) {
       [&](std::size_t c) {
         out[c] = f(c * reduction_chunk, std::min(n, (c + 1) * reduction_chunk));
       },
-      2);
+      parallel_min_chunks);
   return out;
 }
 
