@@ -110,74 +110,72 @@ double algebraic_connectivity_sparse(const NeighborGraph& graph) {
   return std::max(1.0 / eigs.eigenvalues()(0) - eps, 0.0);
 }
 
-NeighborGraph largest_component(const NeighborGraph& graph) {
+namespace {
+
+/// Connected components by depth-first search: each vertex's component index (numbered in
+/// order of their smallest vertex) and each component's size. Linear in the edges.
+struct Components {
+  std::vector<std::int32_t> label;  ///< (vertices) component of each vertex
+  std::vector<std::size_t> size;    ///< (components) vertices in each
+};
+
+Components label_components(const NeighborGraph& graph) {
   const std::size_t n = graph.size();
-  std::vector<std::int32_t> label(n, -1);
+  Components c;
+  c.label.assign(n, -1);
   std::vector<std::int32_t> stack;
-  std::int32_t best = -1;
-  std::size_t best_size = 0;
-  std::int32_t count = 0;
   for (std::size_t start = 0; start < n; ++start) {
-    if (label[start] >= 0) continue;
+    if (c.label[start] >= 0) continue;
+    const auto id = static_cast<std::int32_t>(c.size.size());
     std::size_t size = 0;
-    label[start] = count;
+    c.label[start] = id;
     stack.assign(1, static_cast<std::int32_t>(start));
     while (!stack.empty()) {
       const auto v = static_cast<std::size_t>(stack.back());
       stack.pop_back();
       ++size;
       for (const std::int32_t w : graph.of(v)) {
-        if (label[static_cast<std::size_t>(w)] < 0) {
-          label[static_cast<std::size_t>(w)] = count;
+        if (c.label[static_cast<std::size_t>(w)] < 0) {
+          c.label[static_cast<std::size_t>(w)] = id;
           stack.push_back(w);
         }
       }
     }
-    if (size > best_size) {
-      best_size = size;
-      best = count;
-    }
-    ++count;
+    c.size.push_back(size);
   }
-  // Renumber the chosen component's vertices in ascending order; rows stay sorted.
+  return c;
+}
+
+/// The subgraph induced by the largest component (the first among equals), its vertices
+/// renumbered in ascending order, so rows stay sorted.
+NeighborGraph largest_of(const NeighborGraph& graph, const Components& c) {
+  const std::size_t n = graph.size();
+  NeighborGraph sub;
+  sub.offsets.assign(1, 0);
+  if (c.size.empty()) return sub;
+  const auto best = static_cast<std::int32_t>(
+      std::max_element(c.size.begin(), c.size.end()) - c.size.begin());
   std::vector<std::int32_t> index(n, -1);
   std::int32_t next = 0;
   for (std::size_t v = 0; v < n; ++v) {
-    if (label[v] == best) index[v] = next++;
+    if (c.label[v] == best) index[v] = next++;
   }
-  NeighborGraph sub;
-  sub.offsets.assign(1, 0);
   for (std::size_t v = 0; v < n; ++v) {
-    if (label[v] != best) continue;
+    if (c.label[v] != best) continue;
     for (const std::int32_t w : graph.of(v)) sub.indices.push_back(index[static_cast<std::size_t>(w)]);
     sub.offsets.push_back(static_cast<std::int64_t>(sub.indices.size()));
   }
   return sub;
 }
 
+}  // namespace
+
+NeighborGraph largest_component(const NeighborGraph& graph) {
+  return largest_of(graph, label_components(graph));
+}
+
 std::size_t connected_components(const NeighborGraph& graph) {
-  const std::size_t n = graph.size();
-  std::vector<char> seen(n, 0);
-  std::vector<std::int32_t> stack;
-  std::size_t components = 0;
-  for (std::size_t start = 0; start < n; ++start) {
-    if (seen[start]) continue;
-    ++components;
-    seen[start] = 1;
-    stack.assign(1, static_cast<std::int32_t>(start));
-    while (!stack.empty()) {
-      const auto v = static_cast<std::size_t>(stack.back());
-      stack.pop_back();
-      for (const std::int32_t w : graph.of(v)) {
-        auto& mark = seen[static_cast<std::size_t>(w)];
-        if (!mark) {
-          mark = 1;
-          stack.push_back(w);
-        }
-      }
-    }
-  }
-  return components;
+  return label_components(graph).size.size();
 }
 
 namespace {
@@ -265,7 +263,8 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   m.kappa = n == 0 ? 0.0 : kappa_sum / static_cast<double>(n);
 
   // Graph: algebraic connectivity and exact connectivity by search.
-  m.components = static_cast<std::int64_t>(connected_components(graph));
+  const Components components = label_components(graph);
+  m.components = static_cast<std::int64_t>(components.size.size());
   m.connected = m.components == 1;
   // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs a solver:
   // the dense one up to lambda2_max_n UAVs (memory N^2, time N^3) at every step, above it the
@@ -281,7 +280,7 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
     m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
   } else if (!m.connected) {
     m.lambda2 = 0.0;
-    m.lambda2_largest = solve(largest_component(graph));
+    m.lambda2_largest = solve(largest_of(graph, components));
   } else if (dense && memo && memo->valid && memo->graph.offsets == graph.offsets &&
              memo->graph.indices == graph.indices) {
     m.lambda2 = m.lambda2_largest = memo->value;

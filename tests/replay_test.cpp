@@ -197,6 +197,19 @@ TEST_F(Replay, TwoRunsShareTheBudget) {
   ASSERT_EQ(j["runs"].size(), 2u);
   EXPECT_EQ(j["runs"][0]["folder"], "a");
   EXPECT_EQ(j["runs"][1]["n_uav"], 25);
+
+  // A budget that holds all 401 frames of one run but not of two: the pair is thinned, and
+  // the whole still fits.
+  const std::array<fs::path, 2> long_runs = {make_run("c", 20, 10.0), make_run("d", 20, 10.0)};
+  ReplayOptions options;
+  options.max_series_points = 100;
+  options.max_path_points = 100;
+  options.max_bytes = 300e3;
+  EXPECT_EQ(make_replay_payload(std::span(long_runs.data(), 1), options).runs[0].frames, 401);
+  const ReplayPayload pair = make_replay_payload(long_runs, options);
+  EXPECT_LT(pair.runs[0].frames, 401);
+  EXPECT_EQ(pair.runs[0].frames, pair.runs[1].frames);
+  EXPECT_LE(static_cast<double>(pair.json.size()), options.max_bytes);
 }
 
 TEST_F(Replay, EscapesScriptEndTags) {
