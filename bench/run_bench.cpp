@@ -121,23 +121,48 @@ struct ScaleSetup {
   }
 };
 
-/// The whole step (sense, decide, command, advance, check): {N, threads}.
+/// The whole step as a run takes it (slots sorted by cell, then sense, decide, command,
+/// advance, check): {N, threads}.
 void BM_ScaleStep(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
-  for (auto _ : state) step(x.sc, x.s, x.ws);
+  for (auto _ : state) {
+    sort_by_cell(x.sc, x.s, x.ws);
+    step(x.sc, x.s, x.ws);
+  }
   x.report(state);
 }
 
 /// The same step, always from the initial draw (restored outside the timing), so that every
-/// N is measured at the paper's density, not at whatever the swarm has contracted to.
+/// N is measured at the paper's density, not at whatever the swarm has contracted to. The
+/// draw is sorted by cell once, as the first step of a run leaves it.
 void BM_ScaleStepFixedDensity(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  sort_by_cell(x.sc, x.s, x.ws);
   const SwarmState start = x.s;
   for (auto _ : state) {
     state.PauseTiming();
     x.s = start;
     state.ResumeTiming();
+    sort_by_cell(x.sc, x.s, x.ws);
     step(x.sc, x.s, x.ws);
+  }
+  x.report(state);
+}
+
+/// What a run spends per step, lambda2 aside: the step above plus the per-step metrics with
+/// connectivity and the number of components (the "step with connectivity").
+void BM_ScaleStepWithConnectivity(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  x.sc.metrics.lambda2_max_n = 0;
+  x.sc.metrics.lambda2_sparse_every = 0;  // lambda2 has its own benchmarks
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  for (auto _ : state) {  // as simulate() does it
+    sort_by_cell(x.sc, x.s, x.ws);
+    const double t = x.s.t;
+    step(x.sc, x.s, x.ws);
+    collisions.clear();
+    benchmark::DoNotOptimize(
+        measure_step(x.sc, t, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav, collisions).components);
   }
   x.report(state);
 }
@@ -145,6 +170,7 @@ void BM_ScaleStepFixedDensity(benchmark::State& state) {
 /// Sense, decide and command only (neighbours, flocking, avoidance): the step less advance.
 void BM_ScaleCommands(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  sort_by_cell(x.sc, x.s, x.ws);
   step(x.sc, x.s, x.ws);
   for (auto _ : state) compute_commands(x.sc, x.s, x.ws);
   x.report(state);
@@ -153,6 +179,7 @@ void BM_ScaleCommands(benchmark::State& state) {
 /// The neighbour graph alone, by the search the step uses at this size.
 void BM_ScaleNeighbours(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  sort_by_cell(x.sc, x.s, x.ws);
   step(x.sc, x.s, x.ws);
   for (auto _ : state) {
     if (x.s.uav.size() < 128) {
@@ -169,6 +196,7 @@ void BM_ScaleMetrics(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
   x.sc.metrics.lambda2_max_n = 0;
   x.sc.metrics.lambda2_sparse_every = 0;  // lambda2 has its own benchmarks
+  sort_by_cell(x.sc, x.s, x.ws);
   std::vector<VehicleState> now = x.s.uav;
   step(x.sc, x.s, x.ws);
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
@@ -188,6 +216,7 @@ void scale_args(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_ScaleStep)->Apply(scale_args);
 BENCHMARK(BM_ScaleStepFixedDensity)->Apply(scale_args);
+BENCHMARK(BM_ScaleStepWithConnectivity)->Apply(scale_args);
 BENCHMARK(BM_ScaleCommands)->Apply(scale_args);
 BENCHMARK(BM_ScaleNeighbours)->Apply(scale_args);
 BENCHMARK(BM_ScaleMetrics)->Apply(scale_args);

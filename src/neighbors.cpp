@@ -3,9 +3,10 @@
 #include "parallel.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <numeric>
+#include <utility>
 
 namespace wingflock {
 
@@ -24,6 +25,113 @@ void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph
   }
 }
 
+namespace {
+
+/// The uniform grid of one search: cells a hair wider than r, keyed (x, y, z) with a margin of
+/// one empty cell on every side, and the UAVs sorted by (cell key, index) into grid.order.
+class Cells {
+ public:
+  Cells(std::span<const Vec3> q, double r, NeighborGrid& grid) : q_(q), grid_(grid) {
+    const std::size_t n = q.size();
+    // With |dx| <= r the two cell indices differ by at most 1 even after the rounding of
+    // (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
+    h_ = r * (1.0 + 1e-9);
+    lo_ = q[0];
+    for (const Vec3& p : q) lo_ = lo_.cwiseMin(p);
+    for (const Vec3& p : q) {
+      for (std::size_t k = 0; k < 3; ++k) dims_[k] = std::max(dims_[k], coord(p, k) + 2);
+    }
+    grid.cell.resize(n);
+    grid.order.resize(n);
+    detail::parallel_for(n, [&](std::size_t i) { grid.cell[i] = key(q[i]); });
+    // UAVs already in cell order (as the step keeps them at scale) need no sort and no copy.
+    in_order_ = std::is_sorted(grid.cell.begin(), grid.cell.end());
+    const double cells = static_cast<double>(dims_[0]) * static_cast<double>(dims_[1]) *
+                         static_cast<double>(dims_[2]);
+    dense_ = cells <= 4.0 * static_cast<double>(n) + 1024.0;
+    if (dense_) {
+      count_into_table(static_cast<std::size_t>(cells));
+    } else {
+      sort_keys();
+    }
+  }
+
+  [[nodiscard]] std::uint64_t coord(const Vec3& p, std::size_t k) const {
+    return static_cast<std::uint64_t>(std::floor((p(static_cast<Eigen::Index>(k)) -
+                                                  lo_(static_cast<Eigen::Index>(k))) / h_)) +
+           1;  // >= 1: room for -1
+  }
+  [[nodiscard]] std::uint64_t key(std::uint64_t cx, std::uint64_t cy, std::uint64_t cz) const {
+    return (cx * dims_[1] + cy) * dims_[2] + cz;
+  }
+  [[nodiscard]] std::uint64_t key(const Vec3& p) const {
+    return key(coord(p, 0), coord(p, 1), coord(p, 2));
+  }
+  [[nodiscard]] bool in_order() const { return in_order_; }
+  [[nodiscard]] std::uint64_t height() const { return dims_[2]; }  ///< cells along z, margins included
+
+  /// The stretch [first, last) of grid.order whose cells have keys in [from, to].
+  [[nodiscard]] std::pair<std::size_t, std::size_t> range(std::uint64_t from, std::uint64_t to) const {
+    if (dense_) {
+      return {static_cast<std::size_t>(grid_.cell_start[from]),
+              static_cast<std::size_t>(grid_.cell_start[to + 1])};
+    }
+    const auto begin = grid_.sorted_cell.begin();
+    const auto at = std::lower_bound(begin, grid_.sorted_cell.end(), from);
+    return {static_cast<std::size_t>(at - begin),
+            static_cast<std::size_t>(std::upper_bound(at, grid_.sorted_cell.end(), to) - begin)};
+  }
+
+ private:
+  /// Dense table: cell_start[c] is where cell c begins in order (a counting sort, O(n)).
+  void count_into_table(std::size_t cells) {
+    std::vector<std::int64_t>& start = grid_.cell_start;
+    start.assign(cells + 1, 0);
+    for (const std::uint64_t c : grid_.cell) ++start[c + 1];
+    for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+    if (in_order_) {
+      std::iota(grid_.order.begin(), grid_.order.end(), 0);
+      return;
+    }
+    for (std::size_t i = 0; i < grid_.cell.size(); ++i) {  // advances start, then restores it
+      grid_.order[static_cast<std::size_t>(start[grid_.cell[i]]++)] = static_cast<std::int32_t>(i);
+    }
+    for (std::size_t c = start.size() - 1; c > 0; --c) start[c] = start[c - 1];
+    start[0] = 0;
+  }
+
+  /// Sparse: keys sorted by a comparison sort, searched with binary searches.
+  void sort_keys() {
+    const std::vector<std::uint64_t>& cell = grid_.cell;
+    std::iota(grid_.order.begin(), grid_.order.end(), 0);
+    if (!in_order_) {
+      std::sort(grid_.order.begin(), grid_.order.end(), [&](std::int32_t a, std::int32_t b) {
+        const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+        return cell[ua] != cell[ub] ? cell[ua] < cell[ub] : a < b;
+      });
+    }
+    grid_.sorted_cell.resize(cell.size());
+    for (std::size_t k = 0; k < cell.size(); ++k) {
+      grid_.sorted_cell[k] = cell[static_cast<std::size_t>(grid_.order[k])];
+    }
+  }
+
+  std::span<const Vec3> q_;
+  NeighborGrid& grid_;
+  double h_ = 0.0;
+  Vec3 lo_;
+  std::array<std::uint64_t, 3> dims_{1, 1, 1};
+  bool in_order_ = false;
+  bool dense_ = false;
+};
+
+}  // namespace
+
+bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid) {
+  grid.order.clear();
+  return q.empty() || Cells(q, r, grid).in_order();
+}
+
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
                          NeighborGrid& grid) {
   const std::size_t n = q.size();
@@ -31,81 +139,45 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   graph.offsets.assign(n + 1, 0);
   graph.indices.clear();
   if (n == 0) return;
-
-  // Cells a hair wider than r: with |dx| <= r the two cell indices differ by at most 1 even
-  // after the rounding of (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
-  const double h = r * (1.0 + 1e-9);
-  Vec3 lo = q[0];
-  for (const Vec3& p : q) lo = lo.cwiseMin(p);
-  std::array<std::uint64_t, 3> dims{1, 1, 1};
-  const auto coord = [&](const Vec3& p, int k) {
-    return static_cast<std::uint64_t>(std::floor((p(k) - lo(k)) / h)) + 1;  // >= 1: room for -1
-  };
-  for (const Vec3& p : q) {
-    for (int k = 0; k < 3; ++k) dims[static_cast<std::size_t>(k)] = std::max(dims[static_cast<std::size_t>(k)], coord(p, k) + 2);
-  }
-  const auto key = [&](std::uint64_t cx, std::uint64_t cy, std::uint64_t cz) {
-    return (cx * dims[1] + cy) * dims[2] + cz;
-  };
-
-  // Sort UAVs by (cell key, index): by counting into a dense cell table when the bounding box
-  // holds few cells per UAV, else by a comparison sort searched with binary searches.
-  grid.cell.resize(n);
-  grid.order.resize(n);
-  detail::parallel_for(n, [&](std::size_t i) { grid.cell[i] = key(coord(q[i], 0), coord(q[i], 1), coord(q[i], 2)); });
-  const double cells = static_cast<double>(dims[0]) * static_cast<double>(dims[1]) * static_cast<double>(dims[2]);
-  const bool dense = cells <= 4.0 * static_cast<double>(n) + 1024.0;
-  if (dense) {
-    grid.cell_start.assign(static_cast<std::size_t>(cells) + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) ++grid.cell_start[grid.cell[i] + 1];
-    for (std::size_t c = 1; c < grid.cell_start.size(); ++c) grid.cell_start[c] += grid.cell_start[c - 1];
-    std::vector<std::int64_t>& fill = grid.cell_start;  // advanced per cell, then restored
-    for (std::size_t i = 0; i < n; ++i) {
-      grid.order[static_cast<std::size_t>(fill[grid.cell[i]]++)] = static_cast<std::int32_t>(i);
-    }
-    for (std::size_t c = grid.cell_start.size() - 1; c > 0; --c) grid.cell_start[c] = grid.cell_start[c - 1];
-    grid.cell_start[0] = 0;
-  } else {
-    grid.sorted_cell.resize(n);
-    std::iota(grid.order.begin(), grid.order.end(), 0);
-    std::sort(grid.order.begin(), grid.order.end(), [&](std::int32_t a, std::int32_t b) {
-      const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
-      return grid.cell[ua] != grid.cell[ub] ? grid.cell[ua] < grid.cell[ub] : a < b;
-    });
-    for (std::size_t k = 0; k < n; ++k) grid.sorted_cell[k] = grid.cell[static_cast<std::size_t>(grid.order[k])];
-  }
+  const Cells cells(q, r, grid);
 
   // Positions in cell order (exact copies), so a cell's candidates lie next to each other.
-  grid.sorted_q.resize(n);
-  detail::parallel_for(n, [&](std::size_t k) { grid.sorted_q[k] = q[static_cast<std::size_t>(grid.order[k])]; });
+  const Vec3* sorted_q = q.data();
+  if (!cells.in_order()) {
+    grid.sorted_q.resize(n);
+    detail::parallel_for(n, [&](std::size_t k) { grid.sorted_q[k] = q[static_cast<std::size_t>(grid.order[k])]; });
+    sorted_q = grid.sorted_q.data();
+  }
 
-  // Visits the candidates of UAV i: the 3 x 3 columns of cells around its own, each a
-  // contiguous key range [z - 1, z + 1], hence a contiguous stretch of `order`.
-  const auto visit = [&](std::size_t i, auto&& take) {
-    const std::uint64_t cx = coord(q[i], 0), cy = coord(q[i], 1), cz = coord(q[i], 2);
-    for (std::uint64_t x = cx - 1; x <= cx + 1; ++x) {
-      for (std::uint64_t y = cy - 1; y <= cy + 1; ++y) {
-        std::size_t first = 0, last = 0;
-        if (dense) {
-          first = static_cast<std::size_t>(grid.cell_start[key(x, y, cz - 1)]);
-          last = static_cast<std::size_t>(grid.cell_start[key(x, y, cz + 1) + 1]);
-        } else {
-          const auto begin = grid.sorted_cell.begin();
-          const auto at = std::lower_bound(begin, grid.sorted_cell.end(), key(x, y, cz - 1));
-          first = static_cast<std::size_t>(at - begin);
-          last = static_cast<std::size_t>(std::upper_bound(at, grid.sorted_cell.end(), key(x, y, cz + 1)) - begin);
-        }
-        for (std::size_t k = first; k < last; ++k) {
-          const auto j = static_cast<std::size_t>(grid.order[k]);
-          if (j != i && (q[i] - grid.sorted_q[k]).squaredNorm() <= r2) take(j);
-        }
+  // Visits the candidates of the UAV at place `self` of `order`: the 3 x 3 columns of cells
+  // around its own, each a contiguous key range [z - 1, z + 1], hence a contiguous stretch of
+  // `order`, visited in ascending place. In a grid at most 4 cells tall (a swarm less than 2 r
+  // deep) the cells between the three columns of one x are margin cells, which hold no UAV, so
+  // the three stretches are one.
+  const bool flat = cells.height() <= 4;
+  const std::int32_t* order = grid.order.data();
+  const auto visit = [&cells, flat, order, sorted_q, r2](std::size_t self, auto&& take) {
+    const Vec3 qi = sorted_q[self];
+    const std::uint64_t cx = cells.coord(qi, 0), cy = cells.coord(qi, 1), cz = cells.coord(qi, 2);
+    const auto scan = [&](std::uint64_t from, std::uint64_t to) {
+      const auto [first, last] = cells.range(from, to);
+      for (std::size_t k = first; k < last; ++k) {
+        if (k != self && (qi - sorted_q[k]).squaredNorm() <= r2) take(order[k]);
       }
+    };
+    for (std::uint64_t x = cx - 1; x <= cx + 1; ++x) {
+      if (flat) {
+        scan(cells.key(x, cy - 1, cz - 1), cells.key(x, cy + 1, cz + 1));
+        continue;
+      }
+      for (std::uint64_t y = cy - 1; y <= cy + 1; ++y) scan(cells.key(x, y, cz - 1), cells.key(x, y, cz + 1));
     }
   };
 
   // One search per UAV, in cell order (consecutive queries scan the same cells), in fixed
-  // chunks of `order` whatever the thread count: each chunk collects its rows, sorted
-  // ascending as brute force leaves them; then the offsets; then the rows move into place.
+  // chunks of `order` whatever the thread count: each chunk collects its rows, ascending as
+  // brute force leaves them (UAVs stored in cell order are found in ascending order, others
+  // are sorted); then the offsets; then the rows move into place.
   constexpr std::size_t chunk = 512;
   const std::size_t chunks = (n + chunk - 1) / chunk;
   if (grid.rows.size() < chunks) grid.rows.resize(chunks);
@@ -114,11 +186,10 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     std::vector<std::int32_t>& rows = grid.rows[c];
     rows.clear();
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
-      const auto i = static_cast<std::size_t>(grid.order[k]);
       const std::size_t start = rows.size();
-      visit(i, [&](std::size_t j) { rows.push_back(static_cast<std::int32_t>(j)); });
-      std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start), rows.end());
-      graph.offsets[i + 1] = static_cast<std::int64_t>(rows.size() - start);
+      visit(k, [&rows](std::int32_t j) { rows.push_back(j); });
+      if (!cells.in_order()) std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start), rows.end());
+      graph.offsets[static_cast<std::size_t>(order[k]) + 1] = static_cast<std::int64_t>(rows.size() - start);
     }
   }, detail::parallel_min_chunks);
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];

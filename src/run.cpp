@@ -1,7 +1,8 @@
 #include "wingflock/run.hpp"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
+#include <tuple>
 
 namespace wingflock {
 
@@ -15,10 +16,12 @@ std::uint64_t hash_state(const SwarmState& state) {
     }
   };
   mix(&state.t, sizeof state.t);
-  for (const VehicleState& v : state.uav) {
+  const std::vector<std::int32_t> slots = uav_slots(state);  // UAV order, whatever the slots
+  for (const std::int32_t k : slots) {
+    const VehicleState& v = state.uav[static_cast<std::size_t>(k)];
     for (const double x : {v.x, v.y, v.h, v.V, v.psi, v.hdot}) mix(&x, sizeof x);
   }
-  for (const double nu : state.nu) mix(&nu, sizeof nu);
+  for (const std::int32_t k : slots) mix(&state.nu[static_cast<std::size_t>(k)], sizeof(double));
   return h;
 }
 
@@ -34,20 +37,27 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   SwarmState state = initial_state(scenario, scenario.simulation.seed);
   Workspace ws = make_workspace(scenario);
   RunMetricsAccumulator accumulator(n);
-  SwarmState before;  // snapshot k, kept while the state moves on to k + 1
+  SwarmState before;  // snapshot k for the sink, kept while the state moves on to k + 1
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
   Lambda2Memo lambda2_memo;
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
   for (std::int64_t k = 0; k < steps; ++k) {
-    before = state;  // reuses its storage after the first step
+    sort_by_cell(scenario, state, ws);  // large swarms: neighbours near in memory
+    const double t_k = state.t;
+    if (on_snapshot) before = state;  // reuses its storage after the first step
     step(scenario, state, ws);
     // The sink sees snapshot k with the commands that were applied from it.
     if (on_snapshot) on_snapshot(before, ws);
+    // The step left snapshot k's states in ws.next, in the slots of the new ones.
     collisions.clear();
-    const StepMetrics m =
-        measure_step(scenario, before.t, before.uav, ws.graph, ws.leader, state.uav, collisions,
-                     &lambda2_memo);
+    const StepMetrics m = measure_step(scenario, t_k, ws.next, ws.graph, ws.leader, state.uav,
+                                       collisions, &lambda2_memo);
+    for (auto& [i, j] : collisions) {  // slots to UAVs, the smaller first
+      const auto a = static_cast<std::int32_t>(state.uav_id(static_cast<std::size_t>(i)));
+      const auto b = static_cast<std::int32_t>(state.uav_id(static_cast<std::size_t>(j)));
+      std::tie(i, j) = std::minmax(a, b);
+    }
     accumulator.add(m, collisions, ws.clamps);
     if (hooks.on_step) hooks.on_step(m);
     if (hooks.keep_series) result.series.push_back(m);
@@ -60,6 +70,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   }
 
   result.metrics = accumulator.result();
+  sort_by_id(state);
   result.state_hash = hash_state(state);
   result.final_state = std::move(state);
   result.wall_time_s =

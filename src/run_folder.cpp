@@ -165,11 +165,13 @@ RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
       hooks.on_snapshot = [&](const SwarmState& s, const Workspace& ws) {
         if (s.step % out.states_every != 0 && s.step != last) return;
         auto& buf = states->buffer();
-        for (std::size_t i = 0; i < s.uav.size(); ++i) {
-          const VehicleState& v = s.uav[i];
-          const Command& c = ws.command[i];
+        const std::vector<std::int32_t> slots = uav_slots(s);  // rows in UAV order
+        for (std::size_t i = 0; i < slots.size(); ++i) {
+          const auto k = static_cast<std::size_t>(slots[i]);
+          const VehicleState& v = s.uav[k];
+          const Command& c = ws.command[k];
           fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, i,
-                         v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[i]);
+                         v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[k]);
         }
         states->flush_if_large();
       };

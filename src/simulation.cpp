@@ -5,6 +5,7 @@
 #include "parallel.hpp"
 
 #include <cmath>
+#include <numeric>
 #include <string>
 
 namespace wingflock {
@@ -18,7 +19,7 @@ std::size_t bytes(const std::vector<T>& v) {
 
 MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
   MemoryUse m;
-  m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu);
+  m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu) + bytes(state.id);
   m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.u) +
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
                 bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
@@ -60,6 +61,8 @@ SwarmState initial_state(const Scenario& scenario, std::uint64_t seed) {
     v.hdot = init.climb_rate;
   }
   s.nu.assign(n, scenario.control.lm_apf.nu_init);
+  s.id.resize(n);
+  std::iota(s.id.begin(), s.id.end(), 0);
   return s;
 }
 
@@ -75,6 +78,55 @@ Workspace make_workspace(const Scenario& scenario) {
   ws.next.resize(n);
   ws.graph.offsets.assign(n + 1, 0);
   return ws;
+}
+
+std::vector<std::int32_t> uav_slots(const SwarmState& state) {
+  std::vector<std::int32_t> slots(state.uav.size());
+  for (std::size_t k = 0; k < slots.size(); ++k) slots[state.uav_id(k)] = static_cast<std::int32_t>(k);
+  return slots;
+}
+
+void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  const std::size_t n = state.uav.size();
+  if (n < cell_order_min_uav) return;
+  if (state.id.size() != n) {
+    state.id.resize(n);
+    std::iota(state.id.begin(), state.id.end(), 0);
+  }
+  ws.q.resize(n);
+  detail::parallel_for(n, [&](std::size_t k) { ws.q[k] = state.uav[k].position(); });
+  if (cell_order(ws.q, scenario.control.r, ws.grid)) return;
+
+  // Gather into the workspace's next-state arrays (scratch until the step fills them), then
+  // swap. UAVs move a fraction of a cell per step, so after the first sort the gather reads
+  // memory almost in sequence. The order array turns into the new ids in place: it is the
+  // grid's scratch, rebuilt by the next search.
+  std::vector<std::int32_t>& order = ws.grid.order;
+  ws.next.resize(n);
+  ws.nu_next.resize(n);
+  detail::parallel_for(n, [&](std::size_t k) {
+    const auto from = static_cast<std::size_t>(order[k]);
+    ws.next[k] = state.uav[from];
+    ws.nu_next[k] = state.nu[from];
+    order[k] = state.id[from];
+  });
+  state.uav.swap(ws.next);
+  state.nu.swap(ws.nu_next);
+  state.id.swap(order);
+}
+
+void sort_by_id(SwarmState& state) {
+  if (state.id.empty()) return;
+  const std::vector<std::int32_t> slots = uav_slots(state);
+  std::vector<VehicleState> uav(slots.size());
+  std::vector<double> nu(slots.size());
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    uav[i] = state.uav[static_cast<std::size_t>(slots[i])];
+    nu[i] = state.nu[static_cast<std::size_t>(slots[i])];
+  }
+  state.uav.swap(uav);
+  state.nu.swap(nu);
+  std::iota(state.id.begin(), state.id.end(), 0);
 }
 
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
@@ -147,14 +199,14 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   for (std::size_t i = 0; i < n; ++i) {
     const VehicleState& v = ws.next[i];
     if (const char* field = non_finite_field(v)) {
-      throw NumericalError(state.step, state.t, i, field, std::string(field) + " is not finite");
+      throw NumericalError(state.step, state.t, state.uav_id(i), field, std::string(field) + " is not finite");
     }
     if (!std::isfinite(ws.nu_next[i])) {
-      throw NumericalError(state.step, state.t, i, "nu", "nu is not finite");
+      throw NumericalError(state.step, state.t, state.uav_id(i), "nu", "nu is not finite");
     }
     for (const auto& [name, value] : {std::pair{"x", v.x}, {"y", v.y}, {"h", v.h}}) {
       if (std::abs(value) > reach) {
-        throw NumericalError(state.step, state.t, i, name,
+        throw NumericalError(state.step, state.t, state.uav_id(i), name,
                              std::string(name) + " = " + std::to_string(value) +
                                  " m is beyond simulation.max_distance = " +
                                  std::to_string(reach) + " m");

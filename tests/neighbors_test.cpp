@@ -38,7 +38,8 @@ TEST(Neighbors, GraphIsSymmetricAndSorted) {
   }
 }
 
-/// The grid's graph must equal brute force's exactly: offsets and indices, element for element.
+/// The grid's graph must equal brute force's exactly: offsets and indices, element for element;
+/// for the swarm as given and stored in cell order (the search's other path: no sort, no copy).
 void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
   NeighborGraph brute, grid;
   NeighborGrid scratch;
@@ -46,6 +47,26 @@ void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
   find_neighbors_grid(q, r, grid, scratch);
   EXPECT_EQ(grid.offsets, brute.offsets) << what;
   EXPECT_EQ(grid.indices, brute.indices) << what;
+
+  (void)cell_order(q, r, scratch);
+  std::vector<Vec3> arranged;
+  for (const std::int32_t i : scratch.order) arranged.push_back(q[static_cast<std::size_t>(i)]);
+  EXPECT_TRUE(cell_order(arranged, r, scratch)) << what;
+  find_neighbors_brute_force(arranged, r, brute);
+  find_neighbors_grid(arranged, r, grid, scratch);
+  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", in cell order";
+  EXPECT_EQ(grid.indices, brute.indices) << what << ", in cell order";
+}
+
+TEST(NeighborsGrid, CellOrderSortsByCellAndIndex) {
+  // Cells are r (1 + 1e-9) wide from the smallest coordinates, keyed x, then y, then z.
+  const std::vector<Vec3> q{{60, 0, 0}, {0, 30, 0}, {1, 1, 0}, {0, 0, 30}, {2, 2, 1}, {30, 0, 0}};
+  NeighborGrid grid;
+  EXPECT_FALSE(cell_order(q, 25.0, grid));
+  EXPECT_EQ(grid.order, (std::vector<std::int32_t>{2, 4, 3, 1, 5, 0}));
+  EXPECT_TRUE(cell_order(std::vector<Vec3>{{1, 1, 0}, {2, 2, 1}, {0, 0, 30}}, 25.0, grid));
+  EXPECT_EQ(grid.order, (std::vector<std::int32_t>{0, 1, 2}));
+  EXPECT_TRUE(cell_order({}, 25.0, grid));
 }
 
 TEST(NeighborsGrid, MatchesBruteForceOnRandomSwarms) {

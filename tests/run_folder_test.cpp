@@ -128,5 +128,32 @@ TEST(RunFolder, StatesAreDecimatedOrLeftOut) {
   EXPECT_TRUE(fs::exists(tmp.path() / "none" / "summary.json"));
 }
 
+TEST(RunFolder, StatesOfASortedSwarmAreInUavOrder) {
+  // 5000 UAVs: the run keeps them in cell order; states.csv still lists UAV 0, 1, 2, ...
+  TempDir tmp;
+  Scenario sc = load_scenario_file(test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+                                   {{"swarm.n_uav", "5000"}, {"simulation.duration", "0.05"},
+                                    {"output.states_every", "2"}, {"output.states_max_uav", "5000"}});
+  const RunResult r = run_to_folder(sc, tmp.path() / "run");
+  std::ifstream in(tmp.path() / "run" / "states.csv");
+  std::string line;
+  std::getline(in, line);
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string t, uav, x;
+    std::getline(row, t, ',');
+    std::getline(row, uav, ',');
+    std::getline(row, x, ',');
+    const std::size_t i = rows % 5000;
+    ASSERT_EQ(std::stoul(uav), i) << line;
+    if (rows >= 5000) {  // the last snapshot
+      EXPECT_EQ(std::stod(x), r.final_state.uav[i].x) << line;
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2u * 5000u);  // t = 0 and t = 0.05
+}
+
 }  // namespace
 }  // namespace wingflock

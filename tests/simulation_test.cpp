@@ -9,6 +9,7 @@
 #include <omp.h>
 #endif
 
+#include <algorithm>
 #include <numeric>
 
 namespace wingflock {
@@ -55,6 +56,10 @@ TEST(Step, TimeIsStepTimesDtAndStatesMove) {
   EXPECT_EQ(s.step, 40);
   EXPECT_EQ(s.t, 40 * 0.025);
   EXPECT_NE(s.uav[0].x, start.uav[0].x);
+  // The step leaves the states it replaced in ws.next (what the metrics read).
+  const SwarmState before = s;
+  step(sc, s, ws);
+  for (std::size_t i = 0; i < s.uav.size(); ++i) EXPECT_EQ(ws.next[i].x, before.uav[i].x);
 }
 
 TEST(Step, RelabellingUavsPermutesTheNextState) {
@@ -112,14 +117,133 @@ TEST(Step, StateAndWorkspaceStayUnder300BytesPerUav) {
                                          {{"swarm.n_uav", "10000"}});
   SwarmState s = initial_state(sc, 1);
   Workspace ws = make_workspace(sc);
-  for (int k = 0; k < 3; ++k) step(sc, s, ws);
+  for (int k = 0; k < 3; ++k) {  // as simulate() takes them
+    sort_by_cell(sc, s, ws);
+    step(sc, s, ws);
+  }
   const MemoryUse m = memory_use(s, ws);
   const double n = 1e4;
   EXPECT_LT(static_cast<double>(m.state + m.workspace) / n, 300.0);
-  EXPECT_GE(static_cast<double>(m.state) / n, 56.0);  // 6 doubles of VehicleState + nu
+  EXPECT_GE(static_cast<double>(m.state) / n, 60.0);  // 6 doubles of VehicleState, nu, the id
   // The graph: offsets and one int32 per neighbour (at least what it holds).
   EXPECT_GE(m.graph, 8 * (10000 + 1) + 4 * ws.graph.indices.size());
   EXPECT_EQ(m.total(), m.state + m.workspace + m.graph);
+}
+
+/// The scale family at n UAVs (the paper's density), above cell_order_min_uav.
+Scenario large_swarm(int n = 5000) {
+  return load_scenario_file(test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+                            {{"swarm.n_uav", std::to_string(n)}});
+}
+
+TEST(CellOrder, SortingMovesUavsBetweenSlotsAndBack) {
+  const Scenario sc = large_swarm();
+  const SwarmState start = initial_state(sc, 2);
+  SwarmState s = start;
+  Workspace ws = make_workspace(sc);
+  sort_by_cell(sc, s, ws);
+  ASSERT_NE(s.id, start.id);  // a random draw is not in cell order
+  // Every slot holds some UAV's unchanged state, every UAV one slot.
+  for (std::size_t k = 0; k < s.uav.size(); ++k) {
+    const std::size_t i = s.uav_id(k);
+    EXPECT_EQ(s.uav[k].x, start.uav[i].x);
+    EXPECT_EQ(s.uav[k].psi, start.uav[i].psi);
+    EXPECT_EQ(s.nu[k], start.nu[i]);
+  }
+  const std::vector<std::int32_t> slots = uav_slots(s);
+  std::vector<std::int32_t> sorted = slots;
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<std::int32_t> all(slots.size());
+  std::iota(all.begin(), all.end(), 0);
+  EXPECT_EQ(sorted, all);
+  // The slots are in cell order now; sorting again changes nothing.
+  std::vector<Vec3> q;
+  for (const VehicleState& v : s.uav) q.push_back(v.position());
+  NeighborGrid grid;
+  EXPECT_TRUE(cell_order(q, sc.control.r, grid));
+  const std::vector<std::int32_t> id = s.id;
+  sort_by_cell(sc, s, ws);
+  EXPECT_EQ(s.id, id);
+  EXPECT_EQ(hash_state(s), hash_state(start));  // the hash reads UAV order
+  sort_by_id(s);
+  EXPECT_EQ(s.id, start.id);
+  for (std::size_t i = 0; i < s.uav.size(); ++i) EXPECT_EQ(s.uav[i].y, start.uav[i].y);
+  // Small swarms keep their slots.
+  const Scenario small;
+  SwarmState few = initial_state(small, 2);
+  Workspace wf = make_workspace(small);
+  sort_by_cell(small, few, wf);
+  EXPECT_EQ(few.id, initial_state(small, 2).id);
+}
+
+TEST(CellOrder, SortedStepsAgreeWithUnsortedOnesUpToRoundOff) {
+  // The same swarm stepped in the initial slots and in cell order, 20 steps: the order of the
+  // neighbour sums differs, nothing else.
+  const Scenario sc = large_swarm();
+  SwarmState plain = initial_state(sc, 4);
+  SwarmState sorted = plain;
+  Workspace wp = make_workspace(sc), ws = make_workspace(sc);
+  for (int k = 0; k < 20; ++k) {
+    step(sc, plain, wp);
+    sort_by_cell(sc, sorted, ws);
+    step(sc, sorted, ws);
+  }
+  EXPECT_EQ(ws.graph.edge_count(), wp.graph.edge_count());
+  sort_by_id(sorted);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < plain.uav.size(); ++i) {
+    worst = std::max({worst, std::abs(plain.uav[i].x - sorted.uav[i].x),
+                      std::abs(plain.uav[i].h - sorted.uav[i].h),
+                      std::abs(plain.uav[i].psi - sorted.uav[i].psi)});
+  }
+  EXPECT_LT(worst, 1e-9);
+}
+
+TEST(CellOrder, LargeRunsAreTheSameForOneTwoAndFourThreads) {
+#ifdef _OPENMP
+  Scenario sc = large_swarm();
+  sc.simulation.duration = 0.25;  // 10 steps, each re-sorted
+  const auto run = [&](int threads) {
+    omp_set_num_threads(threads);
+    const RunResult r = simulate(sc);
+    return std::pair{r.state_hash, r.metrics.e_q_bar};
+  };
+  const auto one = run(1);
+  EXPECT_EQ(run(2), one);
+  EXPECT_EQ(run(4), one);
+  omp_set_num_threads(omp_get_num_procs());
+#else
+  GTEST_SKIP() << "built without OpenMP";
+#endif
+}
+
+TEST(CellOrder, RunsReportUavsNotSlots) {
+  Scenario sc = large_swarm();
+  sc.simulation.duration = 0.1;
+  std::int64_t permuted = 0;
+  RunHooks hooks;
+  hooks.on_snapshot = [&](const SwarmState& s, const Workspace&) {
+    permuted += s.id != initial_state(sc, sc.simulation.seed).id ? 1 : 0;
+  };
+  const RunResult r = simulate(sc, hooks);
+  EXPECT_EQ(permuted, 5);  // every snapshot saw the sorted slots ...
+  std::vector<std::int32_t> all(r.final_state.id.size());
+  std::iota(all.begin(), all.end(), 0);
+  EXPECT_EQ(r.final_state.id, all);  // ... the result holds UAV k in slot k
+
+  // A failure names the UAV, not its slot.
+  SwarmState s = initial_state(sc, 1);
+  Workspace ws = make_workspace(sc);
+  s.uav[7].x = 1e5;  // far from the others: nobody reads it
+  s.uav[7].hdot = std::numeric_limits<double>::infinity();
+  sort_by_cell(sc, s, ws);
+  ASSERT_NE(uav_slots(s)[7], 7);
+  try {
+    step(sc, s, ws);
+    FAIL() << "no NumericalError";
+  } catch (const NumericalError& e) {
+    EXPECT_EQ(e.uav, 7u);
+  }
 }
 
 TEST(Step, NonFiniteStateStopsWithTheStepTimeUavAndQuantity) {

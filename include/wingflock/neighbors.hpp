@@ -37,9 +37,14 @@ struct NeighborGrid {
   std::vector<std::int32_t> order;        ///< (n_uav) UAV indices sorted by (cell, index)
   std::vector<std::uint64_t> sorted_cell; ///< (n_uav) cell keys in that order (sparse grids)
   std::vector<std::int64_t> cell_start;   ///< (cells + 1) start of each cell in order (dense grids)
-  std::vector<Vec3> sorted_q;             ///< (n_uav) positions in that order: scans read memory in sequence
+  std::vector<Vec3> sorted_q;             ///< (n_uav) positions in that order, unless already in it
   std::vector<std::vector<std::int32_t>> rows;  ///< rows found per chunk of `order`, before they move into the graph
 };
+
+/// Sorts the UAVs by the cells of the grid search below: afterwards grid.order lists the
+/// indices by (cell, index), cells in (x, y, z) order. UAVs stored in that order lie near the
+/// UAVs they meet, and the search then needs no sort and no copy of positions.
+[[nodiscard]] bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid);
 
 /// The same graph as find_neighbors_brute_force, bit for bit (same test, same order), by a
 /// uniform grid of cubic cells a little larger than r: a UAV's neighbours lie in its own cell

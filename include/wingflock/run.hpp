@@ -13,7 +13,8 @@
 namespace wingflock {
 
 /// Called with every snapshot k = 0 .. steps and the workspace whose commands were computed
-/// on it (the last snapshot's commands are computed but never applied).
+/// on it (the last snapshot's commands are computed but never applied). Both are by slot: the
+/// UAV in slot k is state.uav_id(k), and a large swarm's slots change from step to step.
 using SnapshotSink = std::function<void(const SwarmState&, const Workspace&)>;
 
 /// Called now and then with the number of steps done and the total.
@@ -33,7 +34,7 @@ struct RunHooks {
 struct RunResult {
   std::vector<StepMetrics> series;  ///< (steps) metrics of every step k = 0 .. steps - 1, if kept
   RunMetrics metrics;               ///< run-level metrics
-  SwarmState final_state;           ///< state at T
+  SwarmState final_state;           ///< state at T, UAV k in slot k
   std::uint64_t state_hash = 0;     ///< FNV-1a hash of the final state's bytes
   double wall_time_s = 0.0;         ///< wall time of the step loop and metrics [s]
 };
@@ -42,7 +43,8 @@ struct RunResult {
 /// if a state becomes non-finite or leaves the envelope.
 [[nodiscard]] RunResult simulate(const Scenario& scenario, const RunHooks& hooks = {});
 
-/// FNV-1a 64-bit hash of the state's time, vehicle states and damping, byte by byte.
+/// FNV-1a 64-bit hash of the state's time, vehicle states and damping, byte by byte, in UAV
+/// order (the same for any arrangement of the slots).
 [[nodiscard]] std::uint64_t hash_state(const SwarmState& state);
 
 }  // namespace wingflock

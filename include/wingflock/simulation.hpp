@@ -11,13 +11,22 @@
 
 namespace wingflock {
 
-/// Everything that evolves, and nothing else.
+/// Everything that evolves, and nothing else. The UAVs sit in slots: slot k holds UAV id[k]
+/// (its index in the initial draw). initial_state puts UAV k in slot k; sort_by_cell moves
+/// large swarms into the order of space, and sort_by_id puts them back.
 struct SwarmState {
   std::int64_t step = 0;            ///< index k of the current snapshot
   double t = 0.0;                   ///< time t_k = k dt [s]
-  std::vector<VehicleState> uav;    ///< (n_uav) vehicle states at t_k
-  std::vector<double> nu;           ///< (n_uav) Levenberg-Marquardt damping nu [1/s^2] (SPEC 4)
+  std::vector<VehicleState> uav;    ///< (n_uav) vehicle states at t_k, by slot
+  std::vector<double> nu;           ///< (n_uav) Levenberg-Marquardt damping nu [1/s^2] (SPEC 4), by slot
+  std::vector<std::int32_t> id;     ///< (n_uav) the UAV in each slot; empty: slot k holds UAV k
+
+  /// The UAV held in slot k.
+  [[nodiscard]] std::size_t uav_id(std::size_t k) const {
+    return id.empty() ? k : static_cast<std::size_t>(id[k]);
+  }
 };
+
 
 /// Scratch storage of one step, reused from step to step. After compute_commands it holds
 /// the snapshot's sensing and decisions; after step, also the new states' clamp record.
@@ -31,7 +40,7 @@ struct Workspace {
   std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
   std::vector<double> nu_next;      ///< (n_uav) damping after Algorithm 1 [1/s^2]
   std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of the step
-  std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit
+  std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, the states of t_k they replaced
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
 };
 
@@ -62,13 +71,31 @@ class NumericalError : public std::runtime_error {
 /// Sizes a workspace for the scenario's swarm.
 [[nodiscard]] Workspace make_workspace(const Scenario& scenario);
 
+/// The slot of each UAV: slots[i] holds UAV i (the inverse of SwarmState::id).
+[[nodiscard]] std::vector<std::int32_t> uav_slots(const SwarmState& state);
+
+/// From this many UAVs on, sort_by_cell reorders the slots: below it the swarm's arrays fit in
+/// the caches and order does not matter for speed.
+constexpr std::size_t cell_order_min_uav = 4096;
+
+/// Moves the UAVs of a swarm of at least cell_order_min_uav into the order of the neighbour
+/// grid's cells (cell_order), so that UAVs near in space are near in memory and every stage of
+/// the step reads its neighbours from cache. No UAV's state changes, only its slot; smaller
+/// swarms are left as they are. simulate() calls it before every step.
+void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
+
+/// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...).
+void sort_by_id(SwarmState& state);
+
 /// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph, ws.leader,
 /// ws.u, ws.command, ws.nu_next and the speed-command clamp bits. Reads `state` only.
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
 /// One step from t_k to t_k+1: compute_commands, then advance every UAV under its held command,
 /// check that the new states are finite and within simulation.max_distance of the origin
-/// (throws NumericalError), and commit them with the new damping. Results do not depend on the order in which UAVs are processed.
+/// (throws NumericalError), and commit them with the new damping. Every stage works slot by
+/// slot and keeps the slots; the order of the slots changes only the round-off of sums over
+/// UAVs (neighbour sums follow slot order), so a run is reproducible bit for bit.
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
 }  // namespace wingflock
