@@ -7,6 +7,7 @@
 #include <Spectra/SymEigsSolver.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -22,19 +23,28 @@ double algebraic_connectivity(const NeighborGraph& graph) {
     L(row, row) = static_cast<double>(graph.degree(i));
     for (const std::int32_t j : graph.of(i)) L(row, j) = -1.0;
   }
-  // Householder to tridiagonal T (same eigenvalues), then bisection on T's Sturm sequence
+  // Householder to tridiagonal T (same eigenvalues), then multisection on T's Sturm sequence
   // for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
   const Eigen::Tridiagonalization<Eigen::MatrixXd> tri(L);
   const Eigen::VectorXd a = tri.diagonal();
   const Eigen::VectorXd b = tri.subDiagonal();
-  // Number of eigenvalues of T below x: the negative pivots of T - x I (Sturm count).
-  const auto below = [&](double x) {
-    int count = 0;
-    double pivot = 1.0;
+  Eigen::VectorXd coupling(ni);  // b_(i-1)^2, none for the first row
+  coupling(0) = 0.0;
+  for (Eigen::Index i = 1; i < ni; ++i) coupling(i) = b(i - 1) * b(i - 1);
+  // Numbers of eigenvalues of T below each of `points` at once: the negative pivots of
+  // T - x I (Sturm counts). The counts are independent recurrences whose divisions the CPU
+  // overlaps, so three cost about as much as one.
+  constexpr int points = 3;
+  const auto below = [&](const std::array<double, points>& x) {
+    std::array<double, points> pivot;
+    std::array<int, points> count{};
+    pivot.fill(1.0);
     for (Eigen::Index i = 0; i < ni; ++i) {
-      const double coupling = i == 0 ? 0.0 : b(i - 1) * b(i - 1);
-      pivot = a(i) - x - (coupling == 0.0 ? 0.0 : coupling / (pivot != 0.0 ? pivot : 1e-300));
-      if (pivot < 0.0) ++count;
+      for (int k = 0; k < points; ++k) {
+        const double p = pivot[static_cast<std::size_t>(k)];
+        pivot[static_cast<std::size_t>(k)] = a(i) - x[static_cast<std::size_t>(k)] - coupling(i) / (p != 0.0 ? p : 1e-300);
+        count[static_cast<std::size_t>(k)] += pivot[static_cast<std::size_t>(k)] < 0.0 ? 1 : 0;
+      }
     }
     return count;
   };
@@ -45,10 +55,17 @@ double algebraic_connectivity(const NeighborGraph& graph) {
     lo = std::min(lo, a(i) - r);
     hi = std::max(hi, a(i) + r);
   }
+  // Keep [lo, hi] around lambda2: fewer than 2 eigenvalues below lo, at least 2 below hi.
+  // Each pass cuts it into points + 1 parts and keeps the one where the count reaches 2.
   const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * std::max(hi, 1.0);
-  for (int k = 0; k < 200 && hi - lo > tolerance; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (below(mid) >= 2 ? hi : lo) = mid;
+  for (int pass = 0; pass < 100 && hi - lo > tolerance; ++pass) {
+    std::array<double, points> x;
+    for (int k = 0; k < points; ++k) x[static_cast<std::size_t>(k)] = lo + (hi - lo) * (k + 1) / (points + 1);
+    const std::array<int, points> count = below(x);
+    const auto first = static_cast<std::size_t>(
+        std::find_if(count.begin(), count.end(), [](int c) { return c >= 2; }) - count.begin());
+    if (first > 0) lo = x[first - 1];
+    if (first < x.size()) hi = x[first];
   }
   // A disconnected graph's lambda2 is 0; round-off leaves it within the tolerance of 0, far
   // below any connected graph's (>= 4 / n^2 for n vertices).

@@ -1,6 +1,5 @@
 #include "wingflock/potentials.hpp"
 
-#include <algorithm>
 #include <cmath>
 
 namespace wingflock {
@@ -9,22 +8,12 @@ double pair_potential(double d, double s) { return d * d / (s * s) + std::log(s 
 
 namespace {
 
-/// dU_f/ds = 2/s - 2 d^2 / s^3.
-double pair_potential_slope(double d, double s) { return 2.0 / s - 2.0 * d * d / (s * s * s); }
-
 /// d^2U_f/ds^2 = -2/s^2 + 6 d^2 / s^4.
 double pair_potential_curvature(double d, double s) {
   return -2.0 / (s * s) + 6.0 * d * d / (s * s * s * s);
 }
 
 }  // namespace
-
-Vec3 pair_gradient(double d, double s_min, const Vec3& delta) {
-  const double s = delta.norm();
-  if (s == 0.0) return Vec3::Zero();
-  // grad U_f(||delta||) = U_f'(s) delta / s, with the slope taken at max(s, s_min).
-  return (pair_potential_slope(d, std::max(s, s_min)) / s) * delta;
-}
 
 Mat3 pair_hessian(double d, double s_min, const Vec3& delta) {
   const double s = delta.norm();

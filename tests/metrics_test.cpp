@@ -2,6 +2,8 @@
 
 #include "wingflock/rng.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -165,6 +167,34 @@ NeighborGraph geometric(std::size_t n, double side, std::uint64_t seed) {
   NeighborGraph g;
   find_neighbors_brute_force(q, 25.0, g);
   return g;
+}
+
+TEST(AlgebraicConnectivity, DenseAgreesWithAllEigenvaluesByQr) {
+  // Connected random geometric graphs, 5 to 300 vertices, and a cycle (lambda2 double):
+  // against the second of all eigenvalues of L by Eigen's QR-based solver.
+  const auto by_qr = [](const NeighborGraph& g) {
+    const auto n = static_cast<Eigen::Index>(g.size());
+    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      L(i, i) = static_cast<double>(g.degree(static_cast<std::size_t>(i)));
+      for (const std::int32_t j : g.of(static_cast<std::size_t>(i))) L(i, j) = -1.0;
+    }
+    return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(L, Eigen::EigenvaluesOnly).eigenvalues()(1);
+  };
+  int tested = 0;
+  for (const std::size_t n : {5u, 20u, 60u, 300u}) {
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      const NeighborGraph g = largest_component(geometric(n, 10.0 * std::sqrt(static_cast<double>(n)), seed));
+      if (g.size() < 3) continue;
+      const double expected = by_qr(g);
+      EXPECT_NEAR(algebraic_connectivity(g), expected, 1e-12 * std::max(1.0, expected)) << n << " " << seed;
+      ++tested;
+    }
+  }
+  EXPECT_GE(tested, 12);
+  std::vector<std::pair<int, int>> cycle;
+  for (int k = 0; k < 40; ++k) cycle.emplace_back(k, (k + 1) % 40);
+  EXPECT_NEAR(algebraic_connectivity(graph_of(40, cycle)), by_qr(graph_of(40, cycle)), 1e-13);
 }
 
 TEST(AlgebraicConnectivity, SparseSolverAgreesWithTheDenseOne) {
