@@ -129,37 +129,93 @@ double algebraic_connectivity_sparse(const NeighborGraph& graph) {
 
 namespace {
 
-/// Connected components by depth-first search: each vertex's component index (numbered in
-/// order of their smallest vertex) and each component's size. Linear in the edges.
+/// Connected components: each vertex's component index (numbered in order of their smallest
+/// vertex) and each component's size.
 struct Components {
   std::vector<std::int32_t> label;  ///< (vertices) component of each vertex
   std::vector<std::size_t> size;    ///< (components) vertices in each
 };
 
+/// Union-find forest in which every tree's root is its smallest vertex: a union links the
+/// larger root under the smaller.
+class MinRootForest {
+ public:
+  explicit MinRootForest(std::vector<std::int32_t>& parent) : parent_(parent) {}
+  [[nodiscard]] std::int32_t find(std::int32_t v) {
+    while (parent_[static_cast<std::size_t>(v)] != v) {  // path halving
+      const std::int32_t up = parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(v)])];
+      parent_[static_cast<std::size_t>(v)] = up;
+      v = up;
+    }
+    return v;
+  }
+  void unite(std::int32_t a, std::int32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+  }
+  /// The root of v, without changing the forest (safe beside other readers).
+  [[nodiscard]] std::int32_t root(std::int32_t v) const {
+    while (parent_[static_cast<std::size_t>(v)] != v) v = parent_[static_cast<std::size_t>(v)];
+    return v;
+  }
+
+ private:
+  std::vector<std::int32_t>& parent_;
+};
+
+/// Linear in the edges and parallel: blocks of vertices are searched at the same time, each
+/// by depth-first search over its inner edges, every vertex pointing to the smallest vertex
+/// of its part; then the edges between blocks, found on the way, unite the parts in block
+/// order. The partition, and with the smallest vertex as each tree's root the numbering, is
+/// the same whatever the order of the unions, so the result is the same for any number of
+/// threads.
 Components label_components(const NeighborGraph& graph) {
   const std::size_t n = graph.size();
-  Components c;
-  c.label.assign(n, -1);
-  std::vector<std::int32_t> stack;
-  for (std::size_t start = 0; start < n; ++start) {
-    if (c.label[start] >= 0) continue;
-    const auto id = static_cast<std::int32_t>(c.size.size());
-    std::size_t size = 0;
-    c.label[start] = id;
-    stack.assign(1, static_cast<std::int32_t>(start));
-    while (!stack.empty()) {
-      const auto v = static_cast<std::size_t>(stack.back());
-      stack.pop_back();
-      ++size;
-      for (const std::int32_t w : graph.of(v)) {
-        if (c.label[static_cast<std::size_t>(w)] < 0) {
-          c.label[static_cast<std::size_t>(w)] = id;
-          stack.push_back(w);
+  constexpr std::size_t block = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
+  const std::size_t blocks = (n + block - 1) / block;
+  std::vector<std::int32_t> parent(n, -1);
+  std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> crossing(blocks);
+  detail::parallel_for(blocks, [&](std::size_t b) {
+    const std::size_t first = b * block, last = std::min(n, first + block);
+    std::vector<std::int32_t> stack;
+    for (std::size_t start = first; start < last; ++start) {
+      if (parent[start] >= 0) continue;
+      const auto root = static_cast<std::int32_t>(start);
+      parent[start] = root;
+      stack.assign(1, root);
+      while (!stack.empty()) {
+        const auto v = static_cast<std::size_t>(stack.back());
+        stack.pop_back();
+        for (const std::int32_t w : graph.of(v)) {
+          const auto uw = static_cast<std::size_t>(w);
+          if (uw < first) {
+            crossing[b].emplace_back(static_cast<std::int32_t>(v), w);  // each once, from the later block
+          } else if (uw < last && parent[uw] < 0) {
+            parent[uw] = root;
+            stack.push_back(w);
+          }
         }
       }
     }
-    c.size.push_back(size);
+  }, detail::parallel_min_chunks);
+  MinRootForest forest(parent);
+  for (const auto& edges : crossing) {
+    for (const auto& [v, w] : edges) forest.unite(v, w);
   }
+
+  // Roots are the components' smallest vertices: number them in vertex order.
+  Components c;
+  c.label.resize(n);
+  detail::parallel_for(n, [&](std::size_t v) { c.label[v] = forest.root(static_cast<std::int32_t>(v)); }, block);
+  std::vector<std::int32_t>& number = parent;  // the forest is done with: a root's number
+  std::int32_t components = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    if (c.label[v] == static_cast<std::int32_t>(v)) number[v] = components++;
+  }
+  detail::parallel_for(n, [&](std::size_t v) { c.label[v] = number[static_cast<std::size_t>(c.label[v])]; }, block);
+  c.size.assign(static_cast<std::size_t>(components), 0);
+  for (const std::int32_t l : c.label) ++c.size[static_cast<std::size_t>(l)];
   return c;
 }
 

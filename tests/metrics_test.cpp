@@ -10,6 +10,7 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <numbers>
 
 namespace wingflock {
@@ -222,6 +223,65 @@ TEST(AlgebraicConnectivity, SparseSolverAgreesWithTheDenseOne) {
   const double exact = 2.0 * (1.0 - std::cos(2.0 * std::numbers::pi / 3000.0));
   EXPECT_NEAR(algebraic_connectivity_sparse(graph_of(3000, cycle)), exact, 1e-6 * exact);
   EXPECT_EQ(algebraic_connectivity_sparse(graph_of(1, {})), 0.0);
+}
+
+TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
+  // 200 000 vertices (four blocks of the parallel union-find): a geometric graph near
+  // percolation (many components, some spanning blocks), in random order (most edges cross
+  // blocks) and as the grid orders it; against a plain breadth-first search.
+  Rng rng(11);
+  const double side = 12.0 * std::sqrt(2e5);
+  std::vector<Vec3> q(200000);
+  for (Vec3& p : q) p = {rng.uniform(0, side), rng.uniform(0, side), 100.0};
+  NeighborGrid grid;
+  std::vector<Vec3> arranged;
+  (void)cell_order(q, 15.0, grid);
+  for (const std::int32_t i : grid.order) arranged.push_back(q[static_cast<std::size_t>(i)]);
+  for (const auto* points : {&q, &arranged}) {
+    NeighborGraph g;
+    find_neighbors_grid(*points, 15.0, g, grid);  // about 4.9 neighbours: past percolation
+    // Reference: components by BFS, their sizes, the largest (first among equals).
+    std::vector<std::int32_t> label(g.size(), -1);
+    std::vector<std::size_t> size;
+    for (std::size_t s0 = 0; s0 < g.size(); ++s0) {
+      if (label[s0] >= 0) continue;
+      const auto id = static_cast<std::int32_t>(size.size());
+      std::vector<std::size_t> queue{s0};
+      label[s0] = id;
+      for (std::size_t k = 0; k < queue.size(); ++k) {
+        for (const std::int32_t w : g.of(queue[k])) {
+          if (label[static_cast<std::size_t>(w)] < 0) {
+            label[static_cast<std::size_t>(w)] = id;
+            queue.push_back(static_cast<std::size_t>(w));
+          }
+        }
+      }
+      size.push_back(queue.size());
+    }
+    const auto best = std::max_element(size.begin(), size.end()) - size.begin();
+    ASSERT_GT(size.size(), 100u);
+    ASSERT_GT(size[static_cast<std::size_t>(best)], 1000u);
+    std::size_t first_of_best = 0;
+    while (label[first_of_best] != best) ++first_of_best;
+    for (const int threads : {1, 2, 4}) {
+#ifdef _OPENMP
+      omp_set_num_threads(threads);
+#endif
+      EXPECT_EQ(connected_components(g), size.size()) << threads;
+      const NeighborGraph big = largest_component(g);
+      EXPECT_EQ(big.size(), size[static_cast<std::size_t>(best)]) << threads;
+      // Renumbered in ascending order: the smallest vertex of the component comes first.
+      EXPECT_EQ(big.degree(0), g.degree(first_of_best)) << threads;
+      EXPECT_EQ(big.indices.size() , [&] {
+        std::size_t e = 0;
+        for (std::size_t v = 0; v < g.size(); ++v) e += label[v] == best ? g.degree(v) : 0;
+        return e;
+      }()) << threads;
+    }
+#ifdef _OPENMP
+    omp_set_num_threads(omp_get_num_procs());
+#endif
+  }
 }
 
 TEST(LargestComponent, KeepsTheBiggestAndRenumbersInOrder) {
