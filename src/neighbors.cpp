@@ -156,13 +156,20 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   // the three stretches are one.
   const bool flat = cells.height() <= 4;
   const std::int32_t* order = grid.order.data();
-  const auto visit = [&cells, flat, order, sorted_q, r2](std::size_t self, auto&& take) {
+  // Appends the neighbours found to row[0 .. filled), `row` a buffer that only grows. Every
+  // candidate is written and kept only if it passes: no branch on the distance test, which a
+  // branch predictor could not guess.
+  const auto visit = [&cells, flat, order, sorted_q, r2](std::size_t self, std::vector<std::int32_t>& row,
+                                                          std::size_t& filled) {
     const Vec3 qi = sorted_q[self];
     const std::uint64_t cx = cells.coord(qi, 0), cy = cells.coord(qi, 1), cz = cells.coord(qi, 2);
     const auto scan = [&](std::uint64_t from, std::uint64_t to) {
       const auto [first, last] = cells.range(from, to);
+      if (row.size() < filled + (last - first)) row.resize(2 * (filled + (last - first)));
+      std::int32_t* out = row.data();
       for (std::size_t k = first; k < last; ++k) {
-        if (k != self && (qi - sorted_q[k]).squaredNorm() <= r2) take(order[k]);
+        out[filled] = order[k];
+        filled += static_cast<std::size_t>((k != self) & ((qi - sorted_q[k]).squaredNorm() <= r2));
       }
     };
     for (std::uint64_t x = cx - 1; x <= cx + 1; ++x) {
@@ -184,12 +191,15 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   const auto chunk_end = [&](std::size_t c) { return std::min(n, (c + 1) * chunk); };
   detail::parallel_for(chunks, [&](std::size_t c) {
     std::vector<std::int32_t>& rows = grid.rows[c];
-    rows.clear();
+    std::size_t filled = 0;
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
-      const std::size_t start = rows.size();
-      visit(k, [&rows](std::int32_t j) { rows.push_back(j); });
-      if (!cells.in_order()) std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start), rows.end());
-      graph.offsets[static_cast<std::size_t>(order[k]) + 1] = static_cast<std::int64_t>(rows.size() - start);
+      const std::size_t start = filled;
+      visit(k, rows, filled);
+      if (!cells.in_order()) {
+        std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start),
+                  rows.begin() + static_cast<std::ptrdiff_t>(filled));
+      }
+      graph.offsets[static_cast<std::size_t>(order[k]) + 1] = static_cast<std::int64_t>(filled - start);
     }
   }, detail::parallel_min_chunks);
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
