@@ -35,17 +35,38 @@ class Cells {
     const std::size_t n = q.size();
     // With |dx| <= r the two cell indices differ by at most 1 even after the rounding of
     // (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
+    // Bounds and order checks by chunks in parallel: minima, maxima and "all" are exact in
+    // any order.
     h_ = r * (1.0 + 1e-9);
     lo_ = q[0];
-    for (const Vec3& p : q) lo_ = lo_.cwiseMin(p);
-    for (const Vec3& p : q) {
-      for (std::size_t k = 0; k < 3; ++k) dims_[k] = std::max(dims_[k], coord(p, k) + 2);
+    for (const Vec3& m : detail::parallel_chunks<Vec3>(n, [&](std::size_t b, std::size_t e) {
+           Vec3 m = q[b];
+           for (std::size_t i = b; i < e; ++i) m = m.cwiseMin(q[i]);
+           return m;
+         })) {
+      lo_ = lo_.cwiseMin(m);
+    }
+    using Dims = std::array<std::uint64_t, 3>;
+    for (const Dims& d : detail::parallel_chunks<Dims>(n, [&](std::size_t b, std::size_t e) {
+           Dims d{1, 1, 1};
+           for (std::size_t i = b; i < e; ++i) {
+             for (std::size_t k = 0; k < 3; ++k) d[k] = std::max(d[k], coord(q[i], k) + 2);
+           }
+           return d;
+         })) {
+      for (std::size_t k = 0; k < 3; ++k) dims_[k] = std::max(dims_[k], d[k]);
     }
     grid.cell.resize(n);
     grid.order.resize(n);
     detail::parallel_for(n, [&](std::size_t i) { grid.cell[i] = key(q[i]); });
     // UAVs already in cell order (as the step keeps them at scale) need no sort and no copy.
-    in_order_ = std::is_sorted(grid.cell.begin(), grid.cell.end());
+    const std::vector<std::uint64_t>& cell = grid.cell;
+    const auto sorted = detail::parallel_chunks<char>(n, [&](std::size_t b, std::size_t e) {
+      return static_cast<char>((b == 0 || cell[b - 1] <= cell[b]) &&
+                               std::is_sorted(cell.begin() + static_cast<std::ptrdiff_t>(b),
+                                              cell.begin() + static_cast<std::ptrdiff_t>(e)));
+    });
+    in_order_ = std::all_of(sorted.begin(), sorted.end(), [](char c) { return c != 0; });
     const double cells = static_cast<double>(dims_[0]) * static_cast<double>(dims_[1]) *
                          static_cast<double>(dims_[2]);
     dense_ = cells <= 4.0 * static_cast<double>(n) + 1024.0;
@@ -86,15 +107,26 @@ class Cells {
   /// Dense table: cell_start[c] is where cell c begins in order (a counting sort, O(n)).
   void count_into_table(std::size_t cells) {
     std::vector<std::int64_t>& start = grid_.cell_start;
-    start.assign(cells + 1, 0);
-    for (const std::uint64_t c : grid_.cell) ++start[c + 1];
-    for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+    const std::vector<std::uint64_t>& cell = grid_.cell;
+    const std::size_t n = cell.size();
     if (in_order_) {
-      std::iota(grid_.order.begin(), grid_.order.end(), 0);
+      // Sorted keys: cell c starts at the first place whose key is >= c. Each place writes
+      // the starts of the cells after its predecessor's up to its own, in parallel; every
+      // entry is written once.
+      start.resize(cells + 1);
+      detail::parallel_for(n + 1, [&](std::size_t k) {
+        const std::uint64_t from = k == 0 ? 0 : cell[k - 1] + 1;
+        const std::uint64_t to = k == n ? cells : cell[k];
+        for (std::uint64_t c = from; c <= to; ++c) start[c] = static_cast<std::int64_t>(k);
+      });
+      detail::parallel_for(n, [&](std::size_t k) { grid_.order[k] = static_cast<std::int32_t>(k); });
       return;
     }
-    for (std::size_t i = 0; i < grid_.cell.size(); ++i) {  // advances start, then restores it
-      grid_.order[static_cast<std::size_t>(start[grid_.cell[i]]++)] = static_cast<std::int32_t>(i);
+    start.assign(cells + 1, 0);
+    for (const std::uint64_t c : cell) ++start[c + 1];
+    for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+    for (std::size_t i = 0; i < n; ++i) {  // advances start, then restores it
+      grid_.order[static_cast<std::size_t>(start[cell[i]]++)] = static_cast<std::int32_t>(i);
     }
     for (std::size_t c = start.size() - 1; c > 0; --c) start[c] = start[c - 1];
     start[0] = 0;

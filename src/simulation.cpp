@@ -5,6 +5,7 @@
 #include "parallel.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <string>
 
@@ -179,6 +180,25 @@ const char* non_finite_field(const VehicleState& v) {
   return nullptr;
 }
 
+/// Throws the NumericalError of the state v (with damping nu) that slot k failed to reach.
+[[noreturn]] void throw_failure(const SwarmState& state, const VehicleState& v, double nu,
+                                std::size_t k, double reach) {
+  const std::size_t uav = state.uav_id(k);
+  if (const char* field = non_finite_field(v)) {
+    throw NumericalError(state.step, state.t, uav, field, std::string(field) + " is not finite");
+  }
+  if (!std::isfinite(nu)) throw NumericalError(state.step, state.t, uav, "nu", "nu is not finite");
+  for (const auto& [name, value] : {std::pair{"x", v.x}, {"y", v.y}, {"h", v.h}}) {
+    if (std::abs(value) > reach) {
+      throw NumericalError(state.step, state.t, uav, name,
+                           std::string(name) + " = " + std::to_string(value) +
+                               " m is beyond simulation.max_distance = " + std::to_string(reach) +
+                               " m");
+    }
+  }
+  throw std::logic_error("throw_failure: the state is healthy");
+}
+
 }  // namespace
 
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
@@ -192,27 +212,33 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
                          ws.command[i], dt, ws.clamp_bits[i]);
   });
 
-  // Check: the only throw of the loop is a numerical-health failure (non-finite, or beyond the
-  // envelope, where a run means nothing); clamps are counted.
-  ws.clamps = {};
+  // Check, by chunks in parallel: the only throw of the loop is a numerical-health failure
+  // (non-finite, or beyond the envelope, where a run means nothing), reported for the first
+  // failing slot whatever the thread count; clamps are counted.
   const double reach = scenario.simulation.max_distance;
-  for (std::size_t i = 0; i < n; ++i) {
+  const auto healthy = [&](std::size_t i) {
     const VehicleState& v = ws.next[i];
-    if (const char* field = non_finite_field(v)) {
-      throw NumericalError(state.step, state.t, state.uav_id(i), field, std::string(field) + " is not finite");
+    return !non_finite_field(v) && std::isfinite(ws.nu_next[i]) && std::abs(v.x) <= reach &&
+           std::abs(v.y) <= reach && std::abs(v.h) <= reach;
+  };
+  struct ChunkCheck {
+    std::size_t first_failure = std::numeric_limits<std::size_t>::max();
+    ClampCounts clamps;
+  };
+  const auto checks = detail::parallel_chunks<ChunkCheck>(n, [&](std::size_t begin, std::size_t end) {
+    ChunkCheck c;
+    for (std::size_t i = begin; i < end; ++i) {
+      if (c.first_failure == std::numeric_limits<std::size_t>::max() && !healthy(i)) c.first_failure = i;
+      c.clamps.add(ws.clamp_bits[i]);
     }
-    if (!std::isfinite(ws.nu_next[i])) {
-      throw NumericalError(state.step, state.t, state.uav_id(i), "nu", "nu is not finite");
+    return c;
+  });
+  ws.clamps = {};
+  for (const ChunkCheck& c : checks) {
+    if (c.first_failure != std::numeric_limits<std::size_t>::max()) {
+      throw_failure(state, ws.next[c.first_failure], ws.nu_next[c.first_failure], c.first_failure, reach);
     }
-    for (const auto& [name, value] : {std::pair{"x", v.x}, {"y", v.y}, {"h", v.h}}) {
-      if (std::abs(value) > reach) {
-        throw NumericalError(state.step, state.t, state.uav_id(i), name,
-                             std::string(name) + " = " + std::to_string(value) +
-                                 " m is beyond simulation.max_distance = " +
-                                 std::to_string(reach) + " m");
-      }
-    }
-    ws.clamps.add(ws.clamp_bits[i]);
+    ws.clamps += c.clamps;
   }
 
   // Commit. Time is k dt, not a running sum, so it never drifts.

@@ -246,6 +246,30 @@ TEST(CellOrder, RunsReportUavsNotSlots) {
   }
 }
 
+TEST(Step, TheFirstFailingSlotIsReportedWhateverTheThreads) {
+  // Two failures in different chunks of the parallel check: the first slot's is reported.
+  const Scenario sc = large_swarm();
+  for (const int threads : {1, 2}) {
+#ifdef _OPENMP
+    omp_set_num_threads(threads);
+#endif
+    SwarmState s = initial_state(sc, 1);
+    Workspace ws = make_workspace(sc);
+    s.uav[4500].y = -1e9;  // both beyond simulation.max_distance, far from every other UAV
+    s.uav[12].x = 1e9;
+    try {
+      step(sc, s, ws);
+      FAIL() << "no NumericalError";
+    } catch (const NumericalError& e) {
+      EXPECT_EQ(e.uav, 12u) << threads;
+      EXPECT_EQ(e.quantity, "x") << threads;
+    }
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
 TEST(Step, NonFiniteStateStopsWithTheStepTimeUavAndQuantity) {
   Scenario sc;
   SwarmState s = initial_state(sc, 1);
