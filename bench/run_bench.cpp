@@ -149,14 +149,23 @@ void BM_ScaleStepFixedDensity(benchmark::State& state) {
   x.report(state);
 }
 
-/// What a run spends per step, lambda2 aside: the step above plus the per-step metrics with
-/// connectivity and the number of components (the issue's "step with connectivity").
+/// What a run spends per step at the paper's density, lambda2 aside: sort by cell, the step,
+/// the per-step metrics with connectivity and the number of components (the issue's "step
+/// with connectivity"). Every iteration starts from the same state: the draw sorted by cell
+/// and moved one step on, so the sort has one step's worth of UAVs that changed cells to
+/// put back in order, as in a run.
 void BM_ScaleStepWithConnectivity(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
   x.sc.metrics.lambda2_max_n = 0;
   x.sc.metrics.lambda2_sparse_every = 0;  // lambda2 has its own benchmarks
+  sort_by_cell(x.sc, x.s, x.ws);
+  step(x.sc, x.s, x.ws);
+  const SwarmState start = x.s;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
   for (auto _ : state) {  // as simulate() does it
+    state.PauseTiming();
+    x.s = start;
+    state.ResumeTiming();
     sort_by_cell(x.sc, x.s, x.ws);
     const double t = x.s.t;
     step(x.sc, x.s, x.ws);
