@@ -91,24 +91,32 @@ TEST(Step, RelabellingUavsPermutesTheNextState) {
   }
 }
 
-TEST(Step, OneTwoAndFourThreadsGiveTheSameBits) {
+/// Expects run() to give the same result on 1, 2 and 4 OpenMP threads.
+template <class F>
+void expect_same_for_one_two_and_four_threads(F&& run) {
 #ifdef _OPENMP
-  Scenario sc;
-  sc.swarm.n_uav = 300;  // enough UAVs for every thread to get work
-  const auto run = [&](int threads) {
+  const auto on = [&](int threads) {
     omp_set_num_threads(threads);
-    SwarmState s = initial_state(sc, 9);
-    Workspace ws = make_workspace(sc);
-    for (int k = 0; k < 60; ++k) step(sc, s, ws);
-    return hash_state(s);
+    return run();
   };
-  const std::uint64_t one = run(1);
-  EXPECT_EQ(run(2), one);
-  EXPECT_EQ(run(4), one);
+  const auto one = on(1);
+  EXPECT_EQ(on(2), one);
+  EXPECT_EQ(on(4), one);
   omp_set_num_threads(omp_get_num_procs());
 #else
   GTEST_SKIP() << "built without OpenMP";
 #endif
+}
+
+TEST(Step, OneTwoAndFourThreadsGiveTheSameBits) {
+  Scenario sc;
+  sc.swarm.n_uav = 300;  // enough UAVs for every thread to get work
+  expect_same_for_one_two_and_four_threads([&] {
+    SwarmState s = initial_state(sc, 9);
+    Workspace ws = make_workspace(sc);
+    for (int k = 0; k < 60; ++k) step(sc, s, ws);
+    return hash_state(s);
+  });
 }
 
 TEST(Step, StateAndWorkspaceStayUnder300BytesPerUav) {
@@ -200,21 +208,12 @@ TEST(CellOrder, SortedStepsAgreeWithUnsortedOnesUpToRoundOff) {
 }
 
 TEST(CellOrder, LargeRunsAreTheSameForOneTwoAndFourThreads) {
-#ifdef _OPENMP
   Scenario sc = large_swarm();
   sc.simulation.duration = 0.25;  // 10 steps, each re-sorted
-  const auto run = [&](int threads) {
-    omp_set_num_threads(threads);
+  expect_same_for_one_two_and_four_threads([&] {
     const RunResult r = simulate(sc);
     return std::pair{r.state_hash, r.metrics.e_q_bar};
-  };
-  const auto one = run(1);
-  EXPECT_EQ(run(2), one);
-  EXPECT_EQ(run(4), one);
-  omp_set_num_threads(omp_get_num_procs());
-#else
-  GTEST_SKIP() << "built without OpenMP";
-#endif
+  });
 }
 
 TEST(CellOrder, RunsReportUavsNotSlots) {
