@@ -80,15 +80,26 @@ class DeflatedInverseLaplacian {
  public:
   using Scalar = double;
   DeflatedInverseLaplacian(const NeighborGraph& graph, double eps) : n_(static_cast<Eigen::Index>(graph.size())) {
-    std::vector<Eigen::Triplet<double>> entries;
-    entries.reserve(graph.indices.size() + graph.size());
-    for (std::size_t i = 0; i < graph.size(); ++i) {
-      const auto row = static_cast<int>(i);
-      entries.emplace_back(row, row, static_cast<double>(graph.degree(i)) + eps);
-      for (const std::int32_t j : graph.of(i)) entries.emplace_back(row, j, -1.0);
-    }
+    // L + eps I column by column (L is symmetric: column i is row i of the graph), each
+    // column's entries inserted in ascending row order into reserved room: the matrix
+    // setFromTriplets would build, without its sort (2 s at 10^6 UAVs).
     Eigen::SparseMatrix<double> L(n_, n_);
-    L.setFromTriplets(entries.begin(), entries.end());
+    Eigen::VectorXi room(n_);
+    for (std::size_t i = 0; i < graph.size(); ++i) room(static_cast<Eigen::Index>(i)) = static_cast<int>(graph.degree(i)) + 1;
+    L.reserve(room);
+    for (std::size_t i = 0; i < graph.size(); ++i) {
+      const auto col = static_cast<Eigen::Index>(i);
+      bool diagonal = false;
+      for (const std::int32_t j : graph.of(i)) {
+        if (!diagonal && static_cast<std::size_t>(j) > i) {
+          L.insert(col, col) = static_cast<double>(graph.degree(i)) + eps;
+          diagonal = true;
+        }
+        L.insert(j, col) = -1.0;
+      }
+      if (!diagonal) L.insert(col, col) = static_cast<double>(graph.degree(i)) + eps;
+    }
+    L.makeCompressed();
     cholesky_.compute(L);
     if (cholesky_.info() != Eigen::Success) {
       throw std::runtime_error("sparse lambda2: the Cholesky factorisation failed");

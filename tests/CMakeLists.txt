@@ -7,6 +7,7 @@ add_executable(wingflock_tests
   cli_test.cpp
   flocking_test.cpp
   leader_test.cpp
+  math_test.cpp
   metrics_test.cpp
   neighbors_test.cpp
   obstacles_test.cpp

@@ -15,6 +15,9 @@ using Mat3 = Eigen::Matrix3d;  ///< 3x3 matrix in the [x, y, h] frame
 /// Wraps an angle to (-pi, pi] [rad]. Headings are wrapped wherever they are compared or
 /// differenced (SPEC 1).
 inline double wrap_angle(double a) {
+  // Within (-pi, pi] the remainder below is a itself, exactly (quotient below 1/2, or 1/2
+  // rounded to the even 0): the common case skips the slow library call.
+  if (a > -std::numbers::pi && a <= std::numbers::pi) return a;
   constexpr double two_pi = 2.0 * std::numbers::pi;
   double w = std::remainder(a, two_pi);  // in [-pi, pi]
   if (w <= -std::numbers::pi) w += two_pi;
