@@ -21,7 +21,7 @@ std::size_t bytes(const std::vector<T>& v) {
 MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
   MemoryUse m;
   m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu) + bytes(state.id);
-  m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.u) +
+  m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.heading) + bytes(ws.u) +
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
                 bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q);
@@ -72,6 +72,7 @@ Workspace make_workspace(const Scenario& scenario) {
   Workspace ws;
   ws.q.resize(n);
   ws.p.resize(n);
+  ws.heading.resize(n);
   ws.u.resize(n);
   ws.command.resize(n);
   ws.nu_next.resize(n);
@@ -137,8 +138,9 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
   // Every per-UAV loop below is parallel: each UAV writes only its own entries and reads the
   // snapshot, so the result is the same bit for bit for any number of threads.
   detail::parallel_for(n, [&](std::size_t i) {
+    ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();
-    ws.p[i] = state.uav[i].velocity();
+    ws.p[i] = ws.heading[i].velocity(state.uav[i]);
   });
   // Both searches give the same graph bit for bit; below a few hundred UAVs testing every pair
   // is faster than sorting cells.
@@ -162,8 +164,8 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
   // Command: acceleration to autopilot commands (eq. 14-16), speed command clamped.
   detail::parallel_for(n, [&](std::size_t i) {
     ws.clamp_bits[i] = 0;
-    ws.command[i] = command_from_acceleration(scenario.vehicle, state.uav[i], ws.u[i],
-                                              ws.clamp_bits[i]);
+    ws.command[i] = command_from_acceleration(scenario.vehicle, state.uav[i], ws.heading[i],
+                                              ws.u[i], ws.clamp_bits[i]);
   });
 }
 
@@ -209,7 +211,7 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   // Advance: every UAV under its held command (zero-order hold), into separate storage.
   detail::parallel_for(n, [&](std::size_t i) {
     ws.next[i] = advance(scenario.vehicle, scenario.simulation.integrator, state.uav[i],
-                         ws.command[i], dt, ws.clamp_bits[i]);
+                         ws.heading[i], ws.command[i], dt, ws.clamp_bits[i]);
   });
 
   // Check, by chunks in parallel: the only throw of the loop is a numerical-health failure

@@ -7,8 +7,13 @@ namespace wingflock {
 
 Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s, const Vec3& u,
                                   unsigned& clamps) {
-  const double c = std::cos(s.psi);
-  const double sn = std::sin(s.psi);
+  return command_from_acceleration(vp, s, Heading::of(s.psi), u, clamps);
+}
+
+Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s,
+                                  const Heading& heading, const Vec3& u, unsigned& clamps) {
+  const double c = heading.cos_psi;
+  const double sn = heading.sin_psi;
   Command cmd;
 
   // Airspeed (eq. 14): the along-track acceleration sets Vdot = (V_c - V) / tau_v; the
@@ -30,11 +35,14 @@ Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s
   return cmd;
 }
 
-VehicleState state_rate(const VehicleParams& vp, const VehicleState& s, const Command& c,
-                        unsigned& clamps) {
+namespace {
+
+/// state_rate given the heading of s.
+VehicleState rate(const VehicleParams& vp, const VehicleState& s, const Heading& heading,
+                  const Command& c, unsigned& clamps) {
   VehicleState r;
-  r.x = s.V * std::cos(s.psi);
-  r.y = s.V * std::sin(s.psi);
+  r.x = s.V * heading.cos_psi;
+  r.y = s.V * heading.sin_psi;
   r.h = s.hdot;
   r.V = (c.V_c - s.V) / vp.tau_v;
 
@@ -56,6 +64,13 @@ VehicleState state_rate(const VehicleParams& vp, const VehicleState& s, const Co
   return r;
 }
 
+}  // namespace
+
+VehicleState state_rate(const VehicleParams& vp, const VehicleState& s, const Command& c,
+                        unsigned& clamps) {
+  return rate(vp, s, Heading::of(s.psi), c, clamps);
+}
+
 namespace {
 
 VehicleState axpy(const VehicleState& s, double a, const VehicleState& r) {
@@ -67,13 +82,18 @@ VehicleState axpy(const VehicleState& s, double a, const VehicleState& r) {
 
 VehicleState advance(const VehicleParams& vp, Integrator integrator, const VehicleState& s,
                      const Command& c, double dt, unsigned& clamps) {
+  return advance(vp, integrator, s, Heading::of(s.psi), c, dt, clamps);
+}
+
+VehicleState advance(const VehicleParams& vp, Integrator integrator, const VehicleState& s,
+                     const Heading& heading, const Command& c, double dt, unsigned& clamps) {
   VehicleState n;
   switch (integrator) {
     case Integrator::euler:
-      n = axpy(s, dt, state_rate(vp, s, c, clamps));
+      n = axpy(s, dt, rate(vp, s, heading, c, clamps));
       break;
     case Integrator::rk4: {
-      const VehicleState k1 = state_rate(vp, s, c, clamps);
+      const VehicleState k1 = rate(vp, s, heading, c, clamps);
       const VehicleState k2 = state_rate(vp, axpy(s, 0.5 * dt, k1), c, clamps);
       const VehicleState k3 = state_rate(vp, axpy(s, 0.5 * dt, k2), c, clamps);
       const VehicleState k4 = state_rate(vp, axpy(s, dt, k3), c, clamps);

@@ -15,6 +15,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 namespace wingflock::test {
 
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
@@ -22,14 +24,15 @@ inline std::filesystem::path paper_scenario(const std::string& name) {
   return source_dir() / "scenarios" / "paper" / (name + ".yaml");
 }
 
-/// A fresh, empty folder for the current test, named after it, removed at the end. (Each test
-/// runs in its own process under CTest, so the name is unique.)
+/// A fresh, empty folder for the current test, named after it and the process, removed at
+/// the end: two suites (say release and sanitize) may run the same test at the same time.
 class TempDir {
  public:
   TempDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     path_ = std::filesystem::temp_directory_path() /
-            (std::string("wingflock-") + info->test_suite_name() + "-" + info->name());
+            (std::string("wingflock-") + info->test_suite_name() + "-" + info->name() + "-" +
+             std::to_string(::getpid()));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }

@@ -33,6 +33,7 @@ struct SwarmState {
 struct Workspace {
   std::vector<Vec3> q;              ///< (n_uav) positions [x, y, h] [m] at t_k
   std::vector<Vec3> p;              ///< (n_uav) velocities [m/s] at t_k
+  std::vector<Heading> heading;     ///< (n_uav) cos psi, sin psi at t_k (for p, the commands and the first rate)
   NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
   NeighborGrid grid;                ///< scratch of the grid neighbour search
   LeaderSample leader;              ///< leader at t_k

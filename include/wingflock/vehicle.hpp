@@ -39,6 +39,19 @@ struct VehicleState {
   [[nodiscard]] Vec3 velocity() const { return {V * std::cos(psi), V * std::sin(psi), hdot}; }
 };
 
+/// cos psi and sin psi of one state, computed once for the stages that all need them (the
+/// velocity, the commands, the first rate of the integrator): the same bits as computing
+/// them in each.
+struct Heading {
+  double cos_psi = 1.0;
+  double sin_psi = 0.0;
+  [[nodiscard]] static Heading of(double psi) { return {std::cos(psi), std::sin(psi)}; }
+  /// The velocity p of `s`, whose heading this is.
+  [[nodiscard]] Vec3 velocity(const VehicleState& s) const {
+    return {s.V * cos_psi, s.V * sin_psi, s.hdot};
+  }
+};
+
 /// Commands to the three autopilots, held constant over a step (zero-order hold).
 struct Command {
   double V_c = 0.0;    ///< airspeed command V_c [m/s], in [v_min, v_max]
@@ -88,6 +101,10 @@ struct ClampCounts {
 /// clamp_speed_command in `clamps` when the clamp bites.
 [[nodiscard]] Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s,
                                                 const Vec3& u, unsigned& clamps);
+/// The same, given the heading of s.
+[[nodiscard]] Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s,
+                                                const Heading& heading, const Vec3& u,
+                                                unsigned& clamps);
 
 /// Time derivative of the state under a held command (eq. 1), with the turn-rate limit (eq. 3)
 /// applied to psidot and the climb-rate band (eq. 4) to hddot at the band's edge. The result's
@@ -100,5 +117,9 @@ struct ClampCounts {
 [[nodiscard]] VehicleState advance(const VehicleParams& vp, Integrator integrator,
                                    const VehicleState& s, const Command& c, double dt,
                                    unsigned& clamps);
+/// The same, given the heading of s.
+[[nodiscard]] VehicleState advance(const VehicleParams& vp, Integrator integrator,
+                                   const VehicleState& s, const Heading& heading,
+                                   const Command& c, double dt, unsigned& clamps);
 
 }  // namespace wingflock
