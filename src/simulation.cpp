@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 
 namespace wingflock {
@@ -83,8 +84,21 @@ Workspace make_workspace(const Scenario& scenario) {
 }
 
 std::vector<std::int32_t> uav_slots(const SwarmState& state) {
-  std::vector<std::int32_t> slots(state.uav.size());
-  for (std::size_t k = 0; k < slots.size(); ++k) slots[state.uav_id(k)] = static_cast<std::int32_t>(k);
+  const std::size_t n = state.uav.size();
+  if (!state.id.empty() && state.id.size() != n) {
+    throw std::invalid_argument("SwarmState: " + std::to_string(state.id.size()) + " ids for " +
+                                std::to_string(n) + " UAVs");
+  }
+  std::vector<std::int32_t> slots(n, -1);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = state.uav_id(k);
+    if (i >= n || slots[i] >= 0) {
+      throw std::invalid_argument("SwarmState: the id of slot " + std::to_string(k) +
+                                  " is not a UAV of 0 .. " + std::to_string(n - 1) +
+                                  " held by no other slot");
+    }
+    slots[i] = static_cast<std::int32_t>(k);
+  }
   return slots;
 }
 

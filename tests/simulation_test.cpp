@@ -184,6 +184,19 @@ TEST(CellOrder, SortingMovesUavsBetweenSlotsAndBack) {
   EXPECT_EQ(few.id, initial_state(small, 2).id);
 }
 
+TEST(CellOrder, IdsMustBeAPermutation) {
+  SwarmState s = initial_state(Scenario{}, 1);
+  EXPECT_EQ(uav_slots(s)[5], 5);
+  s.id[3] = 4;  // two slots hold UAV 4
+  EXPECT_THROW((void)uav_slots(s), std::invalid_argument);
+  s.id[3] = 20;  // no such UAV
+  EXPECT_THROW((void)uav_slots(s), std::invalid_argument);
+  s.id.pop_back();
+  EXPECT_THROW((void)hash_state(s), std::invalid_argument);
+  s.id.clear();  // no ids: slot k holds UAV k
+  EXPECT_EQ(uav_slots(s)[7], 7);
+}
+
 TEST(CellOrder, SortedStepsAgreeWithUnsortedOnesUpToRoundOff) {
   // The same swarm stepped in the initial slots and in cell order, 20 steps: the order of the
   // neighbour sums differs, nothing else.

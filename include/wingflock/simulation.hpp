@@ -72,7 +72,8 @@ class NumericalError : public std::runtime_error {
 /// Sizes a workspace for the scenario's swarm.
 [[nodiscard]] Workspace make_workspace(const Scenario& scenario);
 
-/// The slot of each UAV: slots[i] holds UAV i (the inverse of SwarmState::id).
+/// The slot of each UAV: slots[i] holds UAV i (the inverse of SwarmState::id). Throws
+/// std::invalid_argument if id is not a permutation of 0 .. n_uav - 1.
 [[nodiscard]] std::vector<std::int32_t> uav_slots(const SwarmState& state);
 
 /// From this many UAVs on, sort_by_cell reorders the slots: below it the swarm's arrays fit in
