@@ -31,13 +31,13 @@ namespace {
 /// one empty cell on every side, and the UAVs sorted by (cell key, index) into grid.order.
 class Cells {
  public:
-  Cells(std::span<const Vec3> q, double r, NeighborGrid& grid) : q_(q), grid_(grid) {
+  Cells(std::span<const Vec3> q, double r, NeighborGrid& grid) : grid_(grid) {
     const std::size_t n = q.size();
     // With |dx| <= r the two cell indices differ by at most 1 even after the rounding of
     // (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
-    // Bounds and order checks by chunks in parallel: minima, maxima and "all" are exact in
-    // any order.
     h_ = r * (1.0 + 1e-9);
+    // Bounds and the order check by chunks in parallel: minima, maxima and "all" are exact in
+    // any order.
     lo_ = q[0];
     for (const Vec3& m : detail::parallel_chunks<Vec3>(n, [&](std::size_t b, std::size_t e) {
            Vec3 m = q[b];
@@ -148,7 +148,6 @@ class Cells {
     }
   }
 
-  std::span<const Vec3> q_;
   NeighborGrid& grid_;
   double h_ = 0.0;
   Vec3 lo_;
