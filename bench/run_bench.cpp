@@ -85,7 +85,7 @@ void BM_NeighborsGrid(benchmark::State& state) {
 BENCHMARK(BM_NeighborsGrid)->Arg(20)->Arg(1000)->Arg(10000)->Arg(100000);
 
 /// The scale family (scenarios/scale/case1.yaml: the paper's density at any N) with `threads`
-/// OpenMP threads, and a state advanced `warmup` steps from the initial draw.
+/// OpenMP threads, from the initial draw.
 struct ScaleSetup {
   Scenario sc;
   SwarmState s;
@@ -101,6 +101,16 @@ struct ScaleSetup {
 #endif
     s = initial_state(sc, 1);
     ws = make_workspace(sc);
+  }
+  /// One step as a run takes it: the slots sorted by cell, then the step.
+  void run_step() {
+    sort_by_cell(sc, s, ws);
+    step(sc, s, ws);
+  }
+  /// Leaves lambda2 out of the metrics (it has its own benchmarks).
+  void without_lambda2() {
+    sc.metrics.lambda2_max_n = 0;
+    sc.metrics.lambda2_sparse_every = 0;
   }
   ScaleSetup(const ScaleSetup&) = delete;
   ScaleSetup& operator=(const ScaleSetup&) = delete;
@@ -125,10 +135,7 @@ struct ScaleSetup {
 /// advance, check): {N, threads}.
 void BM_ScaleStep(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
-  for (auto _ : state) {
-    sort_by_cell(x.sc, x.s, x.ws);
-    step(x.sc, x.s, x.ws);
-  }
+  for (auto _ : state) x.run_step();
   x.report(state);
 }
 
@@ -143,8 +150,7 @@ void BM_ScaleStepFixedDensity(benchmark::State& state) {
     state.PauseTiming();
     x.s = start;
     state.ResumeTiming();
-    sort_by_cell(x.sc, x.s, x.ws);
-    step(x.sc, x.s, x.ws);
+    x.run_step();
   }
   x.report(state);
 }
@@ -156,19 +162,16 @@ void BM_ScaleStepFixedDensity(benchmark::State& state) {
 /// put back in order, as in a run.
 void BM_ScaleStepWithConnectivity(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
-  x.sc.metrics.lambda2_max_n = 0;
-  x.sc.metrics.lambda2_sparse_every = 0;  // lambda2 has its own benchmarks
-  sort_by_cell(x.sc, x.s, x.ws);
-  step(x.sc, x.s, x.ws);
+  x.without_lambda2();
+  x.run_step();
   const SwarmState start = x.s;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
   for (auto _ : state) {  // as simulate() does it
     state.PauseTiming();
     x.s = start;
     state.ResumeTiming();
-    sort_by_cell(x.sc, x.s, x.ws);
     const double t = x.s.t;
-    step(x.sc, x.s, x.ws);
+    x.run_step();
     collisions.clear();
     benchmark::DoNotOptimize(
         measure_step(x.sc, t, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav, collisions).components);
@@ -179,8 +182,7 @@ void BM_ScaleStepWithConnectivity(benchmark::State& state) {
 /// Sense, decide and command only (neighbours, flocking, avoidance): the step less advance.
 void BM_ScaleCommands(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
-  sort_by_cell(x.sc, x.s, x.ws);
-  step(x.sc, x.s, x.ws);
+  x.run_step();
   for (auto _ : state) compute_commands(x.sc, x.s, x.ws);
   x.report(state);
 }
@@ -188,8 +190,7 @@ void BM_ScaleCommands(benchmark::State& state) {
 /// The neighbour graph alone, by the search the step uses at this size.
 void BM_ScaleNeighbours(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
-  sort_by_cell(x.sc, x.s, x.ws);
-  step(x.sc, x.s, x.ws);
+  x.run_step();
   for (auto _ : state) {
     if (x.s.uav.size() < 128) {
       find_neighbors_brute_force(x.ws.q, x.sc.control.r, x.ws.graph);
@@ -200,19 +201,16 @@ void BM_ScaleNeighbours(benchmark::State& state) {
   x.report(state);
 }
 
-/// The per-step metrics with connectivity and components (BFS), lambda2 excluded.
+/// The per-step metrics with connectivity and components, lambda2 excluded.
 void BM_ScaleMetrics(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
-  x.sc.metrics.lambda2_max_n = 0;
-  x.sc.metrics.lambda2_sparse_every = 0;  // lambda2 has its own benchmarks
-  sort_by_cell(x.sc, x.s, x.ws);
-  std::vector<VehicleState> now = x.s.uav;
-  step(x.sc, x.s, x.ws);
+  x.without_lambda2();
+  x.run_step();  // ws.next: the states of t = 0, in the slots of the new ones
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
   for (auto _ : state) {
     collisions.clear();
     benchmark::DoNotOptimize(
-        measure_step(x.sc, 0.0, now, x.ws.graph, x.ws.leader, x.s.uav, collisions).components);
+        measure_step(x.sc, 0.0, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav, collisions).components);
   }
   x.report(state);
 }
