@@ -13,64 +13,101 @@
 
 namespace wingflock {
 
-double algebraic_connectivity(const NeighborGraph& graph) {
-  const std::size_t n = graph.size();
-  if (n < 2) return 0.0;
-  const auto ni = static_cast<Eigen::Index>(n);
-  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(ni, ni);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto row = static_cast<Eigen::Index>(i);
-    L(row, row) = static_cast<double>(graph.degree(i));
-    for (const std::int32_t j : graph.of(i)) L(row, j) = -1.0;
+namespace {
+
+/// The symmetric tridiagonal T (diagonal a, couplings c_i = b_(i-1)^2 with c_0 = 0) seen from a
+/// point x through the pivots of T - x I.
+struct SturmPoint {
+  int below = 0;      ///< eigenvalues of T below x: the negative pivots (Sturm count)
+  double step = 0.0;  ///< Newton's step from x towards a root of det(T - x I)
+};
+
+template <class Vector>
+SturmPoint sturm_point(const Vector& a, const Vector& coupling, double x) {
+  // det(T - x I) is the product of the pivots d_i = a_i - x - c_i / d_(i-1), so
+  // det' / det = sum d_i' / d_i with d_i' = -1 + c_i d_(i-1)' / d_(i-1)^2: one division a row.
+  SturmPoint p;
+  double inverse = 0.0;     // 1 / d_(i-1)
+  double derivative = 0.0;  // d_(i-1)'
+  double ratio = 0.0;       // det' / det
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    double pivot = a(i) - x - coupling(i) * inverse;
+    if (pivot == 0.0) pivot = -1e-300;  // x is an eigenvalue of the leading block: count it
+    derivative = -1.0 + coupling(i) * derivative * inverse * inverse;
+    inverse = 1.0 / pivot;
+    ratio += derivative * inverse;
+    p.below += pivot < 0.0 ? 1 : 0;
   }
-  // Householder to tridiagonal T (same eigenvalues), then multisection on T's Sturm sequence
-  // for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
-  const Eigen::Tridiagonalization<Eigen::MatrixXd> tri(L);
-  const Eigen::VectorXd a = tri.diagonal();
-  const Eigen::VectorXd b = tri.subDiagonal();
-  Eigen::VectorXd coupling(ni);  // b_(i-1)^2, none for the first row
+  p.step = -1.0 / ratio;
+  return p;
+}
+
+/// lambda2 of the graph's Laplacian held in a Matrix (of fixed capacity for small swarms, which
+/// then need no heap).
+template <class Matrix>
+double second_smallest_laplacian_eigenvalue(const NeighborGraph& graph) {
+  const auto n = static_cast<Eigen::Index>(graph.size());
+  Matrix L = Matrix::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    L(i, i) = static_cast<double>(graph.degree(static_cast<std::size_t>(i)));
+    for (const std::int32_t j : graph.of(static_cast<std::size_t>(i))) L(i, j) = -1.0;
+  }
+  // Householder to tridiagonal T (same eigenvalues), then bisection and Newton on T's Sturm
+  // sequence for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
+  const Eigen::Tridiagonalization<Matrix> tri(L);
+  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, Matrix::MaxRowsAtCompileTime, 1>;
+  const Vector a = tri.diagonal();
+  const Vector b = tri.subDiagonal();
+  Vector coupling(n);
   coupling(0) = 0.0;
-  for (Eigen::Index i = 1; i < ni; ++i) coupling(i) = b(i - 1) * b(i - 1);
-  // Numbers of eigenvalues of T below each of `points` at once: the negative pivots of
-  // T - x I (Sturm counts). The counts are independent recurrences whose divisions the CPU
-  // overlaps, so three cost about as much as one.
-  constexpr int points = 3;
-  const auto below = [&](const std::array<double, points>& x) {
-    std::array<double, points> pivot;
-    std::array<int, points> count{};
-    pivot.fill(1.0);
-    for (Eigen::Index i = 0; i < ni; ++i) {
-      for (int k = 0; k < points; ++k) {
-        const double p = pivot[static_cast<std::size_t>(k)];
-        pivot[static_cast<std::size_t>(k)] = a(i) - x[static_cast<std::size_t>(k)] - coupling(i) / (p != 0.0 ? p : 1e-300);
-        count[static_cast<std::size_t>(k)] += pivot[static_cast<std::size_t>(k)] < 0.0 ? 1 : 0;
-      }
-    }
-    return count;
-  };
-  // Gershgorin: every eigenvalue lies in [lo, hi].
-  double lo = 0.0, hi = 0.0;
-  for (Eigen::Index i = 0; i < ni; ++i) {
-    const double r = (i > 0 ? std::abs(b(i - 1)) : 0.0) + (i + 1 < ni ? std::abs(b(i)) : 0.0);
-    lo = std::min(lo, a(i) - r);
+  for (Eigen::Index i = 1; i < n; ++i) coupling(i) = b(i - 1) * b(i - 1);
+
+  // Gershgorin: every eigenvalue lies below hi (and L is positive semidefinite).
+  double hi = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double r = (i > 0 ? std::abs(b(i - 1)) : 0.0) + (i + 1 < n ? std::abs(b(i)) : 0.0);
     hi = std::max(hi, a(i) + r);
-  }
-  // Keep [lo, hi] around lambda2: fewer than 2 eigenvalues below lo, at least 2 below hi.
-  // Each pass cuts it into points + 1 parts and keeps the one where the count reaches 2.
-  const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * std::max(hi, 1.0);
-  for (int pass = 0; pass < 100 && hi - lo > tolerance; ++pass) {
-    std::array<double, points> x;
-    for (int k = 0; k < points; ++k) x[static_cast<std::size_t>(k)] = lo + (hi - lo) * (k + 1) / (points + 1);
-    const std::array<int, points> count = below(x);
-    const auto first = static_cast<std::size_t>(
-        std::find_if(count.begin(), count.end(), [](int c) { return c >= 2; }) - count.begin());
-    if (first > 0) lo = x[first - 1];
-    if (first < x.size()) hi = x[first];
   }
   // A disconnected graph's lambda2 is 0; round-off leaves it within the tolerance of 0, far
   // below any connected graph's (>= 4 / n^2 for n vertices).
-  const double lambda2 = 0.5 * (lo + hi);
-  return lambda2 <= tolerance ? 0.0 : lambda2;
+  const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * std::max(hi, 1.0);
+  if (sturm_point(a, coupling, tolerance).below >= 2) return 0.0;
+
+  // Keep (lo, hi] around lambda2: fewer than 2 eigenvalues below lo, at least 2 below hi.
+  // Bisect until lambda2 is the only eigenvalue left in it (2 below hi), then take Newton's
+  // steps, which converge to it quadratically; bisect again whenever one would leave (lo, hi).
+  // A multiple lambda2 is never alone, and bisection alone finds it.
+  double lo = tolerance;
+  int below_hi = static_cast<int>(n);
+  double x = 0.5 * (lo + hi);
+  for (int iteration = 0; iteration < 200 && hi - lo > tolerance; ++iteration) {
+    const SturmPoint p = sturm_point(a, coupling, x);
+    if (p.below >= 2) {
+      hi = x;
+      below_hi = p.below;
+    } else {
+      lo = x;
+    }
+    const double newton = x + p.step;
+    if (below_hi == 2 && newton > lo && newton < hi) {
+      if (std::abs(p.step) <= tolerance) return newton;
+      x = newton;
+    } else {
+      x = 0.5 * (lo + hi);
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+double algebraic_connectivity(const NeighborGraph& graph) {
+  const std::size_t n = graph.size();
+  if (n < 2) return 0.0;
+  constexpr int small = 32;
+  using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, small, small>;
+  return n <= small ? second_smallest_laplacian_eigenvalue<SmallMatrix>(graph)
+                    : second_smallest_laplacian_eigenvalue<Eigen::MatrixXd>(graph);
 }
 
 namespace {
