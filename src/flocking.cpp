@@ -20,13 +20,14 @@ Vec3 position_error(const ControlParams& cp, const Vec3& e) {
 Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
                      const LeaderSample& leader, std::size_t i) {
   const NormalFlockingParams& g = cp.normal;
-  Vec3 consensus = Vec3::Zero();
+  Vec3 neighbour_p = Vec3::Zero();  // sum_j p_j
   Vec3 potential = Vec3::Zero();
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
-    consensus += kin.p[i] - kin.p[j];
+    neighbour_p += kin.p[j];
     potential += pair_gradient(cp.d, cp.s_min, kin.q[i] - kin.q[j]);
   }
+  const Vec3 consensus = static_cast<double>(graph.degree(i)) * kin.p[i] - neighbour_p;
   return -g.c1 * consensus - g.c2 * potential - g.c4 * (kin.p[i] - leader.p) -
          g.c5 * position_error(cp, kin.q[i] - leader.q);
 }
@@ -38,23 +39,21 @@ Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const Ne
                         const LeaderSample& leader, std::size_t i) {
   const AltitudeConsensusParams& g = cp.altitude_consensus;
 
-  Vec3 consensus = Vec3::Zero();  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
-  Vec3 spacing = Vec3::Zero();    // sum_j (q_i - q_j), z used by eq. 21
-  Vec3 potential = Vec3::Zero();  // sum_j grad U_f(||q_h_i - q_h_j||)
-  Vec3 q_sum = kin.q[i];
-  Vec3 p_sum = kin.p[i];
+  Vec3 neighbour_q = Vec3::Zero();  // sum_j q_j
+  Vec3 neighbour_p = Vec3::Zero();  // sum_j p_j
+  Vec3 potential = Vec3::Zero();    // sum_j grad U_f(||q_h_i - q_h_j||)
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
-    consensus += kin.p[i] - kin.p[j];
-    spacing += kin.q[i] - kin.q[j];
+    neighbour_q += kin.q[j];
+    neighbour_p += kin.p[j];
     const Vec3 delta_h(kin.q[i].x() - kin.q[j].x(), kin.q[i].y() - kin.q[j].y(), 0.0);
     potential += pair_gradient(cp.d, cp.s_min, delta_h);
-    q_sum += kin.q[j];
-    p_sum += kin.p[j];
   }
-  const double count = static_cast<double>(graph.degree(i) + 1);
-  const Vec3 q_bar = q_sum / count;
-  const Vec3 p_bar = p_sum / count;
+  const auto degree = static_cast<double>(graph.degree(i));
+  const Vec3 consensus = degree * kin.p[i] - neighbour_p;  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
+  const Vec3 spacing = degree * kin.q[i] - neighbour_q;    // sum_j (q_i - q_j), z used by eq. 21
+  const Vec3 q_bar = (kin.q[i] + neighbour_q) / (degree + 1.0);
+  const Vec3 p_bar = (kin.p[i] + neighbour_p) / (degree + 1.0);
 
   // Eq. 18 (horizontal components only).
   const Vec3 e_bar(q_bar.x() - leader.q.x(), q_bar.y() - leader.q.y(), 0.0);

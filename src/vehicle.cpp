@@ -35,6 +35,21 @@ Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s
   return cmd;
 }
 
+Heading Heading::turned(double delta) const {
+  double cos_delta, sin_delta;
+  if (std::abs(delta) <= 0.125) {
+    // Truncated after the delta^10 and delta^9 terms: the next ones are below 3e-20 and 3e-17
+    // relative, a fraction of an ulp.
+    const double d2 = delta * delta;
+    cos_delta = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+    sin_delta = delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+  } else {
+    cos_delta = std::cos(delta);
+    sin_delta = std::sin(delta);
+  }
+  return {cos_psi * cos_delta - sin_psi * sin_delta, sin_psi * cos_delta + cos_psi * sin_delta};
+}
+
 namespace {
 
 /// state_rate given the heading of s.
@@ -93,10 +108,11 @@ VehicleState advance(const VehicleParams& vp, Integrator integrator, const Vehic
       n = axpy(s, dt, rate(vp, s, heading, c, clamps));
       break;
     case Integrator::rk4: {
+      // Each stage's heading turns the step's own by that stage's increment of psi.
       const VehicleState k1 = rate(vp, s, heading, c, clamps);
-      const VehicleState k2 = state_rate(vp, axpy(s, 0.5 * dt, k1), c, clamps);
-      const VehicleState k3 = state_rate(vp, axpy(s, 0.5 * dt, k2), c, clamps);
-      const VehicleState k4 = state_rate(vp, axpy(s, dt, k3), c, clamps);
+      const VehicleState k2 = rate(vp, axpy(s, 0.5 * dt, k1), heading.turned(0.5 * dt * k1.psi), c, clamps);
+      const VehicleState k3 = rate(vp, axpy(s, 0.5 * dt, k2), heading.turned(0.5 * dt * k2.psi), c, clamps);
+      const VehicleState k4 = rate(vp, axpy(s, dt, k3), heading.turned(dt * k3.psi), c, clamps);
       const double w = dt / 6.0;
       n = {s.x + w * (k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x),
            s.y + w * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),

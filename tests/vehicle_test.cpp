@@ -2,6 +2,8 @@
 
 #include "test_support.hpp"
 
+#include <cmath>
+#include <numbers>
 #include <random>
 
 namespace wingflock {
@@ -118,6 +120,26 @@ TEST(Vehicle, StraightLevelFlightIsExact) {
   EXPECT_NEAR(s.y, 10 * std::sin(0.5), 1e-12);
   EXPECT_DOUBLE_EQ(s.h, 100.0);
   EXPECT_EQ(clamps, 0u);
+}
+
+TEST(Heading, TurnedIsWithinAnUlpOfTheExactSineAndCosine) {
+  // Against sin and cos of the exact sum (long double). The series of small turns is within
+  // 3e-16 (a term short, 4.4e-16 at |delta| near 1/8); larger turns take the library's.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> angle(-std::numbers::pi, std::numbers::pi);
+  std::uniform_real_distribution<double> small(-0.125, 0.125);
+  const auto expect_near_exact = [](double psi, double delta, double tolerance) {
+    const Heading h = Heading::of(psi).turned(delta);
+    const long double sum = static_cast<long double>(psi) + static_cast<long double>(delta);
+    ASSERT_LE(std::abs(static_cast<long double>(h.cos_psi) - std::cos(sum)), tolerance) << psi << " " << delta;
+    ASSERT_LE(std::abs(static_cast<long double>(h.sin_psi) - std::sin(sum)), tolerance) << psi << " " << delta;
+  };
+  for (int k = 0; k < 200000; ++k) {
+    const double psi = angle(rng);
+    for (const double delta : {small(rng), 0.125, -0.125, 0.0}) expect_near_exact(psi, delta, 3e-16);
+    expect_near_exact(psi, angle(rng), 1e-15);
+  }
+  EXPECT_EQ(Heading::of(0.3).turned(0.0).sin_psi, std::sin(0.3));
 }
 
 }  // namespace

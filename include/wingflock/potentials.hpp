@@ -22,10 +22,15 @@ namespace wingflock {
 /// channel pass delta with a zero third component. Defined here: the flocking sums call it
 /// for every neighbour, and inlined it costs a third less.
 [[nodiscard]] inline Vec3 pair_gradient(double d, double s_min, const Vec3& delta) {
-  const double s = delta.norm();
-  if (s == 0.0) return Vec3::Zero();
   // grad U_f(||delta||) = U_f'(s) delta / s, with the slope taken at max(s, s_min).
-  return (pair_potential_slope(d, std::max(s, s_min)) / s) * delta;
+  const double s2 = delta.squaredNorm();
+  if (s2 == 0.0) return Vec3::Zero();
+  if (s2 >= s_min * s_min) {
+    // U_f'(s) / s = (2 / s^2) (1 - d^2 / s^2): no square root and one division.
+    const double inverse = 1.0 / s2;
+    return (2.0 * inverse * (1.0 - d * d * inverse)) * delta;
+  }
+  return (pair_potential_slope(d, s_min) / std::sqrt(s2)) * delta;
 }
 
 /// Hessian with respect to q_i of the guarded U_f(||delta||), consistent with pair_gradient.

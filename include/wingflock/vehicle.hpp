@@ -46,6 +46,10 @@ struct Heading {
   double cos_psi = 1.0;
   double sin_psi = 0.0;
   [[nodiscard]] static Heading of(double psi) { return {std::cos(psi), std::sin(psi)}; }
+  /// The heading psi + delta, by the angle-sum formulas. The small turns of an integrator
+  /// stage (|delta| <= 1/8) take the sine and cosine of delta from their Taylor series, within
+  /// an ulp of the library's at a fraction of its cost; larger ones from the library.
+  [[nodiscard]] Heading turned(double delta) const;
   /// The velocity p of `s`, whose heading this is.
   [[nodiscard]] Vec3 velocity(const VehicleState& s) const {
     return {s.V * cos_psi, s.V * sin_psi, s.hdot};
