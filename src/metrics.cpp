@@ -88,13 +88,11 @@ double second_smallest_laplacian_eigenvalue(const NeighborGraph& graph) {
     } else {
       lo = x;
     }
+    // A converged step may round onto an end of the interval (x + step == x == lo).
     const double newton = x + p.step;
-    if (below_hi == 2 && newton > lo && newton < hi) {
-      if (std::abs(p.step) <= tolerance) return newton;
-      x = newton;
-    } else {
-      x = 0.5 * (lo + hi);
-    }
+    const bool inside = below_hi == 2 && newton >= lo && newton <= hi;
+    if (inside && std::abs(p.step) <= tolerance) return newton;
+    x = inside && newton != lo && newton != hi ? newton : 0.5 * (lo + hi);
   }
   return 0.5 * (lo + hi);
 }
