@@ -39,10 +39,10 @@ Heading Heading::turned(double delta) const {
   double cos_delta, sin_delta;
   if (std::abs(delta) <= 0.125) {
     // Truncated after the delta^10 and delta^9 terms: the next ones are below 3e-20 and 3e-17
-    // relative, a fraction of an ulp.
+    // relative, a fraction of an ulp. Horner's scheme, in multiplications only.
     const double d2 = delta * delta;
-    cos_delta = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
-    sin_delta = delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+    cos_delta = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 - d2 * (1.0 / 3628800)))));
+    sin_delta = delta + delta * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880))));
   } else {
     cos_delta = std::cos(delta);
     sin_delta = std::sin(delta);
