@@ -38,24 +38,22 @@ class Cells {
     h_ = r * (1.0 + 1e-9);
     // Bounds and the order check by chunks in parallel: minima, maxima and "all" are exact in
     // any order.
+    using Box = std::pair<Vec3, Vec3>;
     lo_ = q[0];
-    for (const Vec3& m : detail::parallel_chunks<Vec3>(n, [&](std::size_t b, std::size_t e) {
-           Vec3 m = q[b];
-           for (std::size_t i = b; i < e; ++i) m = m.cwiseMin(q[i]);
-           return m;
-         })) {
-      lo_ = lo_.cwiseMin(m);
-    }
-    using Dims = std::array<std::uint64_t, 3>;
-    for (const Dims& d : detail::parallel_chunks<Dims>(n, [&](std::size_t b, std::size_t e) {
-           Dims d{1, 1, 1};
+    Vec3 hi = q[0];
+    for (const Box& box : detail::parallel_chunks<Box>(n, [&](std::size_t b, std::size_t e) {
+           Box box{q[b], q[b]};
            for (std::size_t i = b; i < e; ++i) {
-             for (std::size_t k = 0; k < 3; ++k) d[k] = std::max(d[k], coord(q[i], k) + 2);
+             box.first = box.first.cwiseMin(q[i]);
+             box.second = box.second.cwiseMax(q[i]);
            }
-           return d;
+           return box;
          })) {
-      for (std::size_t k = 0; k < 3; ++k) dims_[k] = std::max(dims_[k], d[k]);
+      lo_ = lo_.cwiseMin(box.first);
+      hi = hi.cwiseMax(box.second);
     }
+    // coord() never decreases with the position, so the highest corner has the largest cells.
+    for (std::size_t k = 0; k < 3; ++k) dims_[k] = coord(hi, k) + 2;
     grid.cell.resize(n);
     grid.order.resize(n);
     detail::parallel_for(n, [&](std::size_t i) { grid.cell[i] = key(q[i]); });
@@ -78,9 +76,9 @@ class Cells {
   }
 
   [[nodiscard]] std::uint64_t coord(const Vec3& p, std::size_t k) const {
-    return static_cast<std::uint64_t>(std::floor((p(static_cast<Eigen::Index>(k)) -
-                                                  lo_(static_cast<Eigen::Index>(k))) / h_)) +
-           1;  // >= 1: room for -1
+    // (p - lo) / h >= 0, whose truncation is its floor; + 1 leaves room for the cell below.
+    const double cells = (p(static_cast<Eigen::Index>(k)) - lo_(static_cast<Eigen::Index>(k))) / h_;
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(cells)) + 1;
   }
   [[nodiscard]] std::uint64_t key(std::uint64_t cx, std::uint64_t cy, std::uint64_t cz) const {
     return (cx * dims_[1] + cy) * dims_[2] + cz;
