@@ -327,6 +327,55 @@ double maneuvering_index(const VehicleParams& vehicle, double dt,
   return sum / static_cast<double>(now.size());
 }
 
+std::uint64_t Lambda2Memo::hash_graph(const NeighborGraph& graph) {
+  std::uint64_t h = graph.offsets.size();
+  const auto mix = [&h](std::uint64_t x) { h = (h ^ x) * 0x9e3779b97f4a7c15ull; };
+  for (const std::int64_t o : graph.offsets) mix(static_cast<std::uint64_t>(o));
+  for (const std::int32_t j : graph.indices) mix(static_cast<std::uint32_t>(j));
+  return h;
+}
+
+const double* Lambda2Memo::find_last(const NeighborGraph& graph) {
+  if (last_ >= entries_.size()) return nullptr;
+  Entry& e = entries_[last_];
+  if (e.graph.offsets != graph.offsets || e.graph.indices != graph.indices) return nullptr;
+  e.used = ++clock_;
+  ++hits_;
+  return &e.value;
+}
+
+const double* Lambda2Memo::find(std::uint64_t hash, const NeighborGraph& graph) {
+  ++clock_;
+  for (std::size_t k = 0; k < entries_.size(); ++k) {
+    Entry& e = entries_[k];
+    if (e.hash == hash && e.graph.offsets == graph.offsets && e.graph.indices == graph.indices) {
+      e.used = clock_;
+      last_ = k;
+      ++hits_;
+      return &e.value;
+    }
+  }
+  return nullptr;
+}
+
+void Lambda2Memo::remember(std::uint64_t hash, const NeighborGraph& graph, double value) {
+  ++solves_;
+  if (graph.indices.size() > max_indices) return;
+  const auto oldest = [this] {
+    return std::min_element(entries_.begin(), entries_.end(),
+                            [](const Entry& a, const Entry& b) { return a.used < b.used; });
+  };
+  while (!entries_.empty() &&
+         (entries_.size() >= capacity || indices_ + graph.indices.size() > max_indices)) {
+    const auto e = oldest();
+    indices_ -= e->graph.indices.size();
+    entries_.erase(e);
+  }
+  last_ = entries_.size();
+  entries_.push_back({hash, graph, value, clock_});
+  indices_ += graph.indices.size();
+}
+
 StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
                          const NeighborGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
@@ -400,18 +449,10 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   } else if (!m.connected) {
     m.lambda2 = 0.0;
     m.lambda2_largest = solve(largest_of(graph, components));
-  } else if (dense && memo && memo->valid && memo->graph.offsets == graph.offsets &&
-             memo->graph.indices == graph.indices) {
-    m.lambda2 = m.lambda2_largest = memo->value;
-    ++memo->hits;
+  } else if (dense && memo) {
+    m.lambda2 = m.lambda2_largest = memo->lambda2(graph, solve);
   } else {
     m.lambda2 = m.lambda2_largest = solve(graph);
-    if (dense && memo) {
-      memo->graph = graph;
-      memo->value = m.lambda2;
-      memo->valid = true;
-      ++memo->solves;
-    }
   }
   m.degree_sum = static_cast<std::int64_t>(graph.indices.size());
 

@@ -405,10 +405,45 @@ TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
   EXPECT_NEAR(measure_step(sc, 0, uav, path3, {}, uav, collisions, &memo).lambda2, 1.0, 1e-12);
   uav[2].x = 41.0;  // moved, same graph
   EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo).lambda2, 1.0, 1e-12);
-  EXPECT_EQ(memo.hits, 1);
+  EXPECT_EQ(memo.hits(), 1);
   uav[2].x = 24.0;  // now every pair is within r: K_3
   EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo).lambda2, 3.0, 1e-12);
-  EXPECT_EQ(memo.solves, 2);
+  EXPECT_EQ(memo.solves(), 2);
+}
+
+TEST(Lambda2Memo, ReusesAGraphSeenLatelyAndForgetsTheLeastRecentlyUsed) {
+  // Paths of 2 .. capacity + 2 vertices: every one a different graph, lambda2 2 (1 - cos(pi/n)).
+  const auto path = [](int n) {
+    std::vector<std::pair<int, int>> edges;
+    for (int k = 0; k + 1 < n; ++k) edges.emplace_back(k, k + 1);
+    return graph_of(static_cast<std::size_t>(n), edges);
+  };
+  Lambda2Memo memo;
+  int solved = 0;
+  const auto solve = [&solved](const NeighborGraph& g) {
+    ++solved;
+    return algebraic_connectivity(g);
+  };
+  const NeighborGraph a = path(5), b = path(6);
+  const double lambda_a = memo.lambda2(a, solve);
+  memo.lambda2(b, solve);
+  EXPECT_EQ(memo.lambda2(a, solve), lambda_a);  // A, B, A: the same bits, not solved again
+  EXPECT_EQ(solved, 2);
+  EXPECT_EQ(memo.hits(), 1);
+  EXPECT_NEAR(lambda_a, 2.0 * (1.0 - std::cos(std::numbers::pi / 5.0)), 1e-12);
+
+  // Fill the memo with other graphs while A stays in use: one more than fits, and B, the least
+  // recently used, is the one forgotten.
+  for (int n = 7; n < 7 + static_cast<int>(Lambda2Memo::capacity) - 1; ++n) {
+    memo.lambda2(path(n), solve);
+    memo.lambda2(a, solve);
+  }
+  solved = 0;
+  memo.lambda2(a, solve);
+  EXPECT_EQ(solved, 0);
+  memo.lambda2(b, solve);
+  EXPECT_EQ(solved, 1);
+  EXPECT_EQ(memo.solves(), static_cast<std::int64_t>(Lambda2Memo::capacity) + 2);
 }
 
 TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {

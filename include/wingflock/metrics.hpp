@@ -57,14 +57,47 @@ struct StepMetrics {
   Vec3 leader_velocity = Vec3::Zero();  ///< p_L(t_k) [m/s]
 };
 
-/// The last graph whose lambda2 was computed, and that value: a graph that has not changed
-/// since has the same Laplacian, hence the same lambda2, bit for bit.
-struct Lambda2Memo {
-  NeighborGraph graph;  ///< graph of the remembered value
-  double value = 0.0;   ///< its lambda2
-  bool valid = false;   ///< a value is remembered
-  std::int64_t hits = 0;    ///< steps that reused it
-  std::int64_t solves = 0;  ///< steps that ran the eigen-solver
+/// lambda2 of the graphs seen lately: a graph seen again has the same Laplacian, hence the
+/// same lambda2, bit for bit. Under altitude-consensus flocking the edges near r flicker on and
+/// off, so a graph often comes back within a few dozen steps (the paper's case 1: 2048 graph
+/// changes in 3200 steps, 1252 graphs new to the last 64).
+class Lambda2Memo {
+ public:
+  static constexpr std::size_t capacity = 64;  ///< graphs remembered at most
+  static constexpr std::size_t max_indices = std::size_t{1} << 20;  ///< their indices in all (4 MB)
+
+  /// lambda2 of `graph`: the remembered value if the graph is among the last ones solved,
+  /// else solve(graph), then remembered (the least recently used graph is forgotten first).
+  template <class Solve>
+  double lambda2(const NeighborGraph& graph, Solve&& solve) {
+    if (const double* value = find_last(graph)) return *value;  // most steps: no change, no hash
+    const std::uint64_t hash = hash_graph(graph);
+    if (const double* value = find(hash, graph)) return *value;
+    const double value = solve(graph);
+    remember(hash, graph, value);
+    return value;
+  }
+  [[nodiscard]] std::int64_t hits() const { return hits_; }      ///< calls that reused a value
+  [[nodiscard]] std::int64_t solves() const { return solves_; }  ///< calls that solved
+
+ private:
+  struct Entry {
+    std::uint64_t hash = 0;
+    NeighborGraph graph;
+    double value = 0.0;
+    std::int64_t used = 0;  ///< clock_ at its last use
+  };
+  static std::uint64_t hash_graph(const NeighborGraph& graph);
+  const double* find_last(const NeighborGraph& graph);
+  const double* find(std::uint64_t hash, const NeighborGraph& graph);
+  void remember(std::uint64_t hash, const NeighborGraph& graph, double value);
+
+  std::vector<Entry> entries_;
+  std::size_t last_ = 0;     ///< the entry used last, if any
+  std::size_t indices_ = 0;  ///< stored indices over the entries
+  std::int64_t clock_ = 0;
+  std::int64_t hits_ = 0;
+  std::int64_t solves_ = 0;
 };
 
 /// Measures the snapshot `now` at t_k, with its neighbour graph and leader sample, and the
