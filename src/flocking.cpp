@@ -52,8 +52,9 @@ Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const Ne
   const auto degree = static_cast<double>(graph.degree(i));
   const Vec3 consensus = degree * kin.p[i] - neighbour_p;  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
   const Vec3 spacing = degree * kin.q[i] - neighbour_q;    // sum_j (q_i - q_j), z used by eq. 21
-  const Vec3 q_bar = (kin.q[i] + neighbour_q) / (degree + 1.0);
-  const Vec3 p_bar = (kin.p[i] + neighbour_p) / (degree + 1.0);
+  const double share = 1.0 / (degree + 1.0);  // the local averages over N_i and i itself
+  const Vec3 q_bar = (kin.q[i] + neighbour_q) * share;
+  const Vec3 p_bar = (kin.p[i] + neighbour_p) * share;
 
   // Eq. 18 (horizontal components only).
   const Vec3 e_bar(q_bar.x() - leader.q.x(), q_bar.y() - leader.q.y(), 0.0);

@@ -300,11 +300,18 @@ std::size_t connected_components(const NeighborGraph& graph) {
 namespace {
 
 /// UAV i's term of the maneuvering index (eq. 26).
-double kappa_term(const VehicleParams& vehicle, double dt, const VehicleState& now,
-                  const VehicleState& next) {
+/// kappa's two normalisers, 1 / (n_max g dt) and 1 / (climb_max dt), taken once per step.
+struct KappaScale {
+  KappaScale(const VehicleParams& vehicle, double dt)
+      : turn(1.0 / (vehicle.n_max * vehicle.g * dt)), climb(1.0 / (vehicle.climb_max * dt)) {}
+  double turn, climb;
+};
+
+/// One UAV's term of kappa: |dpsi| / ((n_max g / V) dt) + |dh| / (climb_max dt).
+double kappa_term(const KappaScale& scale, const VehicleState& now, const VehicleState& next) {
   const double turn = std::abs(wrap_angle(next.psi - now.psi));
   const double climb = std::abs(next.h - now.h);
-  return turn / (vehicle.max_turn_rate(now.V) * dt) + climb / (vehicle.climb_max * dt);
+  return turn * now.V * scale.turn + climb * scale.climb;
 }
 
 /// What one chunk of UAVs contributes to a step's metrics (all but the graph's).
@@ -323,7 +330,8 @@ double maneuvering_index(const VehicleParams& vehicle, double dt,
                          std::span<const VehicleState> now, std::span<const VehicleState> next) {
   if (now.empty()) return 0.0;
   double sum = 0.0;
-  for (std::size_t i = 0; i < now.size(); ++i) sum += kappa_term(vehicle, dt, now[i], next[i]);
+  const KappaScale scale(vehicle, dt);
+  for (std::size_t i = 0; i < now.size(); ++i) sum += kappa_term(scale, now[i], next[i]);
   return sum / static_cast<double>(now.size());
 }
 
@@ -392,12 +400,13 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   // for any thread count; one chunk up to 4096 UAVs, the order of a serial loop): position
   // and kappa sums, the shortest edge with the collisions, the obstacle clearance.
   const double collide2 = scenario.metrics.collision_radius * scenario.metrics.collision_radius;
+  const KappaScale kappa_scale(scenario.vehicle, scenario.simulation.dt);
   const auto chunks = detail::parallel_chunks<ChunkMetrics>(n, [&](std::size_t begin, std::size_t end) {
     ChunkMetrics c;
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3 q = now[i].position();
       c.position_sum += q;
-      c.kappa_sum += kappa_term(scenario.vehicle, scenario.simulation.dt, now[i], next[i]);
+      c.kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
       for (const std::int32_t jj : graph.of(i)) {
         const auto j = static_cast<std::size_t>(jj);
         if (j <= i) continue;

@@ -52,26 +52,39 @@ Heading Heading::turned(double delta) const {
 
 namespace {
 
+/// The model's rates per unit of error: the reciprocals of its time constants, taken once for
+/// the four stages of a step (multiplications instead of divisions in every stage).
+struct Gains {
+  explicit Gains(const VehicleParams& vp)
+      : v(1.0 / vp.tau_v), psi(1.0 / vp.tau_psi), hd(1.0 / vp.tau_hd), h(1.0 / vp.tau_h),
+        lateral(vp.n_max * vp.g) {}
+  double v, psi, hd, h;
+  double lateral;  ///< n_max g [m/s^2]: the turn rate is at most lateral / V (eq. 3)
+};
+
 /// state_rate given the heading of s.
-VehicleState rate(const VehicleParams& vp, const VehicleState& s, const Heading& heading,
-                  const Command& c, unsigned& clamps) {
+VehicleState rate(const VehicleParams& vp, const Gains& k, const VehicleState& s,
+                  const Heading& heading, const Command& c, unsigned& clamps) {
   VehicleState r;
   r.x = s.V * heading.cos_psi;
   r.y = s.V * heading.sin_psi;
   r.h = s.hdot;
-  r.V = (c.V_c - s.V) / vp.tau_v;
+  r.V = (c.V_c - s.V) * k.v;
 
-  // The heading autopilot (eq. 1), no faster than n_max g / V (eq. 3). psi_c - psi is the
+  // The heading autopilot (eq. 1), no faster than n_max g / V (eq. 3), compared as
+  // |psidot| V <= n_max g: the limit's division only where it binds. psi_c - psi is the
   // commanded turn, deliberately not wrapped (see command_from_acceleration); psi is unwrapped
   // within a step, so the difference stays consistent across the integrator's stages.
-  const double psidot = (c.psi_c - s.psi) / vp.tau_psi;
-  const double limit = vp.max_turn_rate(s.V);
-  r.psi = std::clamp(psidot, -limit, limit);
-  if (r.psi != psidot) clamps |= clamp_turn_rate;
+  const double psidot = (c.psi_c - s.psi) * k.psi;
+  r.psi = psidot;
+  if (std::abs(psidot) * s.V > k.lateral) {
+    r.psi = std::copysign(k.lateral / s.V, psidot);
+    clamps |= clamp_turn_rate;
+  }
 
   // Second-order altitude hold (eq. 1). At the edge of the climb band (eq. 4) the rate cannot
   // grow further outward: hddot is cut to zero there; advance() projects any overshoot.
-  r.hdot = -s.hdot / vp.tau_hd + (c.h_c - s.h) / vp.tau_h;
+  r.hdot = -s.hdot * k.hd + (c.h_c - s.h) * k.h;
   if ((s.hdot >= vp.climb_max && r.hdot > 0.0) || (s.hdot <= vp.glide_max && r.hdot < 0.0)) {
     r.hdot = 0.0;
     clamps |= clamp_climb_rate;
@@ -83,7 +96,7 @@ VehicleState rate(const VehicleParams& vp, const VehicleState& s, const Heading&
 
 VehicleState state_rate(const VehicleParams& vp, const VehicleState& s, const Command& c,
                         unsigned& clamps) {
-  return rate(vp, s, Heading::of(s.psi), c, clamps);
+  return rate(vp, Gains(vp), s, Heading::of(s.psi), c, clamps);
 }
 
 namespace {
@@ -102,17 +115,18 @@ VehicleState advance(const VehicleParams& vp, Integrator integrator, const Vehic
 
 VehicleState advance(const VehicleParams& vp, Integrator integrator, const VehicleState& s,
                      const Heading& heading, const Command& c, double dt, unsigned& clamps) {
+  const Gains gains(vp);
   VehicleState n;
   switch (integrator) {
     case Integrator::euler:
-      n = axpy(s, dt, rate(vp, s, heading, c, clamps));
+      n = axpy(s, dt, rate(vp, gains, s, heading, c, clamps));
       break;
     case Integrator::rk4: {
       // Each stage's heading turns the step's own by that stage's increment of psi.
-      const VehicleState k1 = rate(vp, s, heading, c, clamps);
-      const VehicleState k2 = rate(vp, axpy(s, 0.5 * dt, k1), heading.turned(0.5 * dt * k1.psi), c, clamps);
-      const VehicleState k3 = rate(vp, axpy(s, 0.5 * dt, k2), heading.turned(0.5 * dt * k2.psi), c, clamps);
-      const VehicleState k4 = rate(vp, axpy(s, dt, k3), heading.turned(dt * k3.psi), c, clamps);
+      const VehicleState k1 = rate(vp, gains, s, heading, c, clamps);
+      const VehicleState k2 = rate(vp, gains, axpy(s, 0.5 * dt, k1), heading.turned(0.5 * dt * k1.psi), c, clamps);
+      const VehicleState k3 = rate(vp, gains, axpy(s, 0.5 * dt, k2), heading.turned(0.5 * dt * k2.psi), c, clamps);
+      const VehicleState k4 = rate(vp, gains, axpy(s, dt, k3), heading.turned(dt * k3.psi), c, clamps);
       const double w = dt / 6.0;
       n = {s.x + w * (k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x),
            s.y + w * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),

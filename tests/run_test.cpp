@@ -84,7 +84,7 @@ TEST(Run, GoldenStateHash) {
   // simulation.duration=10` (summary.json, "state_hash") and say why in the commit.
   const Scenario sc = load_scenario_file(test::paper_scenario("case1"),
                                          {{"simulation.duration", "10"}});
-  EXPECT_EQ(simulate(sc).state_hash, 10202318478201392394ull);
+  EXPECT_EQ(simulate(sc).state_hash, 13619581419806212595ull);
 }
 
 }  // namespace
