@@ -224,22 +224,27 @@ Components label_components(const NeighborGraph& graph) {
   std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> crossing(blocks);
   detail::parallel_for(blocks, [&](std::size_t b) {
     const std::size_t first = b * block, last = std::min(n, first + block);
+    // Plain pointers: the writes to parent cannot then make the compiler reload the graph.
+    std::int32_t* const part = parent.data();
+    const std::int64_t* const offsets = graph.offsets.data();
+    const std::int32_t* const indices = graph.indices.data();
     std::vector<std::int32_t> stack;
     for (std::size_t start = first; start < last; ++start) {
-      if (parent[start] >= 0) continue;
+      if (part[start] >= 0) continue;
       const auto root = static_cast<std::int32_t>(start);
-      parent[start] = root;
+      part[start] = root;
       stack.assign(1, root);
       while (!stack.empty()) {
         const auto v = static_cast<std::size_t>(stack.back());
         stack.pop_back();
-        for (const std::int32_t w : graph.of(v)) {
-          const auto uw = static_cast<std::size_t>(w);
+        const std::int32_t* const row_end = indices + offsets[v + 1];
+        for (const std::int32_t* w = indices + offsets[v]; w != row_end; ++w) {
+          const auto uw = static_cast<std::size_t>(*w);
           if (uw < first) {
-            crossing[b].emplace_back(static_cast<std::int32_t>(v), w);  // each once, from the later block
-          } else if (uw < last && parent[uw] < 0) {
-            parent[uw] = root;
-            stack.push_back(w);
+            crossing[b].emplace_back(static_cast<std::int32_t>(v), *w);  // each once, from the later block
+          } else if (uw < last && part[uw] < 0) {
+            part[uw] = root;
+            stack.push_back(*w);
           }
         }
       }
