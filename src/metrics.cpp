@@ -304,7 +304,6 @@ std::size_t connected_components(const NeighborGraph& graph) {
 
 namespace {
 
-/// UAV i's term of the maneuvering index (eq. 26).
 /// kappa's two normalisers, 1 / (n_max g dt) and 1 / (climb_max dt), taken once per step.
 struct KappaScale {
   KappaScale(const VehicleParams& vehicle, double dt)
@@ -312,7 +311,7 @@ struct KappaScale {
   double turn, climb;
 };
 
-/// One UAV's term of kappa: |dpsi| / ((n_max g / V) dt) + |dh| / (climb_max dt).
+/// UAV i's term of the maneuvering index (eq. 26): |dpsi| / ((n_max g / V) dt) + |dh| / (climb_max dt).
 double kappa_term(const KappaScale& scale, const VehicleState& now, const VehicleState& next) {
   const double turn = std::abs(wrap_angle(next.psi - now.psi));
   const double climb = std::abs(next.h - now.h);

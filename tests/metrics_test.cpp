@@ -412,7 +412,7 @@ TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
 }
 
 TEST(Lambda2Memo, ReusesAGraphSeenLatelyAndForgetsTheLeastRecentlyUsed) {
-  // Paths of 2 .. capacity + 2 vertices: every one a different graph, lambda2 2 (1 - cos(pi/n)).
+  // Paths of 5 to capacity + 5 vertices, each a different graph; lambda2 of P_n is 2 (1 - cos(pi/n)).
   const auto path = [](int n) {
     std::vector<std::pair<int, int>> edges;
     for (int k = 0; k + 1 < n; ++k) edges.emplace_back(k, k + 1);
