@@ -26,6 +26,7 @@ std::vector<RunMetrics> run_batch(std::span<const Scenario> jobs, unsigned threa
       try {
         RunHooks hooks;
         hooks.keep_series = false;  // the metrics are all a batch keeps
+        hooks.measure_beside = false;  // the pool has a run on every core
         results[k] = simulate(jobs[k], hooks).metrics;
       } catch (...) {
         const std::lock_guard lock(error_mutex);

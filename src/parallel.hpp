@@ -3,7 +3,12 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <thread>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace wingflock::detail {
 
@@ -11,6 +16,16 @@ namespace wingflock::detail {
 constexpr std::size_t parallel_min_items = 256;
 /// The same for loops over chunks of hundreds of UAVs each: two are worth two threads.
 constexpr std::size_t parallel_min_chunks = 2;
+
+/// The threads the run may use: OpenMP's limit (OMP_NUM_THREADS), or without OpenMP the
+/// machine's.
+inline int max_threads() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return static_cast<int>(std::thread::hardware_concurrency());
+#endif
+}
 
 /// Calls f(i) for i in [0, n). Large loops are split statically over the OpenMP threads; f must
 /// write only its own item's outputs, so the result is the same for any number of threads.

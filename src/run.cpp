@@ -1,7 +1,14 @@
 #include "wingflock/run.hpp"
 
+#include "parallel.hpp"
+
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <chrono>
+#include <exception>
+#include <optional>
+#include <thread>
 #include <tuple>
 
 namespace wingflock {
@@ -25,6 +32,147 @@ std::uint64_t hash_state(const SwarmState& state) {
   return h;
 }
 
+namespace {
+
+/// Bytes apart that two threads' data must lie for their writes not to contend for a cache line.
+constexpr std::size_t cache_line = 64;
+
+/// What the metrics of one step are measured from, taken as the step left it.
+struct alignas(cache_line) StepRecord {
+  double t = 0.0;                       ///< t_k
+  std::vector<VehicleState> now, next;  ///< states at t_k and t_k+1, by slot
+  std::vector<std::int32_t> id;         ///< the UAV in each slot
+  NeighborGraph graph;                  ///< graph of t_k
+  LeaderSample leader;                  ///< leader at t_k
+  ClampCounts clamps;                   ///< clamps of the step
+
+  [[nodiscard]] std::size_t uav_id(std::size_t k) const {
+    return id.empty() ? k : static_cast<std::size_t>(id[k]);
+  }
+};
+
+/// Measures the steps of a run, in step order, and folds them into the run's metrics. Aligned
+/// to cache lines: a measurer on a thread of its own shares no line with the stepping thread's
+/// data.
+class alignas(cache_line) StepMeasurer {
+ public:
+  StepMeasurer(const Scenario& scenario, const RunHooks& hooks, RunResult& result)
+      : scenario_(scenario), hooks_(hooks), result_(result),
+        accumulator_(static_cast<std::size_t>(scenario.swarm.n_uav)) {
+    if (hooks.keep_series) result.series.reserve(static_cast<std::size_t>(scenario.simulation.steps()));
+  }
+
+  /// Measures the step from now[k] to next[k] (both by slot) on graph.
+  template <class Slots>
+  void measure(double t, std::span<const VehicleState> now, std::span<const VehicleState> next,
+               const Slots& slots, const NeighborGraph& graph, const LeaderSample& leader,
+               const ClampCounts& clamps) {
+    collisions_.clear();
+    const StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_);
+    for (auto& [i, j] : collisions_) {  // slots to UAVs, the smaller first
+      const auto a = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(i)));
+      const auto b = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(j)));
+      std::tie(i, j) = std::minmax(a, b);
+    }
+    accumulator_.add(m, collisions_, clamps);
+    if (hooks_.on_step) hooks_.on_step(m);
+    if (hooks_.keep_series) result_.series.push_back(m);
+  }
+  void measure(const StepRecord& r) { measure(r.t, r.now, r.next, r, r.graph, r.leader, r.clamps); }
+
+  [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
+
+ private:
+  const Scenario& scenario_;
+  const RunHooks& hooks_;
+  RunResult& result_;
+  RunMetricsAccumulator accumulator_;
+  Lambda2Memo memo_;
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions_;
+};
+
+/// Waits, briefly spinning, then yielding the core, until ready() holds. A step of a small
+/// swarm takes microseconds: sleeping on a condition variable would cost as much as the step.
+template <class Ready>
+void wait_until(Ready&& ready) {
+  for (int spins = 0; !ready(); ++spins) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();  // lets the other thread of a shared core run meanwhile
+#endif
+    if (spins >= 256) std::this_thread::yield();
+  }
+}
+
+/// A StepMeasurer on a thread of its own, up to `capacity` steps behind the simulation: while
+/// one core steps, another measures. The steps are handed over through a ring of records
+/// (single producer, single consumer) and measured in order, so the metrics, the series and
+/// the on_step calls are the same as measured in line; on_step is called from the measuring
+/// thread.
+class alignas(cache_line) MeasuringThread {
+ public:
+  static constexpr std::uint64_t capacity = 32;
+
+  explicit MeasuringThread(StepMeasurer& measurer)
+      : measurer_(measurer), thread_([this] { consume(); }) {}
+  MeasuringThread(const MeasuringThread&) = delete;
+  MeasuringThread& operator=(const MeasuringThread&) = delete;
+  /// Measures what was handed over, then stops (also when the simulation throws).
+  ~MeasuringThread() { stop(); }
+
+  /// The record to fill next, once the measurer has freed it.
+  [[nodiscard]] StepRecord& next_record() {
+    const std::uint64_t head = head_.load(std::memory_order_relaxed);
+    wait_until([&] { return head - tail_.load(std::memory_order_acquire) < capacity || failed_.load(); });
+    return ring_[head % capacity];
+  }
+  /// Whether the measurer threw: the run cannot complete.
+  [[nodiscard]] bool failed() const { return failed_.load(); }
+  /// Hands the record from next_record over.
+  void hand_over() { head_.store(head_.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
+
+  /// Waits until every step handed over is measured, stops the thread, and rethrows what the
+  /// measurer threw.
+  void finish() {
+    stop();
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void consume() {
+    std::uint64_t tail = 0;
+    for (;;) {
+      wait_until([&] { return head_.load(std::memory_order_acquire) != tail || closing_.load(); });
+      if (head_.load(std::memory_order_acquire) == tail) return;  // closing, and all measured
+      if (!failed_.load()) {
+        try {
+          measurer_.measure(ring_[tail % capacity]);
+        } catch (...) {
+          error_ = std::current_exception();
+          failed_.store(true);
+        }
+      }
+      tail_.store(++tail, std::memory_order_release);
+    }
+  }
+  void stop() {
+    if (!thread_.joinable()) return;
+    closing_.store(true);
+    thread_.join();
+  }
+
+  StepMeasurer& measurer_;
+  std::array<StepRecord, capacity> ring_;
+  // Each counter on a line of its own: each thread writes one and reads the other's.
+  alignas(cache_line) std::atomic<std::uint64_t> head_{0};  ///< records handed over
+  alignas(cache_line) std::atomic<std::uint64_t> tail_{0};  ///< records measured
+  alignas(cache_line) std::atomic<bool> closing_{false};
+  std::atomic<bool> failed_{false};
+  std::exception_ptr error_;  ///< what the measurer threw (read after the join)
+  std::thread thread_;        ///< last: starts once the ring is built
+};
+
+}  // namespace
+
 RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   const SnapshotSink& on_snapshot = hooks.on_snapshot;
   const ProgressSink& on_progress = hooks.on_progress;
@@ -33,16 +181,18 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
 
   RunResult result;
-  if (hooks.keep_series) result.series.reserve(static_cast<std::size_t>(steps));
   SwarmState state = initial_state(scenario, scenario.simulation.seed);
   Workspace ws = make_workspace(scenario);
-  RunMetricsAccumulator accumulator(n);
   SwarmState before;  // snapshot k for the sink, kept while the state moves on to k + 1
-  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
-  Lambda2Memo lambda2_memo;
+  StepMeasurer measurer(scenario, hooks, result);
+  // A swarm small enough to step on one thread is measured on a second one, if there is one.
+  std::optional<MeasuringThread> beside;
+  if (hooks.measure_beside && n < detail::parallel_min_items && detail::max_threads() >= 2) {
+    beside.emplace(measurer);
+  }
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
-  for (std::int64_t k = 0; k < steps; ++k) {
+  for (std::int64_t k = 0; k < steps && !(beside && beside->failed()); ++k) {
     sort_by_cell(scenario, state, ws);  // large swarms: neighbours near in memory
     const double t_k = state.t;
     if (on_snapshot) before = state;  // reuses its storage after the first step
@@ -50,26 +200,30 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
     // The sink sees snapshot k with the commands that were applied from it.
     if (on_snapshot) on_snapshot(before, ws);
     // The step left snapshot k's states in ws.next, in the slots of the new ones.
-    collisions.clear();
-    const StepMetrics m = measure_step(scenario, t_k, ws.next, ws.graph, ws.leader, state.uav,
-                                       collisions, &lambda2_memo);
-    for (auto& [i, j] : collisions) {  // slots to UAVs, the smaller first
-      const auto a = static_cast<std::int32_t>(state.uav_id(static_cast<std::size_t>(i)));
-      const auto b = static_cast<std::int32_t>(state.uav_id(static_cast<std::size_t>(j)));
-      std::tie(i, j) = std::minmax(a, b);
+    if (beside) {
+      StepRecord& r = beside->next_record();
+      r.t = t_k;
+      r.now = ws.next;
+      r.next = state.uav;
+      r.id = state.id;
+      r.graph.offsets = ws.graph.offsets;
+      r.graph.indices = ws.graph.indices;
+      r.leader = ws.leader;
+      r.clamps = ws.clamps;
+      beside->hand_over();
+    } else {
+      measurer.measure(t_k, ws.next, state.uav, state, ws.graph, ws.leader, ws.clamps);
     }
-    accumulator.add(m, collisions, ws.clamps);
-    if (hooks.on_step) hooks.on_step(m);
-    if (hooks.keep_series) result.series.push_back(m);
     if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
   }
+  if (beside) beside->finish();
   if (on_snapshot) {
     // The final snapshot, with the commands the controllers would issue at T.
     compute_commands(scenario, state, ws);
     on_snapshot(state, ws);
   }
 
-  result.metrics = accumulator.result();
+  result.metrics = measurer.result();
   sort_by_id(state);
   result.state_hash = hash_state(state);
   result.final_state = std::move(state);

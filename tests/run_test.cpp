@@ -4,6 +4,15 @@
 
 #include "test_support.hpp"
 
+#include <bit>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace wingflock {
 namespace {
 
@@ -75,6 +84,122 @@ TEST(Run, SameScenarioAndSeedGiveTheSameRun) {
   EXPECT_EQ(a.state_hash, b.state_hash);
   EXPECT_EQ(a.metrics.e_q_bar, b.metrics.e_q_bar);
   EXPECT_NE(a.state_hash, simulate(paper("case1", "altitude-consensus", "lm-apf", 6)).state_hash);
+}
+
+/// The bits of every number in a step's metrics, in order.
+std::vector<std::uint64_t> bits_of(const StepMetrics& m) {
+  std::vector<std::uint64_t> bits;
+  for (const double x : {m.t, m.e_q, m.e_h, m.kappa, m.lambda2, m.lambda2_largest,
+                         m.min_separation, m.min_clearance, m.leader.x(), m.leader.y(),
+                         m.leader.z(), m.leader_velocity.x(), m.leader_velocity.y(),
+                         m.leader_velocity.z()}) {
+    bits.push_back(std::bit_cast<std::uint64_t>(x));
+  }
+  for (const std::int64_t x : {std::int64_t{m.connected}, m.components, m.inside, m.degree_sum}) {
+    bits.push_back(static_cast<std::uint64_t>(x));
+  }
+  return bits;
+}
+
+/// The same for a run's metrics.
+std::vector<std::uint64_t> bits_of(const RunMetrics& m) {
+  std::vector<std::uint64_t> bits;
+  for (const double x : {m.kappa_bar, m.e_q_bar, m.e_h_bar, m.Lambda, m.lambda2_min,
+                         m.lambda2_mean, m.lambda2_largest_mean, m.min_separation,
+                         m.min_obstacle_clearance, m.mean_neighbors}) {
+    bits.push_back(std::bit_cast<std::uint64_t>(x));
+  }
+  for (const std::int64_t x : {m.steps, m.lambda2_samples, m.collisions, m.collision_steps,
+                               m.steps_inside_obstacles, m.max_components, m.clamps.speed_command,
+                               m.clamps.speed_state, m.clamps.turn_rate, m.clamps.climb_rate}) {
+    bits.push_back(static_cast<std::uint64_t>(x));
+  }
+  return bits;
+}
+
+/// Runs with the metrics measured in line and on a thread of their own (two OpenMP threads,
+/// so even a one-core machine takes the second path).
+template <class Check>
+void in_line_and_beside(Check&& check) {
+#ifdef _OPENMP
+  omp_set_num_threads(2);
+#endif
+  for (const bool beside : {false, true}) check(beside);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
+  for (const char* method : {"normal", "altitude-consensus"}) {
+    const Scenario sc = paper("case2", method, "lm-apf", 3);
+    std::vector<std::vector<std::uint64_t>> series[2], sunk[2];
+    std::vector<std::uint64_t> metrics[2];
+    std::uint64_t hash[2] = {};
+    in_line_and_beside([&](bool beside) {
+      RunHooks hooks;
+      hooks.measure_beside = beside;
+      const std::thread::id caller = std::this_thread::get_id();
+      bool elsewhere = false;
+      hooks.on_step = [&](const StepMetrics& m) {
+        sunk[beside].push_back(bits_of(m));
+        elsewhere = std::this_thread::get_id() != caller;
+      };
+      const RunResult r = simulate(sc, hooks);
+      EXPECT_EQ(elsewhere, beside) << method;
+      for (const StepMetrics& m : r.series) series[beside].push_back(bits_of(m));
+      metrics[beside] = bits_of(r.metrics);
+      hash[beside] = r.state_hash;
+    });
+    EXPECT_EQ(series[0].size(), static_cast<std::size_t>(sc.simulation.steps())) << method;
+    EXPECT_EQ(series[1], series[0]) << method;
+    EXPECT_EQ(sunk[0], series[0]) << method;  // every step, in order
+    EXPECT_EQ(sunk[1], series[0]) << method;
+    EXPECT_EQ(metrics[1], metrics[0]) << method;
+    EXPECT_EQ(hash[1], hash[0]) << method;
+  }
+}
+
+TEST(Run, AStepSinkThatThrowsStopsTheRun) {
+  const Scenario sc = paper("case1", "altitude-consensus", "lm-apf");
+  in_line_and_beside([&](bool beside) {
+    RunHooks hooks;
+    hooks.measure_beside = beside;
+    std::int64_t calls = 0;
+    hooks.on_step = [&](const StepMetrics& m) {
+      ++calls;
+      if (m.t >= 1.0) throw std::runtime_error("sink full");
+    };
+    try {
+      (void)simulate(sc, hooks);
+      FAIL() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "sink full") << beside;
+    }
+    EXPECT_EQ(calls, std::llround(1.0 / sc.simulation.dt) + 1) << beside;  // none after the throw
+  });
+}
+
+TEST(Run, ANumericalFailureComesAfterTheMetricsOfEveryStepBeforeIt) {
+  // The swarm starts within 250 m of the origin and follows the leader out of it.
+  const Scenario sc = load_scenario_file(test::paper_scenario("case1"),
+                                         {{"simulation.max_distance", "250"}});
+  std::int64_t failed_at[2] = {-1, -1}, measured[2] = {};
+  in_line_and_beside([&](bool beside) {
+    RunHooks hooks;
+    hooks.measure_beside = beside;
+    hooks.on_step = [&](const StepMetrics&) { ++measured[beside]; };
+    try {
+      (void)simulate(sc, hooks);
+      FAIL() << "no NumericalError";
+    } catch (const NumericalError& e) {
+      failed_at[beside] = e.step;
+    }
+  });
+  EXPECT_GT(failed_at[0], 10);
+  EXPECT_EQ(failed_at[1], failed_at[0]);
+  EXPECT_EQ(measured[0], failed_at[0]);  // steps 0 .. k - 1, measured before the throw
+  EXPECT_EQ(measured[1], failed_at[0]);
 }
 
 TEST(Run, GoldenStateHash) {

@@ -29,6 +29,11 @@ struct RunHooks {
   StepSink on_step;          ///< every step's metrics (optional)
   ProgressSink on_progress;  ///< progress (optional)
   bool keep_series = true;   ///< keep every step's metrics in RunResult::series (memory O(steps))
+  /// A swarm too small to step on several threads (under 256 UAVs) is measured on a thread of
+  /// its own, a few steps behind, when OpenMP allows more than one thread; the results are the
+  /// same, and on_step is then called from that thread, in step order. Off where runs already
+  /// share the cores (run_batch).
+  bool measure_beside = true;
 };
 
 struct RunResult {
