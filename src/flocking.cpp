@@ -2,6 +2,8 @@
 
 #include "wingflock/potentials.hpp"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace wingflock {
@@ -15,50 +17,112 @@ Vec3 position_error(const ControlParams& cp, const Vec3& e) {
   return e / std::sqrt(1.0 + ratio * ratio);
 }
 
-/// Normal 3D flocking (eq. 8-13) without f_o:
-/// -c1 sum_j (p_i - p_j) - c2 sum_j grad U_f(||q_i - q_j||) - c4 (p_i - p_L) - c5 (q_i - q_L).
-Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
-                     const LeaderSample& leader, std::size_t i) {
-  const NormalFlockingParams& g = cp.normal;
-  Vec3 neighbour_p = Vec3::Zero();  // sum_j p_j
-  Vec3 potential = Vec3::Zero();
+/// q_i - q_j as the pair potential of the flocking law sees it: in 3D for normal flocking,
+/// horizontal (third component zero) for altitude consensus.
+template <FlockingMethod method>
+Vec3 potential_delta(const Vec3& delta) {
+  if constexpr (method == FlockingMethod::normal) {
+    return delta;
+  } else {
+    return {delta.x(), delta.y(), 0.0};
+  }
+}
+
+template <FlockingMethod method>
+NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
+                          std::size_t i) {
+  NeighbourSums s;
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
-    neighbour_p += kin.p[j];
-    potential += pair_gradient(cp.d, cp.s_min, kin.q[i] - kin.q[j]);
+    s.q += kin.q[j];
+    s.p += kin.p[j];
+    s.potential += pair_gradient(cp.d, cp.s_min, potential_delta<method>(kin.q[i] - kin.q[j]));
   }
-  const Vec3 consensus = static_cast<double>(graph.degree(i)) * kin.p[i] - neighbour_p;
-  return -g.c1 * consensus - g.c2 * potential - g.c4 * (kin.p[i] - leader.p) -
+  s.degree = static_cast<double>(graph.degree(i));
+  return s;
+}
+
+template <FlockingMethod method>
+void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGraph& graph,
+                     std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits) {
+  const std::size_t n = kin.q.size();
+  const std::size_t words = (n + 63) / 64;
+  bits.assign(n * words, 0);
+  std::fill(sums.begin(), sums.end(), NeighbourSums{});
+  // Locals: the stores to the sums could otherwise alias the parameters and the arrays.
+  const double r2 = cp.r * cp.r, d = cp.d, s_min = cp.s_min;
+  const Vec3* const q = kin.q.data();
+  const Vec3* const p = kin.p.data();
+  NeighbourSums* const out = sums.data();
+  std::uint64_t* const bit = bits.data();
+
+  // Row i adds its pairs (i, j > i) to both sums. Sum v gets its j < v in ascending j from
+  // their rows, before its own row adds its j > v: ascending j throughout, from zero, as
+  // sums_of_row. grad U_f(q_j - q_i) = -grad U_f(q_i - q_j) exactly, and s - g = s + (-g).
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 qi = q[i], pi = p[i];
+    NeighbourSums si = out[i];
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const Vec3 delta = qi - q[j];
+      if (!(delta.squaredNorm() <= r2)) continue;  // the test of find_neighbors_brute_force
+      bit[i * words + j / 64] |= std::uint64_t{1} << (j % 64);
+      bit[j * words + i / 64] |= std::uint64_t{1} << (i % 64);
+      ++pairs;
+      const Vec3 gradient = pair_gradient(d, s_min, potential_delta<method>(delta));
+      si.q += q[j];
+      si.p += p[j];
+      si.potential += gradient;
+      si.degree += 1.0;
+      NeighbourSums& sj = out[j];
+      sj.q += qi;
+      sj.p += pi;
+      sj.potential -= gradient;
+      sj.degree += 1.0;
+    }
+    out[i] = si;
+  }
+
+  // The rows, ascending, from the bit matrix.
+  graph.offsets.resize(n + 1);
+  graph.offsets[0] = 0;
+  graph.indices.resize(2 * pairs);
+  std::int32_t* row = graph.indices.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t w = 0; w < words; ++w) {
+      for (std::uint64_t word = bit[i * words + w]; word != 0; word &= word - 1) {
+        *row++ = static_cast<std::int32_t>(64 * w + static_cast<std::size_t>(std::countr_zero(word)));
+      }
+    }
+    graph.offsets[i + 1] = row - graph.indices.data();
+  }
+}
+
+/// Normal 3D flocking (eq. 8-13) without f_o:
+/// -c1 sum_j (p_i - p_j) - c2 sum_j grad U_f(||q_i - q_j||) - c4 (p_i - p_L) - c5 (q_i - q_L).
+Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
+                     const LeaderSample& leader, std::size_t i) {
+  const NormalFlockingParams& g = cp.normal;
+  const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j)
+  return -g.c1 * consensus - g.c2 * sums.potential - g.c4 * (kin.p[i] - leader.p) -
          g.c5 * position_error(cp, kin.q[i] - leader.q);
 }
 
 /// Altitude-consensus flocking (eq. 18-21) without f_o. Horizontal channel: consensus and
 /// pair potential on [x, y], local averages over N_i and i itself (eq. 19-20) tracking the
 /// leader. Vertical channel: altitude and climb-rate consensus plus leader feedback.
-Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
+Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
                         const LeaderSample& leader, std::size_t i) {
   const AltitudeConsensusParams& g = cp.altitude_consensus;
-
-  Vec3 neighbour_q = Vec3::Zero();  // sum_j q_j
-  Vec3 neighbour_p = Vec3::Zero();  // sum_j p_j
-  Vec3 potential = Vec3::Zero();    // sum_j grad U_f(||q_h_i - q_h_j||)
-  for (const std::int32_t jj : graph.of(i)) {
-    const auto j = static_cast<std::size_t>(jj);
-    neighbour_q += kin.q[j];
-    neighbour_p += kin.p[j];
-    const Vec3 delta_h(kin.q[i].x() - kin.q[j].x(), kin.q[i].y() - kin.q[j].y(), 0.0);
-    potential += pair_gradient(cp.d, cp.s_min, delta_h);
-  }
-  const auto degree = static_cast<double>(graph.degree(i));
-  const Vec3 consensus = degree * kin.p[i] - neighbour_p;  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
-  const Vec3 spacing = degree * kin.q[i] - neighbour_q;    // sum_j (q_i - q_j), z used by eq. 21
-  const double share = 1.0 / (degree + 1.0);  // the local averages over N_i and i itself
-  const Vec3 q_bar = (kin.q[i] + neighbour_q) * share;
-  const Vec3 p_bar = (kin.p[i] + neighbour_p) * share;
+  const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
+  const Vec3 spacing = sums.degree * kin.q[i] - sums.q;    // sum_j (q_i - q_j), z used by eq. 21
+  const double share = 1.0 / (sums.degree + 1.0);  // the local averages over N_i and i itself
+  const Vec3 q_bar = (kin.q[i] + sums.q) * share;
+  const Vec3 p_bar = (kin.p[i] + sums.p) * share;
 
   // Eq. 18 (horizontal components only).
   const Vec3 e_bar(q_bar.x() - leader.q.x(), q_bar.y() - leader.q.y(), 0.0);
-  const Vec3 u_h = -g.c_p * consensus - g.c_q * potential - g.c_ql * position_error(cp, e_bar) -
+  const Vec3 u_h = -g.c_p * consensus - g.c_q * sums.potential - g.c_ql * position_error(cp, e_bar) -
                    g.c_pl * (p_bar - leader.p);
   // Eq. 21 (vertical component only).
   const double u_z = -g.c_hd * consensus.z() - g.c_h * spacing.z() -
@@ -69,16 +133,42 @@ Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const Ne
 
 }  // namespace
 
+NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
+                             const NeighborGraph& graph, std::size_t i) {
+  switch (params.flocking) {
+    case FlockingMethod::normal:
+      return sums_of_row<FlockingMethod::normal>(params, kin, graph, i);
+    case FlockingMethod::altitude_consensus:
+      return sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
+  }
+  return {};
+}
+
+void neighbours_and_sums(const ControlParams& params, const Kinematics& kin, NeighborGraph& graph,
+                         std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits) {
+  switch (params.flocking) {
+    case FlockingMethod::normal:
+      return pass_over_pairs<FlockingMethod::normal>(params, kin, graph, sums, bits);
+    case FlockingMethod::altitude_consensus:
+      return pass_over_pairs<FlockingMethod::altitude_consensus>(params, kin, graph, sums, bits);
+  }
+}
+
+Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
+                           const NeighbourSums& sums, const LeaderSample& leader, std::size_t i) {
+  switch (params.flocking) {
+    case FlockingMethod::normal:
+      return normal_flocking(params, kin, sums, leader, i);
+    case FlockingMethod::altitude_consensus:
+      return altitude_consensus(params, kin, sums, leader, i);
+  }
+  return Vec3::Zero();
+}
+
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighborGraph& graph, const LeaderSample& leader,
                            std::size_t i) {
-  switch (params.flocking) {
-    case FlockingMethod::normal:
-      return normal_flocking(params, kin, graph, leader, i);
-    case FlockingMethod::altitude_consensus:
-      return altitude_consensus(params, kin, graph, leader, i);
-  }
-  return Vec3::Zero();
+  return flocking_acceleration(params, kin, neighbour_sums(params, kin, graph, i), leader, i);
 }
 
 Vec3 avoidance_acceleration(const ControlParams& params, std::span<const Obstacle> obstacles,

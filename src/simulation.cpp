@@ -25,7 +25,8 @@ MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
   m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.heading) + bytes(ws.u) +
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
                 bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
-                bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q);
+                bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
+                bytes(ws.pair_bits);
   for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
   m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
   return m;
@@ -33,8 +34,10 @@ MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
 
 namespace {
 
-/// Below this many UAVs the brute-force neighbour search beats the grid (bench/run_bench.cpp).
+/// Below this many UAVs the pass over every pair beats the grid (bench/run_bench.cpp); it is
+/// serial, and the per-UAV loops of a swarm this small run on one thread anyway.
 constexpr std::size_t grid_min_uav = 128;
+static_assert(grid_min_uav <= detail::parallel_min_items);
 
 }  // namespace
 
@@ -148,32 +151,39 @@ void sort_by_id(SwarmState& state) {
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const std::size_t n = state.uav.size();
 
-  // Sense: the double-integrator view of the snapshot, the neighbour graph, the leader.
-  // Every per-UAV loop below is parallel: each UAV writes only its own entries and reads the
+  // Sense: the double-integrator view of the snapshot, the leader, the neighbour graph (below,
+  // with the decisions). Every per-UAV loop below is parallel: each UAV writes only its own entries and reads the
   // snapshot, so the result is the same bit for bit for any number of threads.
   detail::parallel_for(n, [&](std::size_t i) {
     ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();
     ws.p[i] = ws.heading[i].velocity(state.uav[i]);
   });
-  // Both searches give the same graph bit for bit; below a few hundred UAVs testing every pair
-  // is faster than sorting cells.
-  if (n < grid_min_uav) {
-    find_neighbors_brute_force(ws.q, scenario.control.r, ws.graph);
-  } else {
-    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid);
-  }
   ws.leader = sample_leader(scenario.leader, state.t);
 
   // Decide: flocking terms plus the obstacle term (eq. 8 or eq. 18 + 21). Every UAV reads
   // the same snapshot; its damping nu goes to separate storage.
   const Kinematics kin{ws.q, ws.p};
-  detail::parallel_for(n, [&](std::size_t i) {
+  const auto avoidance = [&](std::size_t i) {
     ws.nu_next[i] = state.nu[i];
-    ws.u[i] = flocking_acceleration(scenario.control, kin, ws.graph, ws.leader, i) +
-              avoidance_acceleration(scenario.control, scenario.obstacles, ws.q[i],
-                                     ws.nu_next[i]);
-  });
+    return avoidance_acceleration(scenario.control, scenario.obstacles, ws.q[i], ws.nu_next[i]);
+  };
+  if (n < grid_min_uav) {
+    // A small swarm on one thread: one pass over the pairs finds the graph and every UAV's
+    // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
+    // for bit).
+    ws.sums.resize(n);
+    neighbours_and_sums(scenario.control, kin, ws.graph, ws.sums, ws.pair_bits);
+    for (std::size_t i = 0; i < n; ++i) {
+      ws.u[i] = flocking_acceleration(scenario.control, kin, ws.sums[i], ws.leader, i) + avoidance(i);
+    }
+  } else {
+    // Both searches give the same graph bit for bit; the grid is linear in the swarm.
+    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid);
+    detail::parallel_for(n, [&](std::size_t i) {
+      ws.u[i] = flocking_acceleration(scenario.control, kin, ws.graph, ws.leader, i) + avoidance(i);
+    });
+  }
 
   // Command: acceleration to autopilot commands (eq. 14-16), speed command clamped.
   detail::parallel_for(n, [&](std::size_t i) {

@@ -2,6 +2,8 @@
 
 #include "test_support.hpp"
 
+#include <array>
+#include <bit>
 #include <numeric>
 #include <random>
 
@@ -53,6 +55,50 @@ std::vector<ControlParams> every_pairing() {
     }
   }
   return out;
+}
+
+/// The bits of a vector's components.
+std::array<std::uint64_t, 3> bits_of(const Vec3& v) {
+  return {std::bit_cast<std::uint64_t>(v.x()), std::bit_cast<std::uint64_t>(v.y()),
+          std::bit_cast<std::uint64_t>(v.z())};
+}
+
+TEST(Flocking, ThePassOverPairsGivesTheGraphAndSumsOfTheRowsBitForBit) {
+  // Dense and sparse swarms, one of them across two words of the bit matrix, with a
+  // coincident pair, a pair inside the guard s_min and pairs exactly at r.
+  for (const auto& [n, spread] : {std::pair{40, 1.0}, std::pair{100, 0.4}, std::pair{70, 3.0},
+                                  std::pair{3, 1.0}, std::pair{1, 1.0}}) {
+    Swarm s = random_swarm(static_cast<std::size_t>(n), 9);
+    for (Vec3& q : s.q) q *= spread;
+    if (n >= 3) {
+      s.q[1] = s.q[0];
+      s.q[2] = s.q[0] + Vec3(0.1, -0.2, 0.05);
+    }
+    if (n >= 6) {
+      s.q[4] = {1, 2, 100};
+      s.q[5] = {16, 22, 100};  // exactly r = 25 m apart
+    }
+    for (const ControlParams& cp : every_pairing()) {
+      NeighborGraph brute, paired;
+      find_neighbors_brute_force(s.q, cp.r, brute);
+      const Kinematics kin{s.q, s.p};
+      std::vector<NeighbourSums> sums(s.q.size());
+      sums[0].degree = 5.0;  // overwritten, not added to
+      std::vector<std::uint64_t> scratch;
+      neighbours_and_sums(cp, kin, paired, sums, scratch);
+      ASSERT_EQ(paired.offsets, brute.offsets) << n;
+      ASSERT_EQ(paired.indices, brute.indices) << n;
+      for (std::size_t i = 0; i < s.q.size(); ++i) {
+        const NeighbourSums row = neighbour_sums(cp, kin, brute, i);
+        EXPECT_EQ(bits_of(sums[i].q), bits_of(row.q)) << "UAV " << i << " of " << n;
+        EXPECT_EQ(bits_of(sums[i].p), bits_of(row.p)) << "UAV " << i << " of " << n;
+        EXPECT_EQ(bits_of(sums[i].potential), bits_of(row.potential)) << "UAV " << i << " of " << n;
+        EXPECT_EQ(sums[i].degree, static_cast<double>(brute.degree(i)));
+        EXPECT_EQ(bits_of(flocking_acceleration(cp, kin, sums[i], s.leader, i)),
+                  bits_of(flocking_acceleration(cp, kin, brute, s.leader, i)));
+      }
+    }
+  }
 }
 
 TEST(Flocking, TranslationOfEverythingLeavesControlsUnchanged) {

@@ -6,7 +6,9 @@
 #include "wingflock/leader.hpp"
 #include "wingflock/neighbors.hpp"
 
+#include <cstdint>
 #include <span>
+#include <vector>
 
 namespace wingflock {
 
@@ -69,8 +71,36 @@ struct Kinematics {
   std::span<const Vec3> p;  ///< (n_uav) velocities [V cos psi, V sin psi, hdot] [m/s]
 };
 
+/// What the flocking laws need of UAV i's neighbours N_i: sums over them, each taken in
+/// ascending j from zero.
+struct NeighbourSums {
+  Vec3 q = Vec3::Zero();          ///< sum_j q_j [m]
+  Vec3 p = Vec3::Zero();          ///< sum_j p_j [m/s]
+  /// sum_j grad U_f(||q_i - q_j||) [1/m]: in 3D for normal flocking, of the horizontal
+  /// separation (third component zero) for altitude consensus.
+  Vec3 potential = Vec3::Zero();
+  double degree = 0.0;            ///< |N_i|
+};
+
+/// UAV i's sums, from its row of the graph.
+[[nodiscard]] NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
+                                           const NeighborGraph& graph, std::size_t i);
+
+/// The graph of find_neighbors_brute_force (radius params.r) and every UAV's neighbour_sums,
+/// the same bits of both, in one pass over the pairs that visits each pair once: a pair within
+/// r adds to the sums of both UAVs (the pair gradient is odd in q_i - q_j bit for bit, and each
+/// sum still runs over ascending j). `bits` is scratch (an n x n bit matrix). O(n^2), serial:
+/// for swarms that step on one thread.
+void neighbours_and_sums(const ControlParams& params, const Kinematics& kin, NeighborGraph& graph,
+                         std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits);
+
 /// Flocking part of UAV i's acceleration (everything but the obstacle term) [m/s^2]:
 /// f_f + f_n of eq. 8 for normal flocking, eq. 18 and 21 without f_o for altitude consensus.
+[[nodiscard]] Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
+                                         const NeighbourSums& sums, const LeaderSample& leader,
+                                         std::size_t i);
+
+/// The same, with the sums taken from the graph.
 [[nodiscard]] Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                                          const NeighborGraph& graph, const LeaderSample& leader,
                                          std::size_t i);

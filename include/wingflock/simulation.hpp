@@ -1,6 +1,7 @@
 #pragma once
 /// The step: sense -> decide -> command -> advance -> check, on a synchronous snapshot.
 
+#include "wingflock/flocking.hpp"
 #include "wingflock/neighbors.hpp"
 #include "wingflock/scenario.hpp"
 
@@ -36,6 +37,8 @@ struct Workspace {
   std::vector<Heading> heading;     ///< (n_uav) cos psi, sin psi at t_k (for p, the commands and the first rate)
   NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
   NeighborGrid grid;                ///< scratch of the grid neighbour search
+  std::vector<NeighbourSums> sums;  ///< (n_uav, small swarms only) neighbour sums of each UAV
+  std::vector<std::uint64_t> pair_bits;  ///< scratch of the pass over the pairs (small swarms)
   LeaderSample leader;              ///< leader at t_k
   std::vector<Vec3> u;              ///< (n_uav) commanded acceleration [m/s^2] (eq. 8 / 18, 21)
   std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
