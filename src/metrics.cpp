@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -42,22 +43,11 @@ SturmPoint sturm_point(const Vector& a, const Vector& coupling, double x) {
   return p;
 }
 
-/// lambda2 of the graph's Laplacian held in a Matrix (of fixed capacity for small swarms, which
-/// then need no heap).
-template <class Matrix>
-double second_smallest_laplacian_eigenvalue(const NeighborGraph& graph) {
-  const auto n = static_cast<Eigen::Index>(graph.size());
-  Matrix L = Matrix::Zero(n, n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    L(i, i) = static_cast<double>(graph.degree(static_cast<std::size_t>(i)));
-    for (const std::int32_t j : graph.of(static_cast<std::size_t>(i))) L(i, j) = -1.0;
-  }
-  // Householder to tridiagonal T (same eigenvalues), then bisection and Newton on T's Sturm
-  // sequence for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
-  const Eigen::Tridiagonalization<Matrix> tri(L);
-  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, Matrix::MaxRowsAtCompileTime, 1>;
-  const Vector a = tri.diagonal();
-  const Vector b = tri.subDiagonal();
+/// lambda2 of the graph's Laplacian from a tridiagonal matrix T with its eigenvalues: the
+/// diagonal a and the off-diagonal b (b(i) couples rows i and i + 1; b(n - 1) is not read).
+template <class Vector>
+double second_smallest_eigenvalue(const Vector& a, const Vector& b) {
+  const Eigen::Index n = a.size();
   Vector coupling(n);
   coupling(0) = 0.0;
   for (Eigen::Index i = 1; i < n; ++i) coupling(i) = b(i - 1) * b(i - 1);
@@ -97,15 +87,105 @@ double second_smallest_laplacian_eigenvalue(const NeighborGraph& graph) {
   return 0.5 * (lo + hi);
 }
 
+/// Swarms up to this size keep their Laplacian in fixed storage and tridiagonalise it here.
+constexpr int small_swarm = 32;
+
+/// Householder's reduction of the symmetric n x n matrix A (n <= small_swarm, full storage,
+/// rows small_swarm apart; destroyed) to the tridiagonal T = Q^T A Q, whose diagonal goes to a
+/// and off-diagonal to b. On the paper's 20 x 20 Laplacians Eigen's Tridiagonalization, built
+/// for large matrices, costs about 40 k instructions; these plain loops over the whole
+/// trailing block, about 28 k (bench/run_bench.cpp, BM_Lambda2/20). Tested against Eigen's
+/// eigenvalues.
+template <class Vector>
+void tridiagonalise_small(std::array<double, small_swarm * small_swarm>& A, int n, Vector& a, Vector& b) {
+  const auto at = [&A](int i, int j) -> double& { return A[static_cast<std::size_t>(i * small_swarm + j)]; };
+  std::array<double, small_swarm> v{}, w{};
+  for (int k = 0; k + 2 < n; ++k) {
+    // The reflection H = I - tau v v^T that maps x = A[k + 1 .., k] onto alpha e_1.
+    const int first = k + 1, m = n - first;
+    double tail = 0.0;  // |x|^2 without its first entry
+    for (int r = 1; r < m; ++r) tail += at(k, first + r) * at(k, first + r);
+    a(k) = at(k, k);
+    const double x0 = at(k, first);
+    if (tail == 0.0) {  // already tridiagonal in this column
+      b(k) = x0;
+      continue;
+    }
+    const double mu = std::sqrt(x0 * x0 + tail);
+    const double alpha = x0 <= 0.0 ? mu : -mu;  // the sign that keeps v_0 = x0 - alpha from cancelling
+    b(k) = alpha;
+    v[0] = x0 - alpha;
+    for (int r = 1; r < m; ++r) v[static_cast<std::size_t>(r)] = at(k, first + r);
+    const double tau = 2.0 / (v[0] * v[0] + tail);
+    // The trailing block B becomes H B H = B - v w^T - w v^T, w = p - (tau / 2)(p^T v) v with
+    // p = tau B v, formed as a sum of B's columns (= rows): loops without a reduction.
+    std::fill(w.begin(), w.begin() + m, 0.0);
+    for (int c = 0; c < m; ++c) {
+      const double vc = tau * v[static_cast<std::size_t>(c)];
+      const double* const column = &at(first + c, first);
+      for (int r = 0; r < m; ++r) w[static_cast<std::size_t>(r)] += vc * column[r];
+    }
+    double pv = 0.0;
+    for (int r = 0; r < m; ++r) pv += w[static_cast<std::size_t>(r)] * v[static_cast<std::size_t>(r)];
+    const double half = 0.5 * tau * pv;
+    for (int r = 0; r < m; ++r) w[static_cast<std::size_t>(r)] -= half * v[static_cast<std::size_t>(r)];
+    for (int r = 0; r < m; ++r) {
+      const double vr = v[static_cast<std::size_t>(r)], wr = w[static_cast<std::size_t>(r)];
+      double* const row = &at(first + r, first);
+      for (int c = 0; c < m; ++c) {
+        row[c] -= vr * w[static_cast<std::size_t>(c)] + wr * v[static_cast<std::size_t>(c)];
+      }
+    }
+  }
+  if (n >= 2) {
+    a(n - 2) = at(n - 2, n - 2);
+    b(n - 2) = at(n - 1, n - 2);
+  }
+  a(n - 1) = at(n - 1, n - 1);
+  b(n - 1) = 0.0;
+}
+
+/// lambda2 of a small swarm's Laplacian: fixed storage, no heap.
+double small_laplacian_lambda2(const NeighborGraph& graph) {
+  const auto n = static_cast<int>(graph.size());
+  std::array<double, small_swarm * small_swarm> L;
+  for (int i = 0; i < n; ++i) {
+    double* const row = &L[static_cast<std::size_t>(i * small_swarm)];
+    std::fill(row, row + n, 0.0);
+    row[i] = static_cast<double>(graph.degree(static_cast<std::size_t>(i)));
+    for (const std::int32_t j : graph.of(static_cast<std::size_t>(i))) row[j] = -1.0;
+  }
+  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, small_swarm, 1>;
+  Vector a(n), b(n);
+  tridiagonalise_small(L, n, a, b);
+  return second_smallest_eigenvalue(a, b);
+}
+
+/// lambda2 of a larger swarm's Laplacian, tridiagonalised by Eigen (Householder, blocked).
+double laplacian_lambda2(const NeighborGraph& graph) {
+  const auto n = static_cast<Eigen::Index>(graph.size());
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    L(i, i) = static_cast<double>(graph.degree(static_cast<std::size_t>(i)));
+    for (const std::int32_t j : graph.of(static_cast<std::size_t>(i))) L(i, j) = -1.0;
+  }
+  // Householder to tridiagonal T (same eigenvalues), then bisection and Newton on T's Sturm
+  // sequence for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
+  const Eigen::Tridiagonalization<Eigen::MatrixXd> tri(L);
+  const Eigen::VectorXd a = tri.diagonal();
+  Eigen::VectorXd b(n);
+  b.head(n - 1) = tri.subDiagonal();
+  b(n - 1) = 0.0;
+  return second_smallest_eigenvalue(a, b);
+}
+
 }  // namespace
 
 double algebraic_connectivity(const NeighborGraph& graph) {
   const std::size_t n = graph.size();
   if (n < 2) return 0.0;
-  constexpr int small = 32;
-  using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, small, small>;
-  return n <= small ? second_smallest_laplacian_eigenvalue<SmallMatrix>(graph)
-                    : second_smallest_laplacian_eigenvalue<Eigen::MatrixXd>(graph);
+  return n <= static_cast<std::size_t>(small_swarm) ? small_laplacian_lambda2(graph)
+                                                     : laplacian_lambda2(graph);
 }
 
 namespace {
@@ -210,6 +290,38 @@ class MinRootForest {
   std::vector<std::int32_t>& parent_;
 };
 
+/// label_components for a graph of at most 64 vertices, each row a bit mask: a component grows
+/// by whole rows at a time.
+Components label_small_components(const NeighborGraph& graph) {
+  const std::size_t n = graph.size();
+  std::array<std::uint64_t, 64> row{};
+  for (std::size_t v = 0; v < n; ++v) {
+    for (const std::int32_t w : graph.of(v)) row[v] |= std::uint64_t{1} << w;
+  }
+  Components c;
+  c.label.resize(n);
+  std::uint64_t unlabelled = n == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
+  while (unlabelled != 0) {
+    // The next component is the one of the smallest vertex left: numbered in that order.
+    std::uint64_t component = unlabelled & (0 - unlabelled);
+    std::uint64_t frontier = component;  // reached, rows not yet added
+    while (frontier != 0) {
+      const auto v = static_cast<std::size_t>(std::countr_zero(frontier));
+      frontier &= frontier - 1;
+      const std::uint64_t reached = row[v] & ~component;
+      component |= reached;
+      frontier |= reached;
+    }
+    unlabelled &= ~component;
+    const auto number = static_cast<std::int32_t>(c.size.size());
+    for (std::uint64_t left = component; left != 0; left &= left - 1) {
+      c.label[static_cast<std::size_t>(std::countr_zero(left))] = number;
+    }
+    c.size.push_back(static_cast<std::size_t>(std::popcount(component)));
+  }
+  return c;
+}
+
 /// Linear in the edges and parallel: blocks of vertices are searched at the same time, each
 /// by depth-first search over its inner edges, every vertex pointing to the smallest vertex
 /// of its part; then the edges between blocks, found on the way, unite the parts in block
@@ -218,6 +330,7 @@ class MinRootForest {
 /// threads.
 Components label_components(const NeighborGraph& graph) {
   const std::size_t n = graph.size();
+  if (n <= 64) return label_small_components(graph);  // a few rows of bits
   constexpr std::size_t block = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
   const std::size_t blocks = (n + block - 1) / block;
   std::vector<std::int32_t> parent(n, -1);

@@ -10,6 +10,8 @@
 
 #include "test_support.hpp"
 
+#include <random>
+
 #include <algorithm>
 #include <numbers>
 
@@ -53,6 +55,29 @@ TEST(AlgebraicConnectivity, HandMadeGraphs) {
     EXPECT_NEAR(algebraic_connectivity(graph_of(n, star)), n == 2 ? 2.0 : 1.0, 1e-12) << n;
   }
   EXPECT_EQ(algebraic_connectivity(graph_of(1, {})), 0.0);
+}
+
+TEST(Connectivity, SmallGraphsBitMasksAgreeWithTheBlockSearch) {
+  // Up to 64 vertices the components come from rows of bits. The same graph with 65 isolated
+  // vertices after its own goes through the block search: 65 more components, the same largest.
+  std::mt19937_64 gen(21);
+  for (const std::size_t n : {1u, 2u, 5u, 20u, 31u, 63u, 64u}) {
+    for (const double p : {0.02, 0.08, 0.3}) {
+      std::vector<std::pair<int, int>> edges;
+      std::bernoulli_distribution edge(p);
+      for (std::size_t a = 0; a < n; ++a) {
+        for (std::size_t b = a + 1; b < n; ++b) {
+          if (edge(gen)) edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
+        }
+      }
+      const NeighborGraph small = graph_of(n, edges);
+      const NeighborGraph padded = graph_of(n + 65, edges);
+      EXPECT_EQ(connected_components(padded), connected_components(small) + 65) << n << " " << p;
+      const NeighborGraph a = largest_component(small), b = largest_component(padded);
+      EXPECT_EQ(a.offsets, b.offsets) << n << " " << p;
+      EXPECT_EQ(a.indices, b.indices) << n << " " << p;
+    }
+  }
 }
 
 TEST(Connectivity, SearchAgreesWithLambda2) {
@@ -171,8 +196,9 @@ NeighborGraph geometric(std::size_t n, double side, std::uint64_t seed) {
 }
 
 TEST(AlgebraicConnectivity, DenseAgreesWithAllEigenvaluesByQr) {
-  // Connected random geometric graphs, 5 to 300 vertices, and a cycle (lambda2 double):
-  // against the second of all eigenvalues of L by Eigen's QR-based solver.
+  // Connected random geometric graphs, 5 to 300 vertices (either side of the small swarms'
+  // own tridiagonalisation, up to 32), and cycles (lambda2 double): against the second of all
+  // eigenvalues of L by Eigen's QR-based solver.
   const auto by_qr = [](const NeighborGraph& g) {
     const auto n = static_cast<Eigen::Index>(g.size());
     Eigen::MatrixXd L = Eigen::MatrixXd::Zero(n, n);
@@ -183,7 +209,7 @@ TEST(AlgebraicConnectivity, DenseAgreesWithAllEigenvaluesByQr) {
     return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(L, Eigen::EigenvaluesOnly).eigenvalues()(1);
   };
   int tested = 0;
-  for (const std::size_t n : {5u, 20u, 60u, 300u}) {
+  for (const std::size_t n : {5u, 20u, 32u, 33u, 60u, 300u}) {
     for (std::uint64_t seed = 1; seed <= 4; ++seed) {
       const NeighborGraph g = largest_component(geometric(n, 10.0 * std::sqrt(static_cast<double>(n)), seed));
       if (g.size() < 3) continue;
@@ -192,10 +218,13 @@ TEST(AlgebraicConnectivity, DenseAgreesWithAllEigenvaluesByQr) {
       ++tested;
     }
   }
-  EXPECT_GE(tested, 12);
+  EXPECT_GE(tested, 18);
   std::vector<std::pair<int, int>> cycle;
   for (int k = 0; k < 40; ++k) cycle.emplace_back(k, (k + 1) % 40);
   EXPECT_NEAR(algebraic_connectivity(graph_of(40, cycle)), by_qr(graph_of(40, cycle)), 1e-13);
+  std::vector<std::pair<int, int>> small_cycle;
+  for (int k = 0; k < 24; ++k) small_cycle.emplace_back(k, (k + 1) % 24);
+  EXPECT_NEAR(algebraic_connectivity(graph_of(24, small_cycle)), by_qr(graph_of(24, small_cycle)), 1e-13);
 }
 
 TEST(AlgebraicConnectivity, SparseSolverAgreesWithTheDenseOne) {
