@@ -34,7 +34,7 @@ NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin, const 
   NeighbourSums s;
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
-    s.q += kin.q[j];
+    if constexpr (method == FlockingMethod::altitude_consensus) s.q += kin.q[j];
     s.p += kin.p[j];
     s.potential += pair_gradient(cp.d, cp.s_min, potential_delta<method>(kin.q[i] - kin.q[j]));
   }
@@ -59,26 +59,33 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
   // Row i adds its pairs (i, j > i) to both sums. Sum v gets its j < v in ascending j from
   // their rows, before its own row adds its j > v: ascending j throughout, from zero, as
   // sums_of_row. grad U_f(q_j - q_i) = -grad U_f(q_i - q_j) exactly, and s - g = s + (-g).
+  // Normal flocking needs no sum of positions.
+  constexpr bool sum_q = method == FlockingMethod::altitude_consensus;
   std::size_t pairs = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 qi = q[i], pi = p[i];
     NeighbourSums si = out[i];
-    for (std::size_t j = i + 1; j < n; ++j) {
-      const Vec3 delta = qi - q[j];
-      if (!(delta.squaredNorm() <= r2)) continue;  // the test of find_neighbors_brute_force
-      bit[i * words + j / 64] |= std::uint64_t{1} << (j % 64);
-      bit[j * words + i / 64] |= std::uint64_t{1} << (i % 64);
-      ++pairs;
-      const Vec3 gradient = pair_gradient(d, s_min, potential_delta<method>(delta));
-      si.q += q[j];
-      si.p += p[j];
-      si.potential += gradient;
-      si.degree += 1.0;
-      NeighbourSums& sj = out[j];
-      sj.q += qi;
-      sj.p += pi;
-      sj.potential -= gradient;
-      sj.degree += 1.0;
+    const std::uint64_t bit_i = std::uint64_t{1} << (i % 64);
+    for (std::size_t w = (i + 1) / 64; w < words; ++w) {
+      std::uint64_t word = 0;  // row i's bits of this word, in a register
+      for (std::size_t j = std::max(i + 1, 64 * w); j < std::min(n, 64 * w + 64); ++j) {
+        const Vec3 delta = qi - q[j];
+        if (!(delta.squaredNorm() <= r2)) continue;  // the test of find_neighbors_brute_force
+        word |= std::uint64_t{1} << (j % 64);
+        bit[j * words + i / 64] |= bit_i;
+        ++pairs;
+        const Vec3 gradient = pair_gradient(d, s_min, potential_delta<method>(delta));
+        NeighbourSums& sj = out[j];
+        if constexpr (sum_q) {
+          si.q += q[j];
+          sj.q += qi;
+        }
+        si.p += p[j];
+        si.potential += gradient;
+        sj.p += pi;
+        sj.potential -= gradient;
+      }
+      bit[i * words + w] |= word;
     }
     out[i] = si;
   }
@@ -95,6 +102,7 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
       }
     }
     graph.offsets[i + 1] = row - graph.indices.data();
+    out[i].degree = static_cast<double>(graph.offsets[i + 1] - graph.offsets[i]);
   }
 }
 

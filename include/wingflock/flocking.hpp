@@ -74,7 +74,7 @@ struct Kinematics {
 /// What the flocking laws need of UAV i's neighbours N_i: sums over them, each taken in
 /// ascending j from zero.
 struct NeighbourSums {
-  Vec3 q = Vec3::Zero();          ///< sum_j q_j [m]
+  Vec3 q = Vec3::Zero();          ///< sum_j q_j [m] (altitude consensus; normal flocking: zero)
   Vec3 p = Vec3::Zero();          ///< sum_j p_j [m/s]
   /// sum_j grad U_f(||q_i - q_j||) [1/m]: in 3D for normal flocking, of the horizontal
   /// separation (third component zero) for altitude consensus.
