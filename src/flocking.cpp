@@ -3,7 +3,6 @@
 #include "wingflock/potentials.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 
 namespace wingflock {
@@ -90,20 +89,8 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
     out[i] = si;
   }
 
-  // The rows, ascending, from the bit matrix.
-  graph.offsets.resize(n + 1);
-  graph.offsets[0] = 0;
-  graph.indices.resize(2 * pairs);
-  std::int32_t* row = graph.indices.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t w = 0; w < words; ++w) {
-      for (std::uint64_t word = bit[i * words + w]; word != 0; word &= word - 1) {
-        *row++ = static_cast<std::int32_t>(64 * w + static_cast<std::size_t>(std::countr_zero(word)));
-      }
-    }
-    graph.offsets[i + 1] = row - graph.indices.data();
-    out[i].degree = static_cast<double>(graph.offsets[i + 1] - graph.offsets[i]);
-  }
+  graph_from_bits(bits, n, 2 * pairs, graph);
+  for (std::size_t i = 0; i < n; ++i) out[i].degree = static_cast<double>(graph.degree(i));
 }
 
 /// Normal 3D flocking (eq. 8-13) without f_o:

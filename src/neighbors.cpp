@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <numeric>
 #include <utility>
@@ -22,6 +23,24 @@ void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph
       }
     }
     graph.offsets[i + 1] = static_cast<std::int64_t>(graph.indices.size());
+  }
+}
+
+void graph_from_bits(std::span<const std::uint64_t> bits, std::size_t n, std::size_t entries,
+                     NeighborGraph& graph) {
+  const std::size_t words = (n + 63) / 64;
+  graph.offsets.resize(n + 1);
+  graph.offsets[0] = 0;
+  graph.indices.resize(entries);
+  std::int32_t* const first = graph.indices.data();
+  std::int32_t* row = first;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t w = 0; w < words; ++w) {
+      for (std::uint64_t word = bits[i * words + w]; word != 0; word &= word - 1) {
+        *row++ = static_cast<std::int32_t>(64 * w + static_cast<std::size_t>(std::countr_zero(word)));
+      }
+    }
+    graph.offsets[i + 1] = row - first;
   }
 }
 

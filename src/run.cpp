@@ -37,19 +37,22 @@ namespace {
 /// Bytes apart that two threads' data must lie for their writes not to contend for a cache line.
 constexpr std::size_t cache_line = 64;
 
-/// What the metrics of one step are measured from, taken as the step left it.
+/// What the metrics of one step are measured from, taken as the step left it. The swarms
+/// measured beside their steps are too small to be sorted by cell: their slots are their UAVs.
 struct alignas(cache_line) StepRecord {
   double t = 0.0;                       ///< t_k
-  std::vector<VehicleState> now, next;  ///< states at t_k and t_k+1, by slot
-  std::vector<std::int32_t> id;         ///< the UAV in each slot
-  NeighborGraph graph;                  ///< graph of t_k
-  LeaderSample leader;                  ///< leader at t_k
-  ClampCounts clamps;                   ///< clamps of the step
+  std::vector<VehicleState> now, next;  ///< states at t_k and t_k+1
+  /// The graph of t_k, as the step's bit matrix (a tenth of its rows' bytes at the paper's
+  /// size, so less to move between the cores) when the step left one, else as rows.
+  std::vector<std::uint64_t> bits;
+  std::size_t entries = 0;  ///< set bits in `bits`
+  NeighborGraph graph;      ///< the graph's rows: given, or rebuilt from `bits` by the measurer
+  LeaderSample leader;      ///< leader at t_k
+  ClampCounts clamps;       ///< clamps of the step
 
-  [[nodiscard]] std::size_t uav_id(std::size_t k) const {
-    return id.empty() ? k : static_cast<std::size_t>(id[k]);
-  }
+  [[nodiscard]] static std::size_t uav_id(std::size_t k) { return k; }
 };
+static_assert(detail::parallel_min_items <= cell_order_min_uav);
 
 /// Measures the steps of a run, in step order, and folds them into the run's metrics. Aligned
 /// to cache lines: a measurer on a thread of its own shares no line with the stepping thread's
@@ -78,7 +81,10 @@ class alignas(cache_line) StepMeasurer {
     if (hooks_.on_step) hooks_.on_step(m);
     if (hooks_.keep_series) result_.series.push_back(m);
   }
-  void measure(const StepRecord& r) { measure(r.t, r.now, r.next, r, r.graph, r.leader, r.clamps); }
+  void measure(StepRecord& r) {
+    if (!r.bits.empty()) graph_from_bits(r.bits, r.now.size(), r.entries, r.graph);
+    measure(r.t, r.now, r.next, r, r.graph, r.leader, r.clamps);
+  }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
 
@@ -110,7 +116,7 @@ void wait_until(Ready&& ready) {
 /// thread.
 class alignas(cache_line) MeasuringThread {
  public:
-  static constexpr std::uint64_t capacity = 32;
+  static constexpr std::uint64_t capacity = 128;
 
   explicit MeasuringThread(StepMeasurer& measurer)
       : measurer_(measurer), thread_([this] { consume(); }) {}
@@ -205,9 +211,13 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
       r.t = t_k;
       r.now = ws.next;
       r.next = state.uav;
-      r.id = state.id;
-      r.graph.offsets = ws.graph.offsets;
-      r.graph.indices = ws.graph.indices;
+      if (!ws.pair_bits.empty()) {
+        r.bits = ws.pair_bits;
+        r.entries = ws.graph.indices.size();
+      } else {
+        r.graph.offsets = ws.graph.offsets;
+        r.graph.indices = ws.graph.indices;
+      }
       r.leader = ws.leader;
       r.clamps = ws.clamps;
       beside->hand_over();

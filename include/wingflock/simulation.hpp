@@ -38,7 +38,9 @@ struct Workspace {
   NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
   NeighborGrid grid;                ///< scratch of the grid neighbour search
   std::vector<NeighbourSums> sums;  ///< (n_uav, small swarms only) neighbour sums of each UAV
-  std::vector<std::uint64_t> pair_bits;  ///< scratch of the pass over the pairs (small swarms)
+  /// Small swarms: the graph of t_k as the pass over the pairs left it, an n x n bit matrix
+  /// (graph_from_bits); empty for swarms searched by the grid.
+  std::vector<std::uint64_t> pair_bits;
   LeaderSample leader;              ///< leader at t_k
   std::vector<Vec3> u;              ///< (n_uav) commanded acceleration [m/s^2] (eq. 8 / 18, 21)
   std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
