@@ -27,18 +27,21 @@ Vec3 potential_delta(const Vec3& delta) {
   }
 }
 
+/// UAV i's sums from its row. The sums and the laws are inlined into their callers (once per
+/// UAV and step), so the sums pass to the law in registers.
 template <FlockingMethod method>
-NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
+[[gnu::always_inline]] inline NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
                           std::size_t i) {
-  NeighbourSums s;
+  // Local sums, not the returned object's: those the compiler keeps in registers.
+  Vec3 q = Vec3::Zero(), p = Vec3::Zero(), potential = Vec3::Zero();
+  const Vec3 qi = kin.q[i];
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
-    if constexpr (method == FlockingMethod::altitude_consensus) s.q += kin.q[j];
-    s.p += kin.p[j];
-    s.potential += pair_gradient(cp.d, cp.s_min, potential_delta<method>(kin.q[i] - kin.q[j]));
+    if constexpr (method == FlockingMethod::altitude_consensus) q += kin.q[j];
+    p += kin.p[j];
+    potential += pair_gradient(cp.d, cp.s_min, potential_delta<method>(qi - kin.q[j]));
   }
-  s.degree = static_cast<double>(graph.degree(i));
-  return s;
+  return {q, p, potential, static_cast<double>(graph.degree(i))};
 }
 
 template <FlockingMethod method>
@@ -95,7 +98,7 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
 
 /// Normal 3D flocking (eq. 8-13) without f_o:
 /// -c1 sum_j (p_i - p_j) - c2 sum_j grad U_f(||q_i - q_j||) - c4 (p_i - p_L) - c5 (q_i - q_L).
-Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
+[[gnu::always_inline]] inline Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
                      const LeaderSample& leader, std::size_t i) {
   const NormalFlockingParams& g = cp.normal;
   const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j)
@@ -106,7 +109,7 @@ Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const Neigh
 /// Altitude-consensus flocking (eq. 18-21) without f_o. Horizontal channel: consensus and
 /// pair potential on [x, y], local averages over N_i and i itself (eq. 19-20) tracking the
 /// leader. Vertical channel: altitude and climb-rate consensus plus leader feedback.
-Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
+[[gnu::always_inline]] inline Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
                         const LeaderSample& leader, std::size_t i) {
   const AltitudeConsensusParams& g = cp.altitude_consensus;
   const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
@@ -163,7 +166,16 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighborGraph& graph, const LeaderSample& leader,
                            std::size_t i) {
-  return flocking_acceleration(params, kin, neighbour_sums(params, kin, graph, i), leader, i);
+  // The sums and the law in one place, for the compiler to inline both.
+  switch (params.flocking) {
+    case FlockingMethod::normal:
+      return normal_flocking(params, kin, sums_of_row<FlockingMethod::normal>(params, kin, graph, i),
+                             leader, i);
+    case FlockingMethod::altitude_consensus:
+      return altitude_consensus(
+          params, kin, sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i), leader, i);
+  }
+  return Vec3::Zero();
 }
 
 Vec3 avoidance_acceleration(const ControlParams& params, std::span<const Obstacle> obstacles,
