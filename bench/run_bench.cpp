@@ -31,16 +31,29 @@ Scenario paper(const char* name, const char* method) {
        {"control.avoidance", normal ? "apf" : "lm-apf"}});
 }
 
-/// One whole paper run: 20 UAVs, 3200 steps, every metric at every step, no files.
-void BM_PaperRun(benchmark::State& state, const char* name, const char* method) {
+/// One whole paper run: 20 UAVs, 3200 steps, every metric at every step, no files. By default
+/// the metrics are measured on a second thread beside the steps; in_line measures them on the
+/// stepping thread, as a run_batch job does (one run per core).
+void paper_run(benchmark::State& state, const char* name, const char* method, bool in_line) {
   const Scenario sc = paper(name, method);
-  for (auto _ : state) benchmark::DoNotOptimize(simulate(sc).state_hash);
+  RunHooks hooks;
+  hooks.measure_beside = !in_line;
+  for (auto _ : state) benchmark::DoNotOptimize(simulate(sc, hooks).state_hash);
   state.counters["agent_steps/s"] = benchmark::Counter(
       static_cast<double>(sc.swarm.n_uav * sc.simulation.steps()), benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK_CAPTURE(BM_PaperRun, case1_normal, "case1", "normal")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PaperRun, case1_proposed, "case1", "proposed")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PaperRun, case2_proposed, "case2", "proposed")->Unit(benchmark::kMillisecond);
+void BM_PaperRun(benchmark::State& state, const char* name, const char* method) {
+  paper_run(state, name, method, false);
+}
+void BM_PaperRunInLine(benchmark::State& state, const char* name, const char* method) {
+  paper_run(state, name, method, true);
+}
+BENCHMARK_CAPTURE(BM_PaperRun, case1_normal, "case1", "normal")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_PaperRun, case1_proposed, "case1", "proposed")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_PaperRun, case2_proposed, "case2", "proposed")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_PaperRunInLine, case1_normal, "case1", "normal")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperRunInLine, case1_proposed, "case1", "proposed")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperRunInLine, case2_proposed, "case2", "proposed")->Unit(benchmark::kMillisecond);
 
 /// The step alone (no metrics) at N UAVs in the paper's box (denser as N grows).
 void BM_Step(benchmark::State& state) {
