@@ -30,8 +30,8 @@ Vec3 potential_delta(const Vec3& delta) {
 /// UAV i's sums from its row. The sums and the laws are inlined into their callers (once per
 /// UAV and step), so the sums pass to the law in registers.
 template <FlockingMethod method>
-[[gnu::always_inline]] inline NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin, const NeighborGraph& graph,
-                          std::size_t i) {
+[[gnu::always_inline]] inline NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin,
+                                                       const NeighborGraph& graph, std::size_t i) {
   // Local sums, not the returned object's: those the compiler keeps in registers.
   Vec3 q = Vec3::Zero(), p = Vec3::Zero(), potential = Vec3::Zero();
   const Vec3 qi = kin.q[i];
@@ -98,8 +98,9 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
 
 /// Normal 3D flocking (eq. 8-13) without f_o:
 /// -c1 sum_j (p_i - p_j) - c2 sum_j grad U_f(||q_i - q_j||) - c4 (p_i - p_L) - c5 (q_i - q_L).
-[[gnu::always_inline]] inline Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
-                     const LeaderSample& leader, std::size_t i) {
+[[gnu::always_inline]] inline Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin,
+                                                   const NeighbourSums& sums, const LeaderSample& leader,
+                                                   std::size_t i) {
   const NormalFlockingParams& g = cp.normal;
   const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j)
   return -g.c1 * consensus - g.c2 * sums.potential - g.c4 * (kin.p[i] - leader.p) -
@@ -109,8 +110,9 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
 /// Altitude-consensus flocking (eq. 18-21) without f_o. Horizontal channel: consensus and
 /// pair potential on [x, y], local averages over N_i and i itself (eq. 19-20) tracking the
 /// leader. Vertical channel: altitude and climb-rate consensus plus leader feedback.
-[[gnu::always_inline]] inline Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin, const NeighbourSums& sums,
-                        const LeaderSample& leader, std::size_t i) {
+[[gnu::always_inline]] inline Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin,
+                                                      const NeighbourSums& sums,
+                                                      const LeaderSample& leader, std::size_t i) {
   const AltitudeConsensusParams& g = cp.altitude_consensus;
   const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
   const Vec3 spacing = sums.degree * kin.q[i] - sums.q;    // sum_j (q_i - q_j), z used by eq. 21
@@ -120,8 +122,8 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
 
   // Eq. 18 (horizontal components only).
   const Vec3 e_bar(q_bar.x() - leader.q.x(), q_bar.y() - leader.q.y(), 0.0);
-  const Vec3 u_h = -g.c_p * consensus - g.c_q * sums.potential - g.c_ql * position_error(cp, e_bar) -
-                   g.c_pl * (p_bar - leader.p);
+  const Vec3 u_h = -g.c_p * consensus - g.c_q * sums.potential -
+                   g.c_ql * position_error(cp, e_bar) - g.c_pl * (p_bar - leader.p);
   // Eq. 21 (vertical component only).
   const double u_z = -g.c_hd * consensus.z() - g.c_h * spacing.z() -
                      g.c_hdl * (kin.p[i].z() - leader.p.z()) -

@@ -88,7 +88,7 @@ double second_smallest_eigenvalue(const Vector& a, const Vector& b) {
 }
 
 /// Swarms up to this size keep their Laplacian in fixed storage and tridiagonalise it here.
-constexpr int small_swarm = 32;
+constexpr std::size_t small_swarm = 32;
 
 /// Householder's reduction of the symmetric n x n matrix A (n <= small_swarm, full storage,
 /// rows small_swarm apart; destroyed) to the tridiagonal T = Q^T A Q, whose diagonal goes to a
@@ -97,66 +97,65 @@ constexpr int small_swarm = 32;
 /// trailing block, about 28 k (bench/run_bench.cpp, BM_Lambda2/20). Tested against Eigen's
 /// eigenvalues.
 template <class Vector>
-void tridiagonalise_small(std::array<double, small_swarm * small_swarm>& A, int n, Vector& a, Vector& b) {
-  const auto at = [&A](int i, int j) -> double& { return A[static_cast<std::size_t>(i * small_swarm + j)]; };
+void tridiagonalise_small(std::array<double, small_swarm * small_swarm>& A, std::size_t n,
+                          Vector& a, Vector& b) {
+  const auto at = [&A](std::size_t i, std::size_t j) -> double& { return A[i * small_swarm + j]; };
+  const auto index = [](std::size_t i) { return static_cast<Eigen::Index>(i); };
   std::array<double, small_swarm> v{}, w{};
-  for (int k = 0; k + 2 < n; ++k) {
+  for (std::size_t k = 0; k + 2 < n; ++k) {
     // The reflection H = I - tau v v^T that maps x = A[k + 1 .., k] onto alpha e_1.
-    const int first = k + 1, m = n - first;
+    const std::size_t first = k + 1, m = n - first;
     double tail = 0.0;  // |x|^2 without its first entry
-    for (int r = 1; r < m; ++r) tail += at(k, first + r) * at(k, first + r);
-    a(k) = at(k, k);
+    for (std::size_t r = 1; r < m; ++r) tail += at(k, first + r) * at(k, first + r);
+    a(index(k)) = at(k, k);
     const double x0 = at(k, first);
     if (tail == 0.0) {  // already tridiagonal in this column
-      b(k) = x0;
+      b(index(k)) = x0;
       continue;
     }
     const double mu = std::sqrt(x0 * x0 + tail);
-    const double alpha = x0 <= 0.0 ? mu : -mu;  // the sign that keeps v_0 = x0 - alpha from cancelling
-    b(k) = alpha;
+    const double alpha = x0 <= 0.0 ? mu : -mu;  // keeps v_0 = x0 - alpha from cancelling
+    b(index(k)) = alpha;
     v[0] = x0 - alpha;
-    for (int r = 1; r < m; ++r) v[static_cast<std::size_t>(r)] = at(k, first + r);
+    for (std::size_t r = 1; r < m; ++r) v[r] = at(k, first + r);
     const double tau = 2.0 / (v[0] * v[0] + tail);
     // The trailing block B becomes H B H = B - v w^T - w v^T, w = p - (tau / 2)(p^T v) v with
     // p = tau B v, formed as a sum of B's columns (= rows): loops without a reduction.
-    std::fill(w.begin(), w.begin() + m, 0.0);
-    for (int c = 0; c < m; ++c) {
-      const double vc = tau * v[static_cast<std::size_t>(c)];
+    std::fill(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(m), 0.0);
+    for (std::size_t c = 0; c < m; ++c) {
+      const double vc = tau * v[c];
       const double* const column = &at(first + c, first);
-      for (int r = 0; r < m; ++r) w[static_cast<std::size_t>(r)] += vc * column[r];
+      for (std::size_t r = 0; r < m; ++r) w[r] += vc * column[r];
     }
     double pv = 0.0;
-    for (int r = 0; r < m; ++r) pv += w[static_cast<std::size_t>(r)] * v[static_cast<std::size_t>(r)];
+    for (std::size_t r = 0; r < m; ++r) pv += w[r] * v[r];
     const double half = 0.5 * tau * pv;
-    for (int r = 0; r < m; ++r) w[static_cast<std::size_t>(r)] -= half * v[static_cast<std::size_t>(r)];
-    for (int r = 0; r < m; ++r) {
-      const double vr = v[static_cast<std::size_t>(r)], wr = w[static_cast<std::size_t>(r)];
+    for (std::size_t r = 0; r < m; ++r) w[r] -= half * v[r];
+    for (std::size_t r = 0; r < m; ++r) {
       double* const row = &at(first + r, first);
-      for (int c = 0; c < m; ++c) {
-        row[c] -= vr * w[static_cast<std::size_t>(c)] + wr * v[static_cast<std::size_t>(c)];
-      }
+      for (std::size_t c = 0; c < m; ++c) row[c] -= v[r] * w[c] + w[r] * v[c];
     }
   }
   if (n >= 2) {
-    a(n - 2) = at(n - 2, n - 2);
-    b(n - 2) = at(n - 1, n - 2);
+    a(index(n - 2)) = at(n - 2, n - 2);
+    b(index(n - 2)) = at(n - 1, n - 2);
   }
-  a(n - 1) = at(n - 1, n - 1);
-  b(n - 1) = 0.0;
+  a(index(n - 1)) = at(n - 1, n - 1);
+  b(index(n - 1)) = 0.0;
 }
 
 /// lambda2 of a small swarm's Laplacian: fixed storage, no heap.
 double small_laplacian_lambda2(const NeighborGraph& graph) {
-  const auto n = static_cast<int>(graph.size());
+  const std::size_t n = graph.size();
   std::array<double, small_swarm * small_swarm> L;
-  for (int i = 0; i < n; ++i) {
-    double* const row = &L[static_cast<std::size_t>(i * small_swarm)];
+  for (std::size_t i = 0; i < n; ++i) {
+    double* const row = &L[i * small_swarm];
     std::fill(row, row + n, 0.0);
-    row[i] = static_cast<double>(graph.degree(static_cast<std::size_t>(i)));
-    for (const std::int32_t j : graph.of(static_cast<std::size_t>(i))) row[j] = -1.0;
+    row[i] = static_cast<double>(graph.degree(i));
+    for (const std::int32_t j : graph.of(i)) row[j] = -1.0;
   }
   using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, small_swarm, 1>;
-  Vector a(n), b(n);
+  Vector a(static_cast<Eigen::Index>(n)), b(static_cast<Eigen::Index>(n));
   tridiagonalise_small(L, n, a, b);
   return second_smallest_eigenvalue(a, b);
 }
@@ -184,8 +183,7 @@ double laplacian_lambda2(const NeighborGraph& graph) {
 double algebraic_connectivity(const NeighborGraph& graph) {
   const std::size_t n = graph.size();
   if (n < 2) return 0.0;
-  return n <= static_cast<std::size_t>(small_swarm) ? small_laplacian_lambda2(graph)
-                                                     : laplacian_lambda2(graph);
+  return n <= small_swarm ? small_laplacian_lambda2(graph) : laplacian_lambda2(graph);
 }
 
 namespace {

@@ -152,8 +152,9 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
   const std::size_t n = state.uav.size();
 
   // Sense: the double-integrator view of the snapshot, the leader, the neighbour graph (below,
-  // with the decisions). Every per-UAV loop below is parallel: each UAV writes only its own entries and reads the
-  // snapshot, so the result is the same bit for bit for any number of threads.
+  // with the decisions). Every per-UAV loop below is parallel: each UAV writes only its own
+  // entries and reads the snapshot, so the result is the same bit for bit for any number of
+  // threads.
   detail::parallel_for(n, [&](std::size_t i) {
     ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();

@@ -89,8 +89,9 @@ struct NeighbourSums {
 /// The graph of find_neighbors_brute_force (radius params.r) and every UAV's neighbour_sums,
 /// the same bits of both, in one pass over the pairs that visits each pair once: a pair within
 /// r adds to the sums of both UAVs (the pair gradient is odd in q_i - q_j bit for bit, and each
-/// sum still runs over ascending j). `bits` is scratch (an n x n bit matrix). O(n^2), serial:
-/// for swarms that step on one thread.
+/// sum still runs over ascending j). `bits` receives the graph as an n x n bit matrix too
+/// (rows of ceil(n / 64) words, see graph_from_bits). O(n^2), serial: for swarms that step on
+/// one thread.
 void neighbours_and_sums(const ControlParams& params, const Kinematics& kin, NeighborGraph& graph,
                          std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits);
 
