@@ -131,8 +131,14 @@ void in_line_and_beside(Check&& check) {
 }
 
 TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
-  for (const char* method : {"normal", "altitude-consensus"}) {
-    const Scenario sc = paper("case2", method, "lm-apf", 3);
+  // 20 UAVs hand the graph over as bits, 150 (searched by the grid) as rows.
+  for (const auto& [method, n_uav] : {std::pair{"normal", 20}, std::pair{"altitude-consensus", 20},
+                                      std::pair{"altitude-consensus", 150}}) {
+    const Scenario sc = load_scenario_file(
+        test::paper_scenario("case2"),
+        {{"control.flocking", method}, {"control.avoidance", "lm-apf"}, {"simulation.seed", "3"},
+         {"swarm.n_uav", std::to_string(n_uav)},
+         {"simulation.duration", n_uav > 20 ? "10" : "80"}});
     std::vector<std::vector<std::uint64_t>> series[2], sunk[2];
     std::vector<std::uint64_t> metrics[2];
     std::uint64_t hash[2] = {};
