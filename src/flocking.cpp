@@ -63,7 +63,6 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
   // sums_of_row. grad U_f(q_j - q_i) = -grad U_f(q_i - q_j) exactly, and s - g = s + (-g).
   // Normal flocking needs no sum of positions.
   constexpr bool sum_q = method == FlockingMethod::altitude_consensus;
-  std::size_t pairs = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 qi = q[i], pi = p[i];
     NeighbourSums si = out[i];
@@ -75,7 +74,6 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
         if (!(delta.squaredNorm() <= r2)) continue;  // the test of find_neighbors_brute_force
         word |= std::uint64_t{1} << (j % 64);
         bit[j * words + i / 64] |= bit_i;
-        ++pairs;
         const Vec3 gradient = pair_gradient(d, s_min, potential_delta<method>(delta));
         NeighbourSums& sj = out[j];
         if constexpr (sum_q) {
@@ -92,7 +90,7 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
     out[i] = si;
   }
 
-  graph_from_bits(bits, n, 2 * pairs, graph);
+  graph_from_bits(bits, n, graph);
   for (std::size_t i = 0; i < n; ++i) out[i].degree = static_cast<double>(graph.degree(i));
 }
 

@@ -94,8 +94,8 @@ constexpr std::size_t small_swarm = 32;
 /// rows small_swarm apart; destroyed) to the tridiagonal T = Q^T A Q, whose diagonal goes to a
 /// and off-diagonal to b. On the paper's 20 x 20 Laplacians Eigen's Tridiagonalization, built
 /// for large matrices, costs about 40 k instructions; these plain loops over the whole
-/// trailing block, about 28 k (bench/run_bench.cpp, BM_Lambda2/20). Tested against Eigen's
-/// eigenvalues.
+/// trailing block, about 28 k (callgrind; BM_Lambda2/20 in bench/run_bench.cpp: 3.6 -> 3.0 µs).
+/// Tested against Eigen's eigenvalues.
 template <class Vector>
 void tridiagonalise_small(std::array<double, small_swarm * small_swarm>& A, std::size_t n,
                           Vector& a, Vector& b) {

@@ -26,9 +26,10 @@ void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph
   }
 }
 
-void graph_from_bits(std::span<const std::uint64_t> bits, std::size_t n, std::size_t entries,
-                     NeighborGraph& graph) {
+void graph_from_bits(std::span<const std::uint64_t> bits, std::size_t n, NeighborGraph& graph) {
   const std::size_t words = (n + 63) / 64;
+  std::size_t entries = 0;
+  for (std::size_t k = 0; k < n * words; ++k) entries += static_cast<std::size_t>(std::popcount(bits[k]));
   graph.offsets.resize(n + 1);
   graph.offsets[0] = 0;
   graph.indices.resize(entries);

@@ -45,7 +45,6 @@ struct alignas(cache_line) StepRecord {
   /// The graph of t_k, as the step's bit matrix (a tenth of its rows' bytes at the paper's
   /// size, so less to move between the cores) when the step left one, else as rows.
   std::vector<std::uint64_t> bits;
-  std::size_t entries = 0;  ///< set bits in `bits`
   NeighborGraph graph;      ///< the graph's rows: given, or rebuilt from `bits` by the measurer
   LeaderSample leader;      ///< leader at t_k
   ClampCounts clamps;       ///< clamps of the step
@@ -82,7 +81,7 @@ class alignas(cache_line) StepMeasurer {
     if (hooks_.keep_series) result_.series.push_back(m);
   }
   void measure(StepRecord& r) {
-    if (!r.bits.empty()) graph_from_bits(r.bits, r.now.size(), r.entries, r.graph);
+    if (!r.bits.empty()) graph_from_bits(r.bits, r.now.size(), r.graph);
     measure(r.t, r.now, r.next, r, r.graph, r.leader, r.clamps);
   }
 
@@ -213,7 +212,6 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
       r.next = state.uav;
       if (!ws.pair_bits.empty()) {
         r.bits = ws.pair_bits;
-        r.entries = ws.graph.indices.size();
       } else {
         r.graph.offsets = ws.graph.offsets;
         r.graph.indices = ws.graph.indices;

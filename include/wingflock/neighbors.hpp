@@ -32,9 +32,8 @@ struct NeighborGraph {
 void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph& graph);
 
 /// The graph whose row i lists, ascending, the set bits of row i of an n x n bit matrix (rows
-/// of ceil(n / 64) words; bit j of word j / 64), holding `entries` set bits in all.
-void graph_from_bits(std::span<const std::uint64_t> bits, std::size_t n, std::size_t entries,
-                     NeighborGraph& graph);
+/// of ceil(n / 64) words; bit j of word j / 64).
+void graph_from_bits(std::span<const std::uint64_t> bits, std::size_t n, NeighborGraph& graph);
 
 /// Scratch storage of the grid search, reused from step to step.
 struct NeighborGrid {
