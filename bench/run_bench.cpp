@@ -55,6 +55,24 @@ BENCHMARK_CAPTURE(BM_PaperRunInLine, case1_normal, "case1", "normal")->Unit(benc
 BENCHMARK_CAPTURE(BM_PaperRunInLine, case1_proposed, "case1", "proposed")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperRunInLine, case2_proposed, "case2", "proposed")->Unit(benchmark::kMillisecond);
 
+/// The steps of a paper run alone, without its metrics: the floor of BM_PaperRun, whose
+/// stepping thread does this and hands every step over.
+void BM_PaperSteps(benchmark::State& state, const char* name, const char* method) {
+  const Scenario sc = paper(name, method);
+  for (auto _ : state) {
+    SwarmState s = initial_state(sc, sc.simulation.seed);
+    Workspace ws = make_workspace(sc);
+    ws.graph_rows = false;  // as beside the metrics
+    for (std::int64_t k = 0; k < sc.simulation.steps(); ++k) step(sc, s, ws);
+    benchmark::DoNotOptimize(s.uav.data());
+  }
+  state.counters["agent_steps/s"] = benchmark::Counter(
+      static_cast<double>(sc.swarm.n_uav * sc.simulation.steps()), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK_CAPTURE(BM_PaperSteps, case1_normal, "case1", "normal")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSteps, case1_proposed, "case1", "proposed")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSteps, case2_proposed, "case2", "proposed")->Unit(benchmark::kMillisecond);
+
 /// The step alone (no metrics) at N UAVs in the paper's box (denser as N grows).
 void BM_Step(benchmark::State& state) {
   Scenario sc = paper("case1", "proposed");

@@ -3,6 +3,7 @@
 #include "wingflock/potentials.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace wingflock {
@@ -45,8 +46,8 @@ template <FlockingMethod method>
 }
 
 template <FlockingMethod method>
-void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGraph& graph,
-                     std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits) {
+void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<NeighbourSums> sums,
+                     std::vector<std::uint64_t>& bits) {
   const std::size_t n = kin.q.size();
   const std::size_t words = (n + 63) / 64;
   bits.assign(n * words, 0);
@@ -90,8 +91,11 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, NeighborGra
     out[i] = si;
   }
 
-  graph_from_bits(bits, n, graph);
-  for (std::size_t i = 0; i < n; ++i) out[i].degree = static_cast<double>(graph.degree(i));
+  for (std::size_t i = 0; i < n; ++i) {
+    int degree = 0;
+    for (std::size_t w = 0; w < words; ++w) degree += std::popcount(bit[i * words + w]);
+    out[i].degree = degree;
+  }
 }
 
 /// Normal 3D flocking (eq. 8-13) without f_o:
@@ -142,13 +146,13 @@ NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
   return {};
 }
 
-void neighbours_and_sums(const ControlParams& params, const Kinematics& kin, NeighborGraph& graph,
+void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                          std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits) {
   switch (params.flocking) {
     case FlockingMethod::normal:
-      return pass_over_pairs<FlockingMethod::normal>(params, kin, graph, sums, bits);
+      return pass_over_pairs<FlockingMethod::normal>(params, kin, sums, bits);
     case FlockingMethod::altitude_consensus:
-      return pass_over_pairs<FlockingMethod::altitude_consensus>(params, kin, graph, sums, bits);
+      return pass_over_pairs<FlockingMethod::altitude_consensus>(params, kin, sums, bits);
   }
 }
 

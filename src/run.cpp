@@ -194,6 +194,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   std::optional<MeasuringThread> beside;
   if (hooks.measure_beside && n < detail::parallel_min_items && detail::max_threads() >= 2) {
     beside.emplace(measurer);
+    ws.graph_rows = static_cast<bool>(on_snapshot);  // the measurer takes the bits
   }
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 

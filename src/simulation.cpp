@@ -174,7 +174,13 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
     // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
     // for bit).
     ws.sums.resize(n);
-    neighbours_and_sums(scenario.control, kin, ws.graph, ws.sums, ws.pair_bits);
+    neighbours_and_sums(scenario.control, kin, ws.sums, ws.pair_bits);
+    if (ws.graph_rows) {
+      graph_from_bits(ws.pair_bits, n, ws.graph);
+    } else {
+      ws.graph.offsets.clear();
+      ws.graph.indices.clear();
+    }
     for (std::size_t i = 0; i < n; ++i) {
       ws.u[i] = flocking_acceleration(scenario.control, kin, ws.sums[i], ws.leader, i) + avoidance(i);
     }

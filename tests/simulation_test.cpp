@@ -62,6 +62,24 @@ TEST(Step, TimeIsStepTimesDtAndStatesMove) {
   for (std::size_t i = 0; i < s.uav.size(); ++i) EXPECT_EQ(ws.next[i].x, before.uav[i].x);
 }
 
+TEST(Step, WithoutTheGraphsRowsTheStepsAreTheSameAndTheBitsHoldTheGraph) {
+  const Scenario sc;
+  SwarmState with = initial_state(sc, 4), without = with;
+  Workspace rows = make_workspace(sc), bits_only = make_workspace(sc);
+  bits_only.graph_rows = false;
+  for (int k = 0; k < 60; ++k) {
+    step(sc, with, rows);
+    step(sc, without, bits_only);
+    ASSERT_EQ(bits_only.graph.size(), 0u) << k;
+    NeighborGraph from_bits;
+    graph_from_bits(bits_only.pair_bits, with.uav.size(), from_bits);
+    ASSERT_EQ(from_bits.offsets, rows.graph.offsets) << k;
+    ASSERT_EQ(from_bits.indices, rows.graph.indices) << k;
+  }
+  EXPECT_GT(rows.graph.edge_count(), 0u);
+  EXPECT_EQ(hash_state(without), hash_state(with));
+}
+
 TEST(Step, RelabellingUavsPermutesTheNextState) {
   Scenario sc;
   SwarmState s = initial_state(sc, 3);

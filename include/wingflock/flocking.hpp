@@ -86,13 +86,13 @@ struct NeighbourSums {
 [[nodiscard]] NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
                                            const NeighborGraph& graph, std::size_t i);
 
-/// The graph of find_neighbors_brute_force (radius params.r) and every UAV's neighbour_sums,
-/// the same bits of both, in one pass over the pairs that visits each pair once: a pair within
-/// r adds to the sums of both UAVs (the pair gradient is odd in q_i - q_j bit for bit, and each
-/// sum still runs over ascending j). `bits` receives the graph as an n x n bit matrix too
-/// (rows of ceil(n / 64) words, see graph_from_bits). O(n^2), serial: for swarms that step on
-/// one thread.
-void neighbours_and_sums(const ControlParams& params, const Kinematics& kin, NeighborGraph& graph,
+/// The graph of find_neighbors_brute_force (radius params.r), as an n x n bit matrix in
+/// `bits` (rows of ceil(n / 64) words; graph_from_bits turns it into the same rows, bit for
+/// bit), and every UAV's neighbour_sums, in one pass over the pairs that visits each pair
+/// once: a pair within r adds to the sums of both UAVs (the pair gradient is odd in
+/// q_i - q_j bit for bit, and each sum still runs over ascending j). O(n^2), serial: for
+/// swarms that step on one thread.
+void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                          std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits);
 
 /// Flocking part of UAV i's acceleration (everything but the obstacle term) [m/s^2]:

@@ -41,6 +41,10 @@ struct Workspace {
   /// Small swarms: the graph of t_k as the pass over the pairs left it, an n x n bit matrix
   /// (graph_from_bits); empty for swarms searched by the grid.
   std::vector<std::uint64_t> pair_bits;
+  /// Small swarms: whether compute_commands also writes the graph's rows into `graph`; when
+  /// false, `graph` is left empty and the graph is in `pair_bits` only. The step itself needs
+  /// no rows: simulate() clears it when the metrics, measured beside the steps, take the bits.
+  bool graph_rows = true;
   LeaderSample leader;              ///< leader at t_k
   std::vector<Vec3> u;              ///< (n_uav) commanded acceleration [m/s^2] (eq. 8 / 18, 21)
   std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
@@ -94,8 +98,9 @@ void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 /// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...).
 void sort_by_id(SwarmState& state);
 
-/// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph, ws.leader,
-/// ws.u, ws.command, ws.nu_next and the speed-command clamp bits. Reads `state` only.
+/// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph (and, for
+/// small swarms, ws.pair_bits; see Workspace::graph_rows), ws.leader, ws.u, ws.command,
+/// ws.nu_next and the speed-command clamp bits. Reads `state` only.
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
 /// One step from t_k to t_k+1: compute_commands, then advance every UAV under its held command,
