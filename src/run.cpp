@@ -37,11 +37,13 @@ namespace {
 /// Bytes apart that two threads' data must lie for their writes not to contend for a cache line.
 constexpr std::size_t cache_line = 64;
 
-/// What the metrics of one step are measured from, taken as the step left it. The swarms
-/// measured beside their steps are too small to be sorted by cell: their slots are their UAVs.
+/// What the metrics of one step are measured from, taken as the step left it; the states at
+/// t_k are those of the record before (or the initial ones), kept by the measuring thread.
+/// The swarms measured beside their steps are too small to be sorted by cell: their slots are
+/// their UAVs.
 struct alignas(cache_line) StepRecord {
-  double t = 0.0;                       ///< t_k
-  std::vector<VehicleState> now, next;  ///< states at t_k and t_k+1
+  double t = 0.0;                  ///< t_k
+  std::vector<VehicleState> next;  ///< states at t_k+1
   /// The graph of t_k, as the step's bit matrix (a tenth of its rows' bytes at the paper's
   /// size, so less to move between the cores) when the step left one, else as rows.
   std::vector<std::uint64_t> bits;
@@ -80,9 +82,10 @@ class alignas(cache_line) StepMeasurer {
     if (hooks_.on_step) hooks_.on_step(m);
     if (hooks_.keep_series) result_.series.push_back(m);
   }
-  void measure(StepRecord& r) {
-    if (!r.bits.empty()) graph_from_bits(r.bits, r.now.size(), r.graph);
-    measure(r.t, r.now, r.next, r, r.graph, r.leader, r.clamps);
+  /// Measures the step of r, from the states `now` at t_k.
+  void measure(StepRecord& r, std::span<const VehicleState> now) {
+    if (!r.bits.empty()) graph_from_bits(r.bits, now.size(), r.graph);
+    measure(r.t, now, r.next, r, r.graph, r.leader, r.clamps);
   }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
@@ -117,8 +120,9 @@ class alignas(cache_line) MeasuringThread {
  public:
   static constexpr std::uint64_t capacity = 128;
 
-  explicit MeasuringThread(StepMeasurer& measurer)
-      : measurer_(measurer), thread_([this] { consume(); }) {}
+  /// Measures the steps of a run from the states `initial` on.
+  MeasuringThread(StepMeasurer& measurer, std::vector<VehicleState> initial)
+      : measurer_(measurer), now_(std::move(initial)), thread_([this] { consume(); }) {}
   MeasuringThread(const MeasuringThread&) = delete;
   MeasuringThread& operator=(const MeasuringThread&) = delete;
   /// Measures what was handed over, then stops (also when the simulation throws).
@@ -150,7 +154,9 @@ class alignas(cache_line) MeasuringThread {
       if (head_.load(std::memory_order_acquire) == tail) return;  // closing, and all measured
       if (!failed_.load()) {
         try {
-          measurer_.measure(ring_[tail % capacity]);
+          StepRecord& r = ring_[tail % capacity];
+          measurer_.measure(r, now_);
+          now_.swap(r.next);  // the next step's states at t_k; the record's storage is reused
         } catch (...) {
           error_ = std::current_exception();
           failed_.store(true);
@@ -166,6 +172,7 @@ class alignas(cache_line) MeasuringThread {
   }
 
   StepMeasurer& measurer_;
+  std::vector<VehicleState> now_;  ///< states at t_k of the next record to measure
   std::array<StepRecord, capacity> ring_;
   // Each counter on a line of its own: each thread writes one and reads the other's.
   alignas(cache_line) std::atomic<std::uint64_t> head_{0};  ///< records handed over
@@ -193,7 +200,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   // A swarm small enough to step on one thread is measured on a second one, if there is one.
   std::optional<MeasuringThread> beside;
   if (hooks.measure_beside && n < detail::parallel_min_items && detail::max_threads() >= 2) {
-    beside.emplace(measurer);
+    beside.emplace(measurer, state.uav);
     ws.graph_rows = static_cast<bool>(on_snapshot);  // the measurer takes the bits
   }
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
@@ -209,7 +216,6 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
     if (beside) {
       StepRecord& r = beside->next_record();
       r.t = t_k;
-      r.now = ws.next;
       r.next = state.uav;
       if (!ws.pair_bits.empty()) {
         r.bits = ws.pair_bits;
