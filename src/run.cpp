@@ -130,14 +130,23 @@ class alignas(cache_line) MeasuringThread {
 
   /// The record to fill next, once the measurer has freed it.
   [[nodiscard]] StepRecord& next_record() {
-    const std::uint64_t head = head_.load(std::memory_order_relaxed);
-    wait_until([&] { return head - tail_.load(std::memory_order_acquire) < capacity || failed_.load(); });
-    return ring_[head % capacity];
+    // The measurer's count is read again only when the ring looks full: every read of it
+    // brings a cache line over from the other core.
+    if (handed_ - measured_seen_ >= capacity) {
+      wait_until([&] {
+        measured_seen_ = tail_.load(std::memory_order_acquire);
+        return handed_ - measured_seen_ < capacity || failed_.load();
+      });
+    }
+    return ring_[handed_ % capacity];
   }
   /// Whether the measurer threw: the run cannot complete.
   [[nodiscard]] bool failed() const { return failed_.load(); }
-  /// Hands the record from next_record over.
-  void hand_over() { head_.store(head_.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
+  /// Hands the record from next_record over. The count goes to the measurer every
+  /// `publish_every` records, and at the end: one line over to the other core per batch.
+  void hand_over() {
+    if (++handed_ % publish_every == 0) publish();
+  }
 
   /// Waits until every step handed over is measured, stops the thread, and rethrows what the
   /// measurer threw.
@@ -147,11 +156,21 @@ class alignas(cache_line) MeasuringThread {
   }
 
  private:
+  static constexpr std::uint64_t publish_every = 8;
+
+  void publish() { head_.store(handed_, std::memory_order_release); }
   void consume() {
     std::uint64_t tail = 0;
+    std::uint64_t head = 0;  // the records known to be handed over
     for (;;) {
-      wait_until([&] { return head_.load(std::memory_order_acquire) != tail || closing_.load(); });
-      if (head_.load(std::memory_order_acquire) == tail) return;  // closing, and all measured
+      if (tail == head) {
+        wait_until([&] {
+          head = head_.load(std::memory_order_acquire);
+          return head != tail || closing_.load();
+        });
+        head = head_.load(std::memory_order_acquire);  // published before closing_ was set
+        if (head == tail) return;                     // closing, and all measured
+      }
       if (!failed_.load()) {
         try {
           StepRecord& r = ring_[tail % capacity];
@@ -167,6 +186,7 @@ class alignas(cache_line) MeasuringThread {
   }
   void stop() {
     if (!thread_.joinable()) return;
+    publish();
     closing_.store(true);
     thread_.join();
   }
@@ -175,8 +195,11 @@ class alignas(cache_line) MeasuringThread {
   std::vector<VehicleState> now_;  ///< states at t_k of the next record to measure
   std::array<StepRecord, capacity> ring_;
   // Each counter on a line of its own: each thread writes one and reads the other's.
-  alignas(cache_line) std::atomic<std::uint64_t> head_{0};  ///< records handed over
+  alignas(cache_line) std::atomic<std::uint64_t> head_{0};  ///< records handed over, as published
   alignas(cache_line) std::atomic<std::uint64_t> tail_{0};  ///< records measured
+  // The stepping thread's own counts, on a line of their own.
+  alignas(cache_line) std::uint64_t handed_ = 0;  ///< records handed over
+  std::uint64_t measured_seen_ = 0;               ///< records measured, as last read
   alignas(cache_line) std::atomic<bool> closing_{false};
   std::atomic<bool> failed_{false};
   std::exception_ptr error_;  ///< what the measurer threw (read after the join)

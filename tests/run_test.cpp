@@ -131,14 +131,15 @@ void in_line_and_beside(Check&& check) {
 }
 
 TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
-  // 20 UAVs hand the graph over as bits, 150 (searched by the grid) as rows.
+  // 20 UAVs hand the graph over as bits, 150 (searched by the grid) as rows; 396 steps are
+  // no whole number of the batches in which steps are handed over.
   for (const auto& [method, n_uav] : {std::pair{"normal", 20}, std::pair{"altitude-consensus", 20},
                                       std::pair{"altitude-consensus", 150}}) {
     const Scenario sc = load_scenario_file(
         test::paper_scenario("case2"),
         {{"control.flocking", method}, {"control.avoidance", "lm-apf"}, {"simulation.seed", "3"},
          {"swarm.n_uav", std::to_string(n_uav)},
-         {"simulation.duration", n_uav > 20 ? "10" : "80"}});
+         {"simulation.duration", n_uav > 20 ? "9.9" : "80"}});
     std::vector<std::vector<std::uint64_t>> series[2], sunk[2];
     std::vector<std::uint64_t> metrics[2];
     std::uint64_t hash[2] = {};
