@@ -458,8 +458,12 @@ std::uint64_t Lambda2Memo::hash_graph(const NeighborGraph& graph) {
   return h;
 }
 
+std::size_t Lambda2Memo::bytes_of(const NeighborGraph& graph) {
+  return graph.offsets.size() * sizeof(std::int64_t) + graph.indices.size() * sizeof(std::int32_t);
+}
+
 const double* Lambda2Memo::find_last(const NeighborGraph& graph) {
-  if (last_ >= entries_.size()) return nullptr;
+  if (last_ == none) return nullptr;
   Entry& e = entries_[last_];
   if (e.graph.offsets != graph.offsets || e.graph.indices != graph.indices) return nullptr;
   e.used = ++clock_;
@@ -469,34 +473,55 @@ const double* Lambda2Memo::find_last(const NeighborGraph& graph) {
 
 const double* Lambda2Memo::find(std::uint64_t hash, const NeighborGraph& graph) {
   ++clock_;
+  const auto it = slots_.find(hash);
+  if (it == slots_.end()) return nullptr;
+  Entry& e = entries_[it->second];
+  if (e.graph.offsets != graph.offsets || e.graph.indices != graph.indices) return nullptr;
+  e.used = clock_;
+  last_ = it->second;
+  ++hits_;
+  return &e.value;
+}
+
+std::size_t Lambda2Memo::least_recently_used() const {
+  std::size_t oldest = none;
   for (std::size_t k = 0; k < entries_.size(); ++k) {
-    Entry& e = entries_[k];
-    if (e.hash == hash && e.graph.offsets == graph.offsets && e.graph.indices == graph.indices) {
-      e.used = clock_;
-      last_ = k;
-      ++hits_;
-      return &e.value;
+    if (!entries_[k].graph.offsets.empty() &&
+        (oldest == none || entries_[k].used < entries_[oldest].used)) {
+      oldest = k;
     }
   }
-  return nullptr;
+  return oldest;
+}
+
+void Lambda2Memo::forget(std::size_t slot) {
+  Entry& e = entries_[slot];
+  slots_.erase(e.hash);
+  bytes_ -= bytes_of(e.graph);
+  e.graph = {};  // frees its rows
+  free_.push_back(slot);
+  if (last_ == slot) last_ = none;
 }
 
 void Lambda2Memo::remember(std::uint64_t hash, const NeighborGraph& graph, double value) {
   ++solves_;
-  if (graph.indices.size() > max_indices) return;
-  const auto oldest = [this] {
-    return std::min_element(entries_.begin(), entries_.end(),
-                            [](const Entry& a, const Entry& b) { return a.used < b.used; });
-  };
-  while (!entries_.empty() &&
-         (entries_.size() >= capacity || indices_ + graph.indices.size() > max_indices)) {
-    const auto e = oldest();
-    indices_ -= e->graph.indices.size();
-    entries_.erase(e);
+  const std::size_t size = bytes_of(graph);
+  if (size > max_bytes || graph.offsets.empty()) return;
+  // Another graph of the same hash gives way; then the least recently used ones, for room.
+  if (const auto it = slots_.find(hash); it != slots_.end()) forget(it->second);
+  while (bytes_ + size > max_bytes) forget(least_recently_used());
+  if (free_.empty() && entries_.size() >= capacity) forget(least_recently_used());
+  std::size_t slot = entries_.size();
+  if (free_.empty()) {
+    entries_.emplace_back();
+  } else {
+    slot = free_.back();
+    free_.pop_back();
   }
-  last_ = entries_.size();
-  entries_.push_back({hash, graph, value, clock_});
-  indices_ += graph.indices.size();
+  entries_[slot] = {hash, graph, value, clock_};
+  slots_.emplace(hash, slot);
+  bytes_ += size;
+  last_ = slot;
 }
 
 StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,

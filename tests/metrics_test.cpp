@@ -441,11 +441,15 @@ TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
 }
 
 TEST(Lambda2Memo, ReusesAGraphSeenLatelyAndForgetsTheLeastRecentlyUsed) {
-  // Paths of 5 to capacity + 5 vertices, each a different graph; lambda2 of P_n is 2 (1 - cos(pi/n)).
-  const auto path = [](int n) {
+  // Graph k: the path 0 - 1 - ... - 13 with a chord (0, b + 2) for each set bit b of k, a
+  // different graph for every k < 2^12.
+  const auto graph = [](int k) {
     std::vector<std::pair<int, int>> edges;
-    for (int k = 0; k + 1 < n; ++k) edges.emplace_back(k, k + 1);
-    return graph_of(static_cast<std::size_t>(n), edges);
+    for (int v = 0; v < 13; ++v) edges.emplace_back(v, v + 1);
+    for (int b = 0; b < 12; ++b) {
+      if (k & (1 << b)) edges.emplace_back(0, b + 2);
+    }
+    return graph_of(14, edges);
   };
   Lambda2Memo memo;
   int solved = 0;
@@ -453,26 +457,60 @@ TEST(Lambda2Memo, ReusesAGraphSeenLatelyAndForgetsTheLeastRecentlyUsed) {
     ++solved;
     return algebraic_connectivity(g);
   };
-  const NeighborGraph a = path(5), b = path(6);
+  const NeighborGraph a = graph(0), b = graph(1);
   const double lambda_a = memo.lambda2(a, solve);
   memo.lambda2(b, solve);
   EXPECT_EQ(memo.lambda2(a, solve), lambda_a);  // A, B, A: the same bits, not solved again
   EXPECT_EQ(solved, 2);
   EXPECT_EQ(memo.hits(), 1);
-  EXPECT_NEAR(lambda_a, 2.0 * (1.0 - std::cos(std::numbers::pi / 5.0)), 1e-12);
+  EXPECT_NEAR(lambda_a, 2.0 * (1.0 - std::cos(std::numbers::pi / 14.0)), 1e-12);  // P_14
 
   // Fill the memo with other graphs while A stays in use: one more than fits, and B, the least
   // recently used, is the one forgotten.
-  for (int n = 7; n < 7 + static_cast<int>(Lambda2Memo::capacity) - 1; ++n) {
-    memo.lambda2(path(n), solve);
+  for (int k = 2; k < 2 + static_cast<int>(Lambda2Memo::capacity) - 1; ++k) {
+    memo.lambda2(graph(k), solve);
     memo.lambda2(a, solve);
   }
   solved = 0;
   memo.lambda2(a, solve);
+  memo.lambda2(graph(2), solve);  // the oldest but B: still remembered
   EXPECT_EQ(solved, 0);
   memo.lambda2(b, solve);
   EXPECT_EQ(solved, 1);
   EXPECT_EQ(memo.solves(), static_cast<std::int64_t>(Lambda2Memo::capacity) + 2);
+  EXPECT_EQ(memo.hits(), static_cast<std::int64_t>(Lambda2Memo::capacity) + 2);
+}
+
+TEST(Lambda2Memo, KeepsItsGraphsWithinItsBytes) {
+  // Complete graphs on m vertices, less the edges (0, 1 .. cut): 4 m (m - 1) B of indices.
+  const auto graph = [](int m, int cut) {
+    std::vector<std::pair<int, int>> edges;
+    for (int a = 0; a < m; ++a) {
+      for (int b = a + 1; b < m; ++b) {
+        if (a > 0 || b > cut) edges.emplace_back(a, b);
+      }
+    }
+    return graph_of(static_cast<std::size_t>(m), edges);
+  };
+  Lambda2Memo memo;
+  const auto solve = [](const NeighborGraph& g) { return static_cast<double>(g.edge_count()); };
+  // 1500 vertices: 9 MB, more than the memo holds, so solved every time.
+  const NeighborGraph huge = graph(1500, 0);
+  ASSERT_GT(huge.indices.size() * sizeof(std::int32_t), Lambda2Memo::max_bytes);
+  memo.lambda2(huge, solve);
+  memo.lambda2(huge, solve);
+  EXPECT_EQ(memo.solves(), 2);
+  // 1000 vertices: 4 MB each, so two fit but not three; the least recently used gives way.
+  const NeighborGraph a = graph(1000, 0), b = graph(1000, 1), c = graph(1000, 2);
+  memo.lambda2(a, solve);
+  memo.lambda2(b, solve);
+  memo.lambda2(a, solve);
+  EXPECT_EQ(memo.solves(), 4);
+  memo.lambda2(c, solve);  // forgets B
+  memo.lambda2(a, solve);
+  EXPECT_EQ(memo.solves(), 5);
+  EXPECT_EQ(memo.lambda2(b, solve), static_cast<double>(b.edge_count()));
+  EXPECT_EQ(memo.solves(), 6);
 }
 
 TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {

@@ -6,8 +6,10 @@
 #include "wingflock/simulation.hpp"
 
 #include <cstdint>
+#include <limits>
 #include <set>
 #include <span>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -59,12 +61,12 @@ struct StepMetrics {
 
 /// lambda2 of the graphs seen lately: a graph seen again has the same Laplacian, hence the
 /// same lambda2, bit for bit. Under altitude-consensus flocking the edges near r flicker on and
-/// off, so a graph often comes back within a few dozen steps (the paper's case 1: 2048 graph
-/// changes in 3200 steps, 1252 graphs new to the last 64).
+/// off, so a graph often comes back within a few hundred steps (the paper's case 1: 2048 graph
+/// changes in 3200 steps, 1252 graphs new to the last 64 and 724 new to the last 1024).
 class Lambda2Memo {
  public:
-  static constexpr std::size_t capacity = 64;  ///< graphs remembered at most
-  static constexpr std::size_t max_indices = std::size_t{1} << 20;  ///< their indices in all (4 MB)
+  static constexpr std::size_t capacity = 1024;  ///< graphs remembered at most
+  static constexpr std::size_t max_bytes = std::size_t{8} << 20;  ///< their rows in all (8 MB)
 
   /// lambda2 of `graph`: the remembered value if the graph is among the last ones solved,
   /// else solve(graph), then remembered (the least recently used graph is forgotten first).
@@ -81,20 +83,26 @@ class Lambda2Memo {
   [[nodiscard]] std::int64_t solves() const { return solves_; }  ///< calls that solved
 
  private:
+  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
   struct Entry {
     std::uint64_t hash = 0;
-    NeighborGraph graph;
+    NeighborGraph graph;    ///< empty: a free slot
     double value = 0.0;
     std::int64_t used = 0;  ///< clock_ at its last use
   };
   static std::uint64_t hash_graph(const NeighborGraph& graph);
+  static std::size_t bytes_of(const NeighborGraph& graph);
   const double* find_last(const NeighborGraph& graph);
   const double* find(std::uint64_t hash, const NeighborGraph& graph);
   void remember(std::uint64_t hash, const NeighborGraph& graph, double value);
+  void forget(std::size_t slot);
+  [[nodiscard]] std::size_t least_recently_used() const;
 
-  std::vector<Entry> entries_;
-  std::size_t last_ = 0;     ///< the entry used last, if any
-  std::size_t indices_ = 0;  ///< stored indices over the entries
+  std::vector<Entry> entries_;                            ///< by slot
+  std::unordered_map<std::uint64_t, std::size_t> slots_;  ///< the slot of each remembered hash
+  std::vector<std::size_t> free_;                         ///< slots whose graph was forgotten
+  std::size_t last_ = none;  ///< the slot used last
+  std::size_t bytes_ = 0;    ///< bytes_of over the remembered graphs
   std::int64_t clock_ = 0;
   std::int64_t hits_ = 0;
   std::int64_t solves_ = 0;
