@@ -104,6 +104,29 @@ SurfaceDistance distance(const Obstacle& obstacle, const Vec3& q) {
       obstacle);
 }
 
+/// Whether q lies so far beyond `range` of the obstacle's surface that signed_distance(obstacle,
+/// q) > range for certain, decided from squared distances, without a square root. The test
+/// needs a margin of a millionth of the distance to the centre or axis, against a few ulps of
+/// rounding in signed_distance; a cylinder's faces only add to its distance (rho >= the
+/// distance to the mantle wherever that is positive), so its axis alone decides.
+bool surely_beyond(const Obstacle& obstacle, const Vec3& q, double range) {
+  constexpr double margin = 1.0 + 1e-6;
+  return std::visit(
+      [&](const auto& o) {
+        double d2 = 0.0, reach = 0.0;
+        if constexpr (std::is_same_v<std::decay_t<decltype(o)>, Sphere>) {
+          d2 = (q - o.center).squaredNorm();
+          reach = (o.radius + range) * margin;
+        } else {
+          const double dx = q.x() - o.axis.x(), dy = q.y() - o.axis.y();
+          d2 = dx * dx + dy * dy;
+          reach = (o.radius + range) * margin;
+        }
+        return reach > 0.0 && d2 > reach * reach;
+      },
+      obstacle);
+}
+
 }  // namespace
 
 SurfaceDistance surface_distance(const Obstacle& obstacle, const Vec3& q) {
@@ -117,7 +140,8 @@ double signed_distance(const Obstacle& obstacle, const Vec3& q) {
 PotentialValue obstacle_potential(const ObstaclePotentialParams& params, const Obstacle& obstacle,
                                   const Vec3& q) {
   PotentialValue out;
-  if (signed_distance(obstacle, q) > params.rho0) return out;  // the common case: far away
+  // The common case, far away: most often told without a square root.
+  if (surely_beyond(obstacle, q, params.rho0) || signed_distance(obstacle, q) > params.rho0) return out;
   const SurfaceDistance sd = surface_distance(obstacle, q);
 
   // U(rho) = eta/2 (1/rho - 1/rho0)^2 (eq. 11), U' = -eta (1/rho - 1/rho0) / rho^2,
@@ -141,6 +165,7 @@ PotentialValue obstacle_field(const ObstaclePotentialParams& params,
                               std::span<const Obstacle> obstacles, const Vec3& q) {
   PotentialValue sum;
   for (const Obstacle& o : obstacles) {
+    if (surely_beyond(o, q, params.rho0)) continue;  // most obstacles, most of the time
     const PotentialValue v = obstacle_potential(params, o, q);
     if (!v.active) continue;
     sum.value += v.value;

@@ -86,6 +86,37 @@ TEST(ObstaclePotential, ZeroBeyondRangeAndRepulsiveWithin) {
   EXPECT_LT(inside.grad.y(), 0.0);
 }
 
+TEST(ObstaclePotential, ActiveExactlyWithinRangeEvenAtItsEdge) {
+  // Points at rho0 (1 + k 1e-8) from each obstacle's surface, in many directions: the
+  // potential is on exactly where the signed distance is within rho0, so the quick test of
+  // the far case never turns off a potential that is on.
+  const ObstaclePotentialParams params;
+  const auto ring = [](const Vec3& centre, double radius, double theta, double phi) {
+    return Vec3(centre + radius * Vec3(std::cos(theta) * std::cos(phi), std::sin(theta) * std::cos(phi),
+                                       std::sin(phi)));
+  };
+  int on = 0, off = 0;
+  for (int k = -40; k <= 40; ++k) {
+    const double reach = params.rho0 * (1.0 + k * 1e-8);
+    for (int a = 0; a < 24; ++a) {
+      const double theta = 0.2618 * a + 0.01 * k;
+      std::vector<std::pair<Obstacle, Vec3>> points{
+          {ball, ring(ball.center, ball.radius + reach, theta, 0.3 * std::sin(a))},
+          {tower, Vec3(tower.axis.x() + (tower.radius + reach) * std::cos(theta),
+                       tower.axis.y() + (tower.radius + reach) * std::sin(theta), 50.0 * a)},
+          {box, Vec3((box.radius + reach) * std::cos(theta), (box.radius + reach) * std::sin(theta), 15.0)},
+          {box, Vec3(0.3 * std::cos(theta), 0.3 * std::sin(theta), *box.top + reach)}};
+      for (const auto& [obstacle, q] : points) {
+        const bool within = signed_distance(obstacle, q) <= params.rho0;
+        ASSERT_EQ(obstacle_potential(params, obstacle, q).active, within) << q.transpose() << " " << k;
+        ++(within ? on : off);
+      }
+    }
+  }
+  EXPECT_GT(on, 1000);  // both sides of the edge are visited
+  EXPECT_GT(off, 1000);
+}
+
 TEST(ObstacleField, SumsObstacles) {
   const ObstaclePotentialParams params;
   const std::vector<Obstacle> obstacles{Cylinder{{200.0, 30.0}, 8.0, {}, {}},
