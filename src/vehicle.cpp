@@ -35,7 +35,11 @@ Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s
   return cmd;
 }
 
-Heading Heading::turned(double delta) const {
+namespace {
+
+/// Heading::turned, inlined into the integrator's stages.
+[[gnu::always_inline]] inline Heading turn(const Heading& heading, double delta) {
+  const double cos_psi = heading.cos_psi, sin_psi = heading.sin_psi;
   double cos_delta, sin_delta;
   if (std::abs(delta) <= 0.125) {
     // Truncated after the delta^10 and delta^9 terms: the next ones are below 3e-20 and 3e-17
@@ -50,8 +54,6 @@ Heading Heading::turned(double delta) const {
   return {cos_psi * cos_delta - sin_psi * sin_delta, sin_psi * cos_delta + cos_psi * sin_delta};
 }
 
-namespace {
-
 /// The model's rates per unit of error: the reciprocals of its time constants, taken once for
 /// the four stages of a step (multiplications instead of divisions in every stage).
 struct Gains {
@@ -62,8 +64,8 @@ struct Gains {
   double lateral;  ///< n_max g [m/s^2]: the turn rate is at most lateral / V (eq. 3)
 };
 
-/// state_rate given the heading of s.
-VehicleState rate(const VehicleParams& vp, const Gains& k, const VehicleState& s,
+/// state_rate given the heading of s; inlined into the integrator's stages.
+[[gnu::always_inline]] inline VehicleState rate(const VehicleParams& vp, const Gains& k, const VehicleState& s,
                   const Heading& heading, const Command& c, unsigned& clamps) {
   VehicleState r;
   r.x = s.V * heading.cos_psi;
@@ -93,6 +95,8 @@ VehicleState rate(const VehicleParams& vp, const Gains& k, const VehicleState& s
 }
 
 }  // namespace
+
+Heading Heading::turned(double delta) const { return turn(*this, delta); }
 
 VehicleState state_rate(const VehicleParams& vp, const VehicleState& s, const Command& c,
                         unsigned& clamps) {
@@ -124,9 +128,9 @@ VehicleState advance(const VehicleParams& vp, Integrator integrator, const Vehic
     case Integrator::rk4: {
       // Each stage's heading turns the step's own by that stage's increment of psi.
       const VehicleState k1 = rate(vp, gains, s, heading, c, clamps);
-      const VehicleState k2 = rate(vp, gains, axpy(s, 0.5 * dt, k1), heading.turned(0.5 * dt * k1.psi), c, clamps);
-      const VehicleState k3 = rate(vp, gains, axpy(s, 0.5 * dt, k2), heading.turned(0.5 * dt * k2.psi), c, clamps);
-      const VehicleState k4 = rate(vp, gains, axpy(s, dt, k3), heading.turned(dt * k3.psi), c, clamps);
+      const VehicleState k2 = rate(vp, gains, axpy(s, 0.5 * dt, k1), turn(heading, 0.5 * dt * k1.psi), c, clamps);
+      const VehicleState k3 = rate(vp, gains, axpy(s, 0.5 * dt, k2), turn(heading, 0.5 * dt * k2.psi), c, clamps);
+      const VehicleState k4 = rate(vp, gains, axpy(s, dt, k3), turn(heading, dt * k3.psi), c, clamps);
       const double w = dt / 6.0;
       n = {s.x + w * (k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x),
            s.y + w * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),
