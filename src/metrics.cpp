@@ -547,9 +547,11 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
       const Vec3 q = now[i].position();
       c.position_sum += q;
       c.kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
-      for (const std::int32_t jj : graph.of(i)) {
+      // Each edge once, from its smaller end: the tail of the ascending row.
+      const std::span<const std::int32_t> row = graph.of(i);
+      for (auto it = std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i)); it != row.end(); ++it) {
+        const std::int32_t jj = *it;
         const auto j = static_cast<std::size_t>(jj);
-        if (j <= i) continue;
         const double d2 = (q - now[j].position()).squaredNorm();
         c.min2 = std::min(c.min2, d2);
         if (d2 < collide2) c.collisions.emplace_back(static_cast<std::int32_t>(i), jj);

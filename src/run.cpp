@@ -47,7 +47,7 @@ struct alignas(cache_line) StepRecord {
   /// The graph of t_k, as the step's bit matrix (a tenth of its rows' bytes at the paper's
   /// size, so less to move between the cores) when the step left one, else as rows.
   std::vector<std::uint64_t> bits;
-  NeighborGraph graph;      ///< the graph's rows: given, or rebuilt from `bits` by the measurer
+  NeighborGraph graph;      ///< the graph's rows, when not given as bits
   LeaderSample leader;      ///< leader at t_k
   ClampCounts clamps;       ///< clamps of the step
 
@@ -83,9 +83,13 @@ class alignas(cache_line) StepMeasurer {
     if (hooks_.keep_series) result_.series.push_back(m);
   }
   /// Measures the step of r, from the states `now` at t_k.
-  void measure(StepRecord& r, std::span<const VehicleState> now) {
-    if (!r.bits.empty()) graph_from_bits(r.bits, now.size(), r.graph);
-    measure(r.t, now, r.next, r, r.graph, r.leader, r.clamps);
+  void measure(const StepRecord& r, std::span<const VehicleState> now) {
+    if (r.bits.empty()) return measure(r.t, now, r.next, r, r.graph, r.leader, r.clamps);
+    if (r.bits != rows_bits_) {  // else the graph of the step before, rows and all
+      graph_from_bits(r.bits, now.size(), rows_);
+      rows_bits_ = r.bits;
+    }
+    measure(r.t, now, r.next, r, rows_, r.leader, r.clamps);
   }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
@@ -97,6 +101,8 @@ class alignas(cache_line) StepMeasurer {
   RunMetricsAccumulator accumulator_;
   Lambda2Memo memo_;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions_;
+  NeighborGraph rows_;                    ///< the rows of the last graph handed over as bits
+  std::vector<std::uint64_t> rows_bits_;  ///< those bits
 };
 
 /// Waits, briefly spinning, then yielding the core, until ready() holds. A step of a small
