@@ -543,6 +543,7 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   const KappaScale kappa_scale(scenario.vehicle, scenario.simulation.dt);
   const auto chunks = detail::parallel_chunks<ChunkMetrics>(n, [&](std::size_t begin, std::size_t end) {
     ChunkMetrics c;
+    ClearanceFold clearance(scenario.obstacles);
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3 q = now[i].position();
       c.position_sum += q;
@@ -556,10 +557,10 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
         c.min2 = std::min(c.min2, d2);
         if (d2 < collide2) c.collisions.emplace_back(static_cast<std::int32_t>(i), jj);
       }
-      const double rho = obstacle_clearance(scenario.obstacles, q);
-      c.min_clearance = std::min(c.min_clearance, rho);
-      if (rho <= 0.0) ++c.inside;
+      clearance.add(q);
     }
+    c.min_clearance = clearance.min();
+    c.inside = clearance.inside();
     return c;
   });
   Vec3 mean = Vec3::Zero();

@@ -182,4 +182,48 @@ double obstacle_clearance(std::span<const Obstacle> obstacles, const Vec3& q) {
   return best;
 }
 
+ClearanceFold::ClearanceFold(std::span<const Obstacle> obstacles) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  for (const Obstacle& o : obstacles) {
+    Part part{&o, false, false, 0.0, Vec3::Zero(), inf};
+    if (const auto* s = std::get_if<Sphere>(&o)) {
+      part = {&o, true, false, s->radius, s->center, inf};
+    } else if (const auto& c = std::get<Cylinder>(o); !c.bottom && !c.top) {
+      part = {&o, true, true, c.radius, {c.axis.x(), c.axis.y(), 0.0}, inf};
+    }
+    parts_.push_back(part);
+  }
+}
+
+void ClearanceFold::add(const Vec3& q) {
+  bool inside = false;
+  for (Part& part : parts_) {
+    if (!part.radial) {
+      const double rho = signed_distance(*part.obstacle, q);
+      part.least = std::min(part.least, rho);
+      inside = inside || rho <= 0.0;
+      continue;
+    }
+    // s2 by the expression of signed_distance, so the same bits. Square root and subtraction
+    // do not decrease with their argument: the smallest s2 gives the smallest clearance.
+    const double s2 = part.horizontal
+                          ? Vec3{q.x() - part.centre.x(), q.y() - part.centre.y(), 0.0}.squaredNorm()
+                          : (q - part.centre).squaredNorm();
+    part.least = std::min(part.least, s2);
+    // Inside when sqrt(s2) <= radius; surely not a millionth beyond it (against an ulp).
+    if (!inside && !(s2 > part.radius * part.radius * (1.0 + 1e-6))) {
+      inside = std::sqrt(s2) - part.radius <= 0.0;
+    }
+  }
+  if (inside) ++inside_;
+}
+
+double ClearanceFold::min() const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Part& part : parts_) {
+    best = std::min(best, part.radial ? std::sqrt(part.least) - part.radius : part.least);
+  }
+  return best;
+}
+
 }  // namespace wingflock

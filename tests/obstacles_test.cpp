@@ -1,7 +1,9 @@
 #include "wingflock/obstacles.hpp"
+#include "wingflock/rng.hpp"
 
 #include "test_support.hpp"
 
+#include <bit>
 #include <limits>
 
 namespace wingflock {
@@ -115,6 +117,44 @@ TEST(ObstaclePotential, ActiveExactlyWithinRangeEvenAtItsEdge) {
   }
   EXPECT_GT(on, 1000);  // both sides of the edge are visited
   EXPECT_GT(off, 1000);
+}
+
+TEST(ClearanceFold, TheSameBitsAsEachPointsClearance) {
+  // Every kind of obstacle, a point exactly on a surface, points a hair inside and outside,
+  // points deep inside and far away.
+  const std::vector<Obstacle> obstacles{tower, box, ball, Cylinder{{-30.0, 10.0}, 3.0, {}, 40.0},
+                                        Sphere{{40.0, -20.0, 90.0}, 6.5}};
+  std::vector<Vec3> points{{208.0, 30.0, 5.0}, {1.0, 6.0, 3.0}, {-30.0, 13.0, 41.0}};
+  Rng rng(5);
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 centre = k % 3 == 0 ? Vec3(200.0, 30.0, 0.0) : k % 3 == 1 ? Vec3(1.0, 2.0, 3.0) : Vec3(40.0, -20.0, 90.0);
+    const double radius = k % 3 == 0 ? 8.0 : k % 3 == 1 ? 4.0 : 6.5;
+    const Vec3 dir = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), k % 3 == 0 ? 0.0 : rng.uniform(-1, 1)).normalized();
+    const double scale = k % 4 == 0 ? 1.0 + rng.uniform(-1e-12, 1e-12) : rng.uniform(0.0, 8.0);
+    points.push_back(centre + radius * scale * dir + (k % 3 == 0 ? Vec3(0, 0, rng.uniform(-50, 50)) : Vec3::Zero()));
+  }
+  for (const std::size_t count : {std::size_t{0}, std::size_t{1}, std::size_t{7}, points.size()}) {
+    ClearanceFold fold(obstacles);
+    double least = std::numeric_limits<double>::infinity();
+    std::int64_t inside = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      fold.add(points[i]);
+      const double rho = obstacle_clearance(obstacles, points[i]);
+      least = std::min(least, rho);
+      if (rho <= 0.0) ++inside;
+    }
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(fold.min()), std::bit_cast<std::uint64_t>(least)) << count;
+    EXPECT_EQ(fold.inside(), inside) << count;
+    if (count == points.size()) {
+      EXPECT_GT(inside, 100);
+      EXPECT_LT(inside, static_cast<std::int64_t>(count) - 100);
+    }
+  }
+  EXPECT_EQ(obstacle_clearance(obstacles, points[0]), 0.0);  // on the tower's mantle: inside
+  ClearanceFold none({});
+  none.add({1.0, 2.0, 3.0});
+  EXPECT_EQ(none.min(), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(none.inside(), 0);
 }
 
 TEST(ObstacleField, SumsObstacles) {

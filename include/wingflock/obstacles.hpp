@@ -3,9 +3,11 @@
 
 #include "wingflock/math.hpp"
 
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <variant>
+#include <vector>
 
 namespace wingflock {
 
@@ -65,5 +67,34 @@ struct PotentialValue {
 
 /// Smallest signed surface distance from q to any obstacle [m]; +inf without obstacles.
 [[nodiscard]] double obstacle_clearance(std::span<const Obstacle> obstacles, const Vec3& q);
+
+/// Folds points into the smallest obstacle_clearance among them and the number of them inside
+/// an obstacle (clearance <= 0), the same bits as taking obstacle_clearance of each. Where the
+/// signed distance grows with a squared distance (a sphere, a cylinder unbounded in height), the
+/// fold keeps the smallest squared distance and takes one square root at the end, instead of
+/// one per point; a point's square root is needed only when it may be inside.
+class ClearanceFold {
+ public:
+  explicit ClearanceFold(std::span<const Obstacle> obstacles);
+  void add(const Vec3& q);
+  /// The smallest clearance of the points added [m]; +inf without points or obstacles.
+  [[nodiscard]] double min() const;
+  /// The points added that lie inside an obstacle.
+  [[nodiscard]] std::int64_t inside() const { return inside_; }
+
+ private:
+  /// An obstacle as the fold sees it. A radial one's signed distance is sqrt(s2) - radius,
+  /// s2 the squared distance to `centre` (or, `horizontal`, to the vertical axis through it).
+  struct Part {
+    const Obstacle* obstacle = nullptr;
+    bool radial = false;
+    bool horizontal = false;
+    double radius = 0.0;
+    Vec3 centre = Vec3::Zero();
+    double least = 0.0;  ///< the smallest s2 (radial) or clearance of the points added
+  };
+  std::vector<Part> parts_;
+  std::int64_t inside_ = 0;
+};
 
 }  // namespace wingflock
