@@ -600,7 +600,8 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
     m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
   } else if (!m.connected) {
     m.lambda2 = 0.0;
-    m.lambda2_largest = solve(largest_of(graph, components));
+    const NeighborGraph largest = largest_of(graph, components);
+    m.lambda2_largest = dense && memo ? memo->lambda2(largest, solve) : solve(largest);
   } else if (dense && memo) {
     m.lambda2 = m.lambda2_largest = memo->lambda2(graph, solve);
   } else {

@@ -438,6 +438,14 @@ TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
   uav[2].x = 24.0;  // now every pair is within r: K_3
   EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo).lambda2, 3.0, 1e-12);
   EXPECT_EQ(memo.solves(), 2);
+  uav[2].x = 100.0;  // disconnected: the largest component, K_2, is solved once
+  for (int k = 0; k < 2; ++k) {
+    const StepMetrics m = measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo);
+    EXPECT_EQ(m.lambda2, 0.0);
+    EXPECT_NEAR(m.lambda2_largest, 2.0, 1e-12);
+  }
+  EXPECT_EQ(memo.solves(), 3);
+  EXPECT_EQ(memo.hits(), 2);
 }
 
 TEST(Lambda2Memo, ReusesAGraphSeenLatelyAndForgetsTheLeastRecentlyUsed) {

@@ -110,8 +110,9 @@ class Lambda2Memo {
 
 /// Measures the snapshot `now` at t_k, with its neighbour graph and leader sample, and the
 /// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
-/// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of an unchanged graph is
-/// reused instead of solved again (the result is the same).
+/// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of a graph (or of a
+/// disconnected graph's largest component) seen lately is reused instead of solved again (the
+/// result is the same).
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
