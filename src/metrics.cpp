@@ -550,7 +550,8 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
       c.kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
       // Each edge once, from its smaller end: the tail of the ascending row.
       const std::span<const std::int32_t> row = graph.of(i);
-      for (auto it = std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i)); it != row.end(); ++it) {
+      const auto tail = std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i));
+      for (auto it = tail; it != row.end(); ++it) {
         const std::int32_t jj = *it;
         const auto j = static_cast<std::size_t>(jj);
         const double d2 = (q - now[j].position()).squaredNorm();

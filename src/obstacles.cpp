@@ -113,15 +113,14 @@ bool surely_beyond(const Obstacle& obstacle, const Vec3& q, double range) {
   constexpr double margin = 1.0 + 1e-6;
   return std::visit(
       [&](const auto& o) {
-        double d2 = 0.0, reach = 0.0;
+        double d2 = 0.0;  // to the centre, or to the axis
         if constexpr (std::is_same_v<std::decay_t<decltype(o)>, Sphere>) {
           d2 = (q - o.center).squaredNorm();
-          reach = (o.radius + range) * margin;
         } else {
           const double dx = q.x() - o.axis.x(), dy = q.y() - o.axis.y();
           d2 = dx * dx + dy * dy;
-          reach = (o.radius + range) * margin;
         }
+        const double reach = (o.radius + range) * margin;
         return reach > 0.0 && d2 > reach * reach;
       },
       obstacle);

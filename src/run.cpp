@@ -84,12 +84,11 @@ class alignas(cache_line) StepMeasurer {
   }
   /// Measures the step of r, from the states `now` at t_k.
   void measure(const StepRecord& r, std::span<const VehicleState> now) {
-    if (r.bits.empty()) return measure(r.t, now, r.next, r, r.graph, r.leader, r.clamps);
-    if (r.bits != rows_bits_) {  // else the graph of the step before, rows and all
+    if (!r.bits.empty() && r.bits != rows_bits_) {  // else the rows of the step before hold
       graph_from_bits(r.bits, now.size(), rows_);
       rows_bits_ = r.bits;
     }
-    measure(r.t, now, r.next, r, rows_, r.leader, r.clamps);
+    measure(r.t, now, r.next, r, r.bits.empty() ? r.graph : rows_, r.leader, r.clamps);
   }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
