@@ -167,6 +167,25 @@ TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
   }
 }
 
+TEST(Run, ASnapshotSinkSeesTheGraphsRowsAlsoWithTheMetricsBeside) {
+  // Beside the steps the metrics take the pass's bits; a snapshot sink still gets the rows.
+  const Scenario sc = load_scenario_file(test::paper_scenario("case1"), {{"simulation.duration", "2"}});
+  in_line_and_beside([&](bool beside) {
+    RunHooks hooks;
+    hooks.measure_beside = beside;
+    std::int64_t snapshots = 0;
+    hooks.on_snapshot = [&](const SwarmState& s, const Workspace& ws) {
+      ++snapshots;
+      NeighborGraph from_bits;
+      graph_from_bits(ws.pair_bits, s.uav.size(), from_bits);
+      ASSERT_EQ(ws.graph.size(), s.uav.size()) << beside;
+      ASSERT_EQ(ws.graph.indices, from_bits.indices) << beside;
+    };
+    (void)simulate(sc, hooks);
+    EXPECT_EQ(snapshots, sc.simulation.steps() + 1) << beside;
+  });
+}
+
 TEST(Run, AStepSinkThatThrowsStopsTheRun) {
   const Scenario sc = paper("case1", "altitude-consensus", "lm-apf");
   in_line_and_beside([&](bool beside) {
