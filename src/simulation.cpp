@@ -239,11 +239,25 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   const double dt = scenario.simulation.dt;
   compute_commands(scenario, state, ws);
 
-  // Advance: every UAV under its held command (zero-order hold), into separate storage.
-  detail::parallel_for(n, [&](std::size_t i) {
+  // Advance: every UAV under its held command (zero-order hold), into separate storage. RK4
+  // takes two UAVs at a time, one per SIMD lane (the same bits as one at a time).
+  const auto one = [&](std::size_t i) {
     ws.next[i] = advance(scenario.vehicle, scenario.simulation.integrator, state.uav[i],
                          ws.heading[i], ws.command[i], dt, ws.clamp_bits[i]);
-  });
+  };
+  if (scenario.simulation.integrator == Integrator::rk4) {
+    detail::parallel_for(n / 2, [&](std::size_t pair) {
+      const std::size_t i = 2 * pair;
+      advance_rk4(scenario.vehicle, std::span<const VehicleState, 2>(&state.uav[i], 2),
+                  std::span<const Heading, 2>(&ws.heading[i], 2),
+                  std::span<const Command, 2>(&ws.command[i], 2), dt,
+                  std::span<VehicleState, 2>(&ws.next[i], 2),
+                  std::span<unsigned, 2>(&ws.clamp_bits[i], 2));
+    });
+    if (n % 2 == 1) one(n - 1);
+  } else {
+    detail::parallel_for(n, one);
+  }
 
   // Check, by chunks in parallel: the only throw of the loop is a numerical-health failure
   // (non-finite, or beyond the envelope, where a run means nothing), reported for the first

@@ -2,6 +2,10 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -90,6 +94,47 @@ TEST(Vehicle, AdvanceKeepsEveryConstraintUnderExtremeCommands) {
       s = n;
     }
   }
+}
+
+TEST(Vehicle, Rk4OfTwoUavsAtOnceIsTheSameBitsAsOneAtATime) {
+  // States and commands that make every limit bind in one lane or both: the turn rate, the
+  // climb band, the speed band, turns beyond the Taylor series' 1/8 and headings to wrap.
+  const VehicleParams vp;
+  std::mt19937_64 gen(23);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  const auto bits = [](const VehicleState& v) {
+    return std::array<std::uint64_t, 6>{std::bit_cast<std::uint64_t>(v.x), std::bit_cast<std::uint64_t>(v.y),
+                                        std::bit_cast<std::uint64_t>(v.h), std::bit_cast<std::uint64_t>(v.V),
+                                        std::bit_cast<std::uint64_t>(v.psi), std::bit_cast<std::uint64_t>(v.hdot)};
+  };
+  std::array<int, 4> seen{};  // UAV-steps with the turn, climb and speed clamps, and wraps
+  for (int k = 0; k < 20000; ++k) {
+    std::array<VehicleState, 2> s;
+    std::array<Heading, 2> heading;
+    std::array<Command, 2> c;
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double scale = k % 3 == 0 ? 1e-2 : k % 3 == 1 ? 1.0 : 30.0;  // gentle to violent
+      s[i] = {100 * uni(gen), 100 * uni(gen), 100 + 20 * uni(gen), 10 + 5.5 * uni(gen),  // V a hair beyond the band at times
+              std::numbers::pi * uni(gen), 5 * uni(gen)};
+      heading[i] = Heading::of(s[i].psi);
+      c[i] = {std::clamp(s[i].V + 10 * scale * uni(gen), vp.v_min, vp.v_max), s[i].psi + scale * uni(gen),
+              s[i].h + 10 * scale * uni(gen)};
+    }
+    std::array<VehicleState, 2> pair;
+    std::array<unsigned, 2> pair_clamps{1u << 7, 0};  // bits already set stay set
+    advance_rk4(vp, s, heading, c, 0.025, pair, pair_clamps);
+    for (std::size_t i = 0; i < 2; ++i) {
+      unsigned clamps = i == 0 ? 1u << 7 : 0;
+      const VehicleState one = advance(vp, Integrator::rk4, s[i], heading[i], c[i], 0.025, clamps);
+      ASSERT_EQ(bits(pair[i]), bits(one)) << "pair " << k << ", UAV " << i;
+      ASSERT_EQ(pair_clamps[i], clamps) << "pair " << k << ", UAV " << i;
+      seen[0] += (clamps & clamp_turn_rate) ? 1 : 0;
+      seen[1] += (clamps & clamp_climb_rate) ? 1 : 0;
+      seen[2] += (clamps & clamp_speed_state) ? 1 : 0;
+      seen[3] += std::abs(one.psi - s[i].psi) > std::numbers::pi ? 1 : 0;  // wrapped across +-pi
+    }
+  }
+  for (const int count : seen) EXPECT_GT(count, 10);
 }
 
 TEST(Vehicle, Rk4FollowsTheExactAirspeedLag) {

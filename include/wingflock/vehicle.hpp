@@ -4,6 +4,7 @@
 #include "wingflock/math.hpp"
 
 #include <cstdint>
+#include <span>
 
 namespace wingflock {
 
@@ -125,5 +126,11 @@ struct ClampCounts {
 [[nodiscard]] VehicleState advance(const VehicleParams& vp, Integrator integrator,
                                    const VehicleState& s, const Heading& heading,
                                    const Command& c, double dt, unsigned& clamps);
+
+/// advance() by RK4 for two UAVs at once, in the two lanes of SIMD registers: the same bits as
+/// two calls. Writes next[k] and sets bits in clamps[k].
+void advance_rk4(const VehicleParams& vp, std::span<const VehicleState, 2> s,
+                 std::span<const Heading, 2> heading, std::span<const Command, 2> c, double dt,
+                 std::span<VehicleState, 2> next, std::span<unsigned, 2> clamps);
 
 }  // namespace wingflock
