@@ -190,7 +190,8 @@ template <class T>
 /// (4) are invariants of the state, not only of the rates: a stage of the integrator may
 /// overshoot a band edge by O(dt^2), so project back and count it.
 template <class T>
-[[gnu::always_inline]] inline void project(const VehicleParams& vp, StateOf<T>& n, ClampsOf<T>& clamps) {
+[[gnu::always_inline]] inline void project(const VehicleParams& vp, StateOf<T>& n,
+                                           ClampsOf<T>& clamps) {
   const T V = clamped(n.V, vp.v_min, vp.v_max);
   mark<T>(V != n.V, clamp_speed_state, clamps);
   n.V = V;
