@@ -150,6 +150,13 @@ TEST(ClearanceFold, TheSameBitsAsEachPointsClearance) {
       EXPECT_LT(inside, static_cast<std::int64_t>(count) - 100);
     }
   }
+  for (const Vec3& q : points) {  // each point alone: its own clearance, bit for bit
+    ClearanceFold alone(obstacles);
+    alone.add(q);
+    const double rho = obstacle_clearance(obstacles, q);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(alone.min()), std::bit_cast<std::uint64_t>(rho)) << q.transpose();
+    ASSERT_EQ(alone.inside(), rho <= 0.0 ? 1 : 0) << q.transpose();
+  }
   EXPECT_EQ(obstacle_clearance(obstacles, points[0]), 0.0);  // on the tower's mantle: inside
   ClearanceFold none({});
   none.add({1.0, 2.0, 3.0});
