@@ -47,17 +47,18 @@ template <FlockingMethod method>
 
 template <FlockingMethod method>
 void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<NeighbourSums> sums,
-                     std::vector<std::uint64_t>& bits) {
+                     BitGraph& graph) {
   const std::size_t n = kin.q.size();
-  const std::size_t words = (n + 63) / 64;
-  bits.assign(n * words, 0);
+  graph.n = n;
+  const std::size_t words = graph.words();
+  graph.bits.assign(n * words, 0);
   std::fill(sums.begin(), sums.end(), NeighbourSums{});
   // Locals: the stores to the sums could otherwise alias the parameters and the arrays.
   const double r2 = cp.r * cp.r, d = cp.d, s_min = cp.s_min;
   const Vec3* const q = kin.q.data();
   const Vec3* const p = kin.p.data();
   NeighbourSums* const out = sums.data();
-  std::uint64_t* const bit = bits.data();
+  std::uint64_t* const bit = graph.bits.data();
 
   // Row i adds its pairs (i, j > i) to both sums. Sum v gets its j < v in ascending j from
   // their rows, before its own row adds its j > v: ascending j throughout, from zero, as
@@ -147,12 +148,12 @@ NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
 }
 
 void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
-                         std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits) {
+                         std::span<NeighbourSums> sums, BitGraph& graph) {
   switch (params.flocking) {
     case FlockingMethod::normal:
-      return pass_over_pairs<FlockingMethod::normal>(params, kin, sums, bits);
+      return pass_over_pairs<FlockingMethod::normal>(params, kin, sums, graph);
     case FlockingMethod::altitude_consensus:
-      return pass_over_pairs<FlockingMethod::altitude_consensus>(params, kin, sums, bits);
+      return pass_over_pairs<FlockingMethod::altitude_consensus>(params, kin, sums, graph);
   }
 }
 

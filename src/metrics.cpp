@@ -87,6 +87,28 @@ double second_smallest_eigenvalue(const Vector& a, const Vector& b) {
   return 0.5 * (lo + hi);
 }
 
+/// Calls f(j) for each neighbour j of vertex i, ascending: the same for rows and bits.
+template <class F>
+void for_each_neighbour(const NeighborGraph& graph, std::size_t i, F&& f) {
+  for (const std::int32_t j : graph.of(i)) f(j);
+}
+template <class F>
+void for_each_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
+  graph.for_each_neighbour(i, f);
+}
+/// Calls f(j) for each neighbour j > i of vertex i, ascending: each edge once, from its
+/// smaller end.
+template <class F>
+void for_each_later_neighbour(const NeighborGraph& graph, std::size_t i, F&& f) {
+  const std::span<const std::int32_t> row = graph.of(i);
+  const auto tail = std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i));
+  for (auto it = tail; it != row.end(); ++it) f(*it);
+}
+template <class F>
+void for_each_later_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
+  graph.for_each_neighbour(i, f, i + 1);
+}
+
 /// Swarms up to this size keep their Laplacian in fixed storage and tridiagonalise it here.
 constexpr std::size_t small_swarm = 32;
 
@@ -145,14 +167,19 @@ void tridiagonalise_small(std::array<double, small_swarm * small_swarm>& A, std:
 }
 
 /// lambda2 of a small swarm's Laplacian: fixed storage, no heap.
-double small_laplacian_lambda2(const NeighborGraph& graph) {
+template <class Graph>
+double small_laplacian_lambda2(const Graph& graph) {
   const std::size_t n = graph.size();
   std::array<double, small_swarm * small_swarm> L;
   for (std::size_t i = 0; i < n; ++i) {
     double* const row = &L[i * small_swarm];
     std::fill(row, row + n, 0.0);
-    row[i] = static_cast<double>(graph.degree(i));
-    for (const std::int32_t j : graph.of(i)) row[j] = -1.0;
+    double degree = 0.0;
+    for_each_neighbour(graph, i, [&](std::int32_t j) {
+      row[j] = -1.0;
+      degree += 1.0;
+    });
+    row[i] = degree;
   }
   using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, small_swarm, 1>;
   Vector a(static_cast<Eigen::Index>(n)), b(static_cast<Eigen::Index>(n));
@@ -161,12 +188,17 @@ double small_laplacian_lambda2(const NeighborGraph& graph) {
 }
 
 /// lambda2 of a larger swarm's Laplacian, tridiagonalised by Eigen (Householder, blocked).
-double laplacian_lambda2(const NeighborGraph& graph) {
+template <class Graph>
+double laplacian_lambda2(const Graph& graph) {
   const auto n = static_cast<Eigen::Index>(graph.size());
   Eigen::MatrixXd L = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {
-    L(i, i) = static_cast<double>(graph.degree(static_cast<std::size_t>(i)));
-    for (const std::int32_t j : graph.of(static_cast<std::size_t>(i))) L(i, j) = -1.0;
+    double degree = 0.0;
+    for_each_neighbour(graph, static_cast<std::size_t>(i), [&](std::int32_t j) {
+      L(i, j) = -1.0;
+      degree += 1.0;
+    });
+    L(i, i) = degree;
   }
   // Householder to tridiagonal T (same eigenvalues), then bisection and Newton on T's Sturm
   // sequence for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
@@ -178,13 +210,17 @@ double laplacian_lambda2(const NeighborGraph& graph) {
   return second_smallest_eigenvalue(a, b);
 }
 
-}  // namespace
-
-double algebraic_connectivity(const NeighborGraph& graph) {
+template <class Graph>
+double dense_lambda2(const Graph& graph) {
   const std::size_t n = graph.size();
   if (n < 2) return 0.0;
   return n <= small_swarm ? small_laplacian_lambda2(graph) : laplacian_lambda2(graph);
 }
+
+}  // namespace
+
+double algebraic_connectivity(const NeighborGraph& graph) { return dense_lambda2(graph); }
+double algebraic_connectivity(const BitGraph& graph) { return dense_lambda2(graph); }
 
 namespace {
 
@@ -288,34 +324,41 @@ class MinRootForest {
   std::vector<std::int32_t>& parent_;
 };
 
-/// label_components for a graph of at most 64 vertices, each row a bit mask: a component grows
-/// by whole rows at a time.
-Components label_small_components(const NeighborGraph& graph) {
-  const std::size_t n = graph.size();
-  std::array<std::uint64_t, 64> row{};
-  for (std::size_t v = 0; v < n; ++v) {
-    for (const std::int32_t w : graph.of(v)) row[v] |= std::uint64_t{1} << w;
-  }
+/// Components of a bit matrix: each grows by whole rows at a time, from its smallest vertex.
+Components label_components(const BitGraph& graph) {
+  const std::size_t n = graph.n, words = graph.words();
   Components c;
-  c.label.resize(n);
-  std::uint64_t unlabelled = n == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
-  while (unlabelled != 0) {
-    // The next component is the one of the smallest vertex left: numbered in that order.
-    std::uint64_t component = unlabelled & (0 - unlabelled);
-    std::uint64_t frontier = component;  // reached, rows not yet added
-    while (frontier != 0) {
-      const auto v = static_cast<std::size_t>(std::countr_zero(frontier));
-      frontier &= frontier - 1;
-      const std::uint64_t reached = row[v] & ~component;
-      component |= reached;
-      frontier |= reached;
+  c.label.assign(n, -1);
+  std::vector<std::uint64_t> component(words);  // reached
+  std::vector<std::uint64_t> frontier(words);   // reached, rows not yet added
+  for (std::size_t start = 0; start < n; ++start) {
+    if (c.label[start] >= 0) continue;  // numbered in the order of their smallest vertex
+    std::fill(component.begin(), component.end(), 0);
+    component[start / 64] = std::uint64_t{1} << (start % 64);
+    frontier = component;
+    for (std::size_t w = start / 64; w < words;) {
+      if (frontier[w] == 0) {
+        ++w;
+        continue;
+      }
+      const std::size_t v = 64 * w + static_cast<std::size_t>(std::countr_zero(frontier[w]));
+      frontier[w] &= frontier[w] - 1;
+      const std::span<const std::uint64_t> row = graph.row(v);
+      for (std::size_t u = 0; u < words; ++u) {
+        const std::uint64_t reached = row[u] & ~component[u];
+        component[u] |= reached;
+        frontier[u] |= reached;
+      }
+      w = 0;  // the row may reach words before w
     }
-    unlabelled &= ~component;
     const auto number = static_cast<std::int32_t>(c.size.size());
-    for (std::uint64_t left = component; left != 0; left &= left - 1) {
-      c.label[static_cast<std::size_t>(std::countr_zero(left))] = number;
+    std::size_t size = 0;
+    for (std::size_t w = 0; w < words; ++w) {
+      for (std::uint64_t left = component[w]; left != 0; left &= left - 1, ++size) {
+        c.label[64 * w + static_cast<std::size_t>(std::countr_zero(left))] = number;
+      }
     }
-    c.size.push_back(static_cast<std::size_t>(std::popcount(component)));
+    c.size.push_back(size);
   }
   return c;
 }
@@ -328,7 +371,6 @@ Components label_small_components(const NeighborGraph& graph) {
 /// threads.
 Components label_components(const NeighborGraph& graph) {
   const std::size_t n = graph.size();
-  if (n <= 64) return label_small_components(graph);  // a few rows of bits
   constexpr std::size_t block = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
   const std::size_t blocks = (n + block - 1) / block;
   std::vector<std::int32_t> parent(n, -1);
@@ -403,13 +445,44 @@ NeighborGraph largest_of(const NeighborGraph& graph, const Components& c) {
   return sub;
 }
 
+/// The same for a bit matrix.
+BitGraph largest_of(const BitGraph& graph, const Components& c) {
+  BitGraph sub;
+  if (c.size.empty()) return sub;
+  const auto best = static_cast<std::int32_t>(
+      std::max_element(c.size.begin(), c.size.end()) - c.size.begin());
+  std::vector<std::int32_t> index(graph.n, -1);
+  std::int32_t next = 0;
+  for (std::size_t v = 0; v < graph.n; ++v) {
+    if (c.label[v] == best) index[v] = next++;
+  }
+  sub.n = c.size[static_cast<std::size_t>(best)];
+  const std::size_t words = sub.words();
+  sub.bits.assign(sub.n * words, 0);
+  for (std::size_t v = 0; v < graph.n; ++v) {
+    if (c.label[v] != best) continue;
+    std::uint64_t* const row = &sub.bits[static_cast<std::size_t>(index[v]) * words];
+    graph.for_each_neighbour(v, [&](std::int32_t w) {
+      const auto j = static_cast<std::size_t>(index[static_cast<std::size_t>(w)]);
+      row[j / 64] |= std::uint64_t{1} << (j % 64);
+    });
+  }
+  return sub;
+}
+
 }  // namespace
 
 NeighborGraph largest_component(const NeighborGraph& graph) {
   return largest_of(graph, label_components(graph));
 }
+BitGraph largest_component(const BitGraph& graph) {
+  return largest_of(graph, label_components(graph));
+}
 
 std::size_t connected_components(const NeighborGraph& graph) {
+  return label_components(graph).size.size();
+}
+std::size_t connected_components(const BitGraph& graph) {
   return label_components(graph).size.size();
 }
 
@@ -434,6 +507,7 @@ struct ChunkMetrics {
   Vec3 position_sum = Vec3::Zero();
   double kappa_sum = 0.0;
   double min2 = std::numeric_limits<double>::infinity();  ///< smallest squared edge length
+  std::int64_t edges = 0;
   double min_clearance = std::numeric_limits<double>::infinity();
   std::int64_t inside = 0;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
@@ -450,33 +524,31 @@ double maneuvering_index(const VehicleParams& vehicle, double dt,
   return sum / static_cast<double>(now.size());
 }
 
-std::uint64_t Lambda2Memo::hash_graph(const NeighborGraph& graph) {
-  std::uint64_t h = graph.offsets.size();
-  const auto mix = [&h](std::uint64_t x) { h = (h ^ x) * 0x9e3779b97f4a7c15ull; };
-  for (const std::int64_t o : graph.offsets) mix(static_cast<std::uint64_t>(o));
-  for (const std::int32_t j : graph.indices) mix(static_cast<std::uint32_t>(j));
+std::uint64_t Lambda2Memo::hash_graph(const BitGraph& graph) {
+  std::uint64_t h = graph.n;
+  for (const std::uint64_t word : graph.bits) h = (h ^ word) * 0x9e3779b97f4a7c15ull;
   return h;
 }
 
-std::size_t Lambda2Memo::bytes_of(const NeighborGraph& graph) {
-  return graph.offsets.size() * sizeof(std::int64_t) + graph.indices.size() * sizeof(std::int32_t);
+std::size_t Lambda2Memo::bytes_of(const BitGraph& graph) {
+  return graph.bits.size() * sizeof(std::uint64_t);
 }
 
-const double* Lambda2Memo::find_last(const NeighborGraph& graph) {
+const double* Lambda2Memo::find_last(const BitGraph& graph) {
   if (last_ == none) return nullptr;
   Entry& e = entries_[last_];
-  if (e.graph.offsets != graph.offsets || e.graph.indices != graph.indices) return nullptr;
+  if (e.graph != graph) return nullptr;
   e.used = ++clock_;
   ++hits_;
   return &e.value;
 }
 
-const double* Lambda2Memo::find(std::uint64_t hash, const NeighborGraph& graph) {
+const double* Lambda2Memo::find(std::uint64_t hash, const BitGraph& graph) {
   ++clock_;
   const auto it = slots_.find(hash);
   if (it == slots_.end()) return nullptr;
   Entry& e = entries_[it->second];
-  if (e.graph.offsets != graph.offsets || e.graph.indices != graph.indices) return nullptr;
+  if (e.graph != graph) return nullptr;
   e.used = clock_;
   last_ = it->second;
   ++hits_;
@@ -486,7 +558,7 @@ const double* Lambda2Memo::find(std::uint64_t hash, const NeighborGraph& graph) 
 std::size_t Lambda2Memo::least_recently_used() const {
   std::size_t oldest = none;
   for (std::size_t k = 0; k < entries_.size(); ++k) {
-    if (!entries_[k].graph.offsets.empty() &&
+    if (!entries_[k].graph.empty() &&
         (oldest == none || entries_[k].used < entries_[oldest].used)) {
       oldest = k;
     }
@@ -503,10 +575,10 @@ void Lambda2Memo::forget(std::size_t slot) {
   if (last_ == slot) last_ = none;
 }
 
-void Lambda2Memo::remember(std::uint64_t hash, const NeighborGraph& graph, double value) {
+void Lambda2Memo::remember(std::uint64_t hash, const BitGraph& graph, double value) {
   ++solves_;
   const std::size_t size = bytes_of(graph);
-  if (size > max_bytes || graph.offsets.empty()) return;
+  if (size > max_bytes || graph.empty()) return;
   // Another graph of the same hash gives way; then the least recently used ones, for room.
   if (const auto it = slots_.find(hash); it != slots_.end()) forget(it->second);
   while (bytes_ + size > max_bytes) forget(least_recently_used());
@@ -524,11 +596,27 @@ void Lambda2Memo::remember(std::uint64_t hash, const NeighborGraph& graph, doubl
   last_ = slot;
 }
 
-StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
-                         const NeighborGraph& graph, const LeaderSample& leader,
-                         std::span<const VehicleState> next,
-                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo) {
+namespace {
+
+/// algebraic_connectivity_sparse of a graph as bits: it needs the rows.
+double sparse_lambda2(const NeighborGraph& graph) { return algebraic_connectivity_sparse(graph); }
+double sparse_lambda2(const BitGraph& graph) {
+  NeighborGraph rows;
+  graph_from_bits(graph, rows);
+  return algebraic_connectivity_sparse(rows);
+}
+
+/// The memo's key: a graph's bit matrix.
+const BitGraph& bits_for_memo(const BitGraph& graph) { return graph; }
+BitGraph bits_for_memo(const NeighborGraph& graph) { return bit_graph_of(graph); }
+
+/// measure_step on the graph as rows or as bits (Graph: NeighborGraph or BitGraph).
+template <class Graph>
+StepMetrics measure_graph_step(const Scenario& scenario, double t,
+                               std::span<const VehicleState> now, const Graph& graph,
+                               const LeaderSample& leader, std::span<const VehicleState> next,
+                               std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
+                               Lambda2Memo* memo) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   const std::size_t n = now.size();
   StepMetrics m;
@@ -538,7 +626,7 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
 
   // Every per-UAV quantity by chunks of UAVs in parallel, folded in chunk order (the same bits
   // for any thread count; one chunk up to 4096 UAVs, the order of a serial loop): position
-  // and kappa sums, the shortest edge with the collisions, the obstacle clearance.
+  // and kappa sums, the edges with the shortest one and the collisions, the obstacle clearance.
   const double collide2 = scenario.metrics.collision_radius * scenario.metrics.collision_radius;
   const KappaScale kappa_scale(scenario.vehicle, scenario.simulation.dt);
   const auto chunks = detail::parallel_chunks<ChunkMetrics>(n, [&](std::size_t begin, std::size_t end) {
@@ -548,16 +636,12 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
       const Vec3 q = now[i].position();
       c.position_sum += q;
       c.kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
-      // Each edge once, from its smaller end: the tail of the ascending row.
-      const std::span<const std::int32_t> row = graph.of(i);
-      const auto tail = std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i));
-      for (auto it = tail; it != row.end(); ++it) {
-        const std::int32_t jj = *it;
-        const auto j = static_cast<std::size_t>(jj);
-        const double d2 = (q - now[j].position()).squaredNorm();
+      for_each_later_neighbour(graph, i, [&](std::int32_t j) {
+        const double d2 = (q - now[static_cast<std::size_t>(j)].position()).squaredNorm();
         c.min2 = std::min(c.min2, d2);
-        if (d2 < collide2) c.collisions.emplace_back(static_cast<std::int32_t>(i), jj);
-      }
+        if (d2 < collide2) c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
+        ++c.edges;
+      });
       clearance.add(q);
     }
     c.min_clearance = clearance.min();
@@ -567,15 +651,18 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   Vec3 mean = Vec3::Zero();
   double kappa_sum = 0.0;
   double min2 = inf;
+  std::int64_t edges = 0;
   m.min_clearance = inf;
   for (const ChunkMetrics& c : chunks) {
     mean += c.position_sum;
     kappa_sum += c.kappa_sum;
     min2 = std::min(min2, c.min2);
+    edges += c.edges;
     m.min_clearance = std::min(m.min_clearance, c.min_clearance);
     m.inside += c.inside;
     collisions.insert(collisions.end(), c.collisions.begin(), c.collisions.end());
   }
+  m.degree_sum = 2 * edges;
 
   // Tracking errors of the swarm mean (SPEC 6).
   mean /= static_cast<double>(n);
@@ -591,9 +678,11 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   // the dense one up to lambda2_max_n UAVs (memory N^2, time N^3) at every step, above it the
   // sparse one every lambda2_sparse_every-th step. The largest component gets the same.
   const MetricsParams& mp = scenario.metrics;
-  const auto solve = [&](const NeighborGraph& g) {
-    return static_cast<std::int64_t>(g.size()) <= mp.lambda2_max_n ? algebraic_connectivity(g)
-                                                                    : algebraic_connectivity_sparse(g);
+  const auto solve = [&](const auto& g) {
+    if (static_cast<std::int64_t>(g.size()) > mp.lambda2_max_n) return sparse_lambda2(g);
+    if (!memo) return algebraic_connectivity(g);
+    const auto dense_solve = [](const BitGraph& b) { return algebraic_connectivity(b); };
+    return memo->lambda2(bits_for_memo(g), dense_solve);
   };
   const bool dense = static_cast<std::int64_t>(n) <= mp.lambda2_max_n;
   const std::int64_t k = std::llround(t / scenario.simulation.dt);
@@ -601,18 +690,14 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
     m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
   } else if (!m.connected) {
     m.lambda2 = 0.0;
-    const NeighborGraph largest = largest_of(graph, components);
-    m.lambda2_largest = dense && memo ? memo->lambda2(largest, solve) : solve(largest);
-  } else if (dense && memo) {
-    m.lambda2 = m.lambda2_largest = memo->lambda2(graph, solve);
+    m.lambda2_largest = solve(largest_of(graph, components));
   } else {
     m.lambda2 = m.lambda2_largest = solve(graph);
   }
-  m.degree_sum = static_cast<std::int64_t>(graph.indices.size());
 
   // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an
   // edge whenever there is one (found above, with the collisions).
-  if (graph.indices.empty() && n >= 2) {
+  if (edges == 0 && n >= 2) {
     // No pair within r: find the closest by the grid at radius 2r, 4r, ... The first radius
     // that links some pair holds the closest pair among its edges (exact), in O(n) per try.
     std::vector<Vec3> q(n);
@@ -630,6 +715,24 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
   }
   m.min_separation = std::sqrt(min2);
   return m;
+}
+
+}  // namespace
+
+StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
+                         const NeighborGraph& graph, const LeaderSample& leader,
+                         std::span<const VehicleState> next,
+                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
+                         Lambda2Memo* memo) {
+  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo);
+}
+
+StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
+                         const BitGraph& graph, const LeaderSample& leader,
+                         std::span<const VehicleState> next,
+                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
+                         Lambda2Memo* memo) {
+  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo);
 }
 
 void RunMetricsAccumulator::add(const StepMetrics& m,

@@ -26,23 +26,35 @@ void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph
   }
 }
 
-void graph_from_bits(std::span<const std::uint64_t> bits, std::size_t n, NeighborGraph& graph) {
-  const std::size_t words = (n + 63) / 64;
+void graph_from_bits(const BitGraph& bits, NeighborGraph& graph) {
+  const std::size_t n = bits.n;
   std::size_t entries = 0;
-  for (std::size_t k = 0; k < n * words; ++k) entries += static_cast<std::size_t>(std::popcount(bits[k]));
+  for (const std::uint64_t word : bits.bits) {
+    entries += static_cast<std::size_t>(std::popcount(word));
+  }
   graph.offsets.resize(n + 1);
   graph.offsets[0] = 0;
   graph.indices.resize(entries);
   std::int32_t* const first = graph.indices.data();
   std::int32_t* row = first;
   for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t w = 0; w < words; ++w) {
-      for (std::uint64_t word = bits[i * words + w]; word != 0; word &= word - 1) {
-        *row++ = static_cast<std::int32_t>(64 * w + static_cast<std::size_t>(std::countr_zero(word)));
-      }
-    }
+    bits.for_each_neighbour(i, [&row](std::int32_t j) { *row++ = j; });
     graph.offsets[i + 1] = row - first;
   }
+}
+
+BitGraph bit_graph_of(const NeighborGraph& graph) {
+  BitGraph bits;
+  bits.n = graph.size();
+  const std::size_t words = bits.words();
+  bits.bits.assign(bits.n * words, 0);
+  for (std::size_t i = 0; i < bits.n; ++i) {
+    for (const std::int32_t j : graph.of(i)) {
+      const auto uj = static_cast<std::size_t>(j);
+      bits.bits[i * words + uj / 64] |= std::uint64_t{1} << (uj % 64);
+    }
+  }
+  return bits;
 }
 
 namespace {

@@ -46,7 +46,7 @@ struct alignas(cache_line) StepRecord {
   std::vector<VehicleState> next;  ///< states at t_k+1
   /// The graph of t_k, as the step's bit matrix (a tenth of its rows' bytes at the paper's
   /// size, so less to move between the cores) when the step left one, else as rows.
-  std::vector<std::uint64_t> bits;
+  BitGraph bits;
   NeighborGraph graph;      ///< the graph's rows, when not given as bits
   LeaderSample leader;      ///< leader at t_k
   ClampCounts clamps;       ///< clamps of the step
@@ -66,10 +66,10 @@ class alignas(cache_line) StepMeasurer {
     if (hooks.keep_series) result.series.reserve(static_cast<std::size_t>(scenario.simulation.steps()));
   }
 
-  /// Measures the step from now[k] to next[k] (both by slot) on graph.
-  template <class Slots>
+  /// Measures the step from now[k] to next[k] (both by slot) on graph (rows or bits).
+  template <class Slots, class Graph>
   void measure(double t, std::span<const VehicleState> now, std::span<const VehicleState> next,
-               const Slots& slots, const NeighborGraph& graph, const LeaderSample& leader,
+               const Slots& slots, const Graph& graph, const LeaderSample& leader,
                const ClampCounts& clamps) {
     collisions_.clear();
     const StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_);
@@ -84,11 +84,11 @@ class alignas(cache_line) StepMeasurer {
   }
   /// Measures the step of r, from the states `now` at t_k.
   void measure(const StepRecord& r, std::span<const VehicleState> now) {
-    if (!r.bits.empty() && r.bits != rows_bits_) {  // else the rows of the step before hold
-      graph_from_bits(r.bits, now.size(), rows_);
-      rows_bits_ = r.bits;
+    if (r.bits.empty()) {
+      measure(r.t, now, r.next, r, r.graph, r.leader, r.clamps);
+    } else {
+      measure(r.t, now, r.next, r, r.bits, r.leader, r.clamps);
     }
-    measure(r.t, now, r.next, r, r.bits.empty() ? r.graph : rows_, r.leader, r.clamps);
   }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
@@ -100,8 +100,6 @@ class alignas(cache_line) StepMeasurer {
   RunMetricsAccumulator accumulator_;
   Lambda2Memo memo_;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions_;
-  NeighborGraph rows_;                    ///< the rows of the last graph handed over as bits
-  std::vector<std::uint64_t> rows_bits_;  ///< those bits
 };
 
 /// Waits, briefly spinning, then yielding the core, until ready() holds. A step of a small
@@ -229,8 +227,8 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   std::optional<MeasuringThread> beside;
   if (hooks.measure_beside && n < detail::parallel_min_items && detail::max_threads() >= 2) {
     beside.emplace(measurer, state.uav);
-    ws.graph_rows = static_cast<bool>(on_snapshot);  // the measurer takes the bits
   }
+  ws.graph_rows = static_cast<bool>(on_snapshot);  // the metrics take the bits of a small swarm
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
   for (std::int64_t k = 0; k < steps && !(beside && beside->failed()); ++k) {
@@ -245,8 +243,8 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
       StepRecord& r = beside->next_record();
       r.t = t_k;
       r.next = state.uav;
-      if (!ws.pair_bits.empty()) {
-        r.bits = ws.pair_bits;
+      if (!ws.graph_bits.empty()) {
+        r.bits = ws.graph_bits;
       } else {
         r.graph.offsets = ws.graph.offsets;
         r.graph.indices = ws.graph.indices;
@@ -254,6 +252,8 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
       r.leader = ws.leader;
       r.clamps = ws.clamps;
       beside->hand_over();
+    } else if (!ws.graph_bits.empty()) {
+      measurer.measure(t_k, ws.next, state.uav, state, ws.graph_bits, ws.leader, ws.clamps);
     } else {
       measurer.measure(t_k, ws.next, state.uav, state, ws.graph, ws.leader, ws.clamps);
     }

@@ -26,7 +26,7 @@ MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
                 bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
-                bytes(ws.pair_bits);
+                bytes(ws.graph_bits.bits);
   for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
   m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
   return m;
@@ -174,9 +174,9 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
     // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
     // for bit).
     ws.sums.resize(n);
-    neighbours_and_sums(scenario.control, kin, ws.sums, ws.pair_bits);
+    neighbours_and_sums(scenario.control, kin, ws.sums, ws.graph_bits);
     if (ws.graph_rows) {
-      graph_from_bits(ws.pair_bits, n, ws.graph);
+      graph_from_bits(ws.graph_bits, ws.graph);
     } else {
       ws.graph.offsets.clear();
       ws.graph.indices.clear();

@@ -84,9 +84,10 @@ TEST(Flocking, ThePassOverPairsGivesTheGraphAndSumsOfTheRowsBitForBit) {
       const Kinematics kin{s.q, s.p};
       std::vector<NeighbourSums> sums(s.q.size());
       sums[0].degree = 5.0;  // overwritten, not added to
-      std::vector<std::uint64_t> bits;
+      BitGraph bits;
       neighbours_and_sums(cp, kin, sums, bits);
-      graph_from_bits(bits, s.q.size(), paired);
+      ASSERT_EQ(bits.n, s.q.size());
+      graph_from_bits(bits, paired);
       ASSERT_EQ(paired.offsets, brute.offsets) << n;
       ASSERT_EQ(paired.indices, brute.indices) << n;
       for (std::size_t i = 0; i < s.q.size(); ++i) {

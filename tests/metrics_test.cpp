@@ -13,6 +13,7 @@
 #include <random>
 
 #include <algorithm>
+#include <bit>
 #include <numbers>
 
 namespace wingflock {
@@ -57,25 +58,34 @@ TEST(AlgebraicConnectivity, HandMadeGraphs) {
   EXPECT_EQ(algebraic_connectivity(graph_of(1, {})), 0.0);
 }
 
-TEST(Connectivity, SmallGraphsBitMasksAgreeWithTheBlockSearch) {
-  // Up to 64 vertices the components come from rows of bits. The same graph with 65 isolated
-  // vertices after its own goes through the block search: 65 more components, the same largest.
+/// A graph on n vertices in which each pair is an edge with probability p.
+NeighborGraph random_graph(std::size_t n, double p, std::mt19937_64& gen) {
+  std::vector<std::pair<int, int>> edges;
+  std::bernoulli_distribution edge(p);
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = a + 1; b < n; ++b) {
+      if (edge(gen)) edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
+    }
+  }
+  return graph_of(n, edges);
+}
+
+TEST(BitGraph, RowsAndBitsGiveTheSameComponentsAndLambda2) {
+  // The rows' components come from the block search, the bits' from whole rows of bits, over
+  // one to three words a row.
   std::mt19937_64 gen(21);
-  for (const std::size_t n : {1u, 2u, 5u, 20u, 31u, 63u, 64u}) {
+  for (const std::size_t n : {1u, 2u, 5u, 20u, 31u, 33u, 63u, 64u, 65u, 127u, 130u}) {
     for (const double p : {0.02, 0.08, 0.3}) {
-      std::vector<std::pair<int, int>> edges;
-      std::bernoulli_distribution edge(p);
-      for (std::size_t a = 0; a < n; ++a) {
-        for (std::size_t b = a + 1; b < n; ++b) {
-          if (edge(gen)) edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
-        }
-      }
-      const NeighborGraph small = graph_of(n, edges);
-      const NeighborGraph padded = graph_of(n + 65, edges);
-      EXPECT_EQ(connected_components(padded), connected_components(small) + 65) << n << " " << p;
-      const NeighborGraph a = largest_component(small), b = largest_component(padded);
-      EXPECT_EQ(a.offsets, b.offsets) << n << " " << p;
-      EXPECT_EQ(a.indices, b.indices) << n << " " << p;
+      const NeighborGraph rows = random_graph(n, p, gen);
+      const BitGraph bits = bit_graph_of(rows);
+      NeighborGraph back;
+      graph_from_bits(bits, back);
+      ASSERT_EQ(back.offsets, rows.offsets) << n << " " << p;
+      ASSERT_EQ(back.indices, rows.indices) << n << " " << p;
+      EXPECT_EQ(connected_components(bits), connected_components(rows)) << n << " " << p;
+      EXPECT_EQ(largest_component(bits), bit_graph_of(largest_component(rows))) << n << " " << p;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(algebraic_connectivity(bits)),
+                std::bit_cast<std::uint64_t>(algebraic_connectivity(rows))) << n << " " << p;
     }
   }
 }
@@ -417,6 +427,51 @@ TEST(MeasureStep, ChunkedMetricsAreTheSameForAnyThreadCountAndMatchSerialSums) {
   EXPECT_FALSE(pairs.empty());
 }
 
+TEST(MeasureStep, TheGraphAsBitsGivesTheSameMetricsAsItsRows) {
+  // Swarms of one and two words a row, loose and tight, with the dense and the sparse lambda2,
+  // each measured twice with a memo: every number the same bits, the same collisions.
+  Scenario sc;
+  sc.metrics.collision_radius = 6.0;
+  sc.metrics.lambda2_sparse_every = 1;
+  Rng rng(5);
+  int connected = 0, disconnected = 0, collided = 0;
+  for (const std::size_t n : {20u, 70u, 127u}) {
+    for (const double side : {30.0, 80.0}) {
+      std::vector<VehicleState> now, next;
+      std::vector<Vec3> q;
+      const double box = side * std::sqrt(static_cast<double>(n) / 20.0);
+      for (std::size_t k = 0; k < n; ++k) {
+        now.push_back({rng.uniform(0, box), rng.uniform(0, box), rng.uniform(90, 110),
+                       rng.uniform(5, 15), rng.uniform(-3, 3), 0});
+        next.push_back(now.back());
+        next.back().psi += 0.02;
+        q.push_back(now.back().position());
+      }
+      NeighborGraph rows;
+      find_neighbors_brute_force(q, sc.control.r, rows);
+      const BitGraph bits = bit_graph_of(rows);
+      for (const std::int64_t max_n : {1000, 10}) {
+        sc.metrics.lambda2_max_n = max_n;
+        Lambda2Memo memo_rows, memo_bits;
+        for (int again = 0; again < 2; ++again) {
+          std::vector<std::pair<std::int32_t, std::int32_t>> c_rows, c_bits;
+          const LeaderSample leader{{10, 20, 100}, {10, 0, 0}};
+          const StepMetrics a = measure_step(sc, 0.5, now, rows, leader, next, c_rows, &memo_rows);
+          const StepMetrics b = measure_step(sc, 0.5, now, bits, leader, next, c_bits, &memo_bits);
+          EXPECT_EQ(test::bits_of(b), test::bits_of(a)) << n << " " << side << " " << max_n;
+          EXPECT_EQ(c_bits, c_rows) << n << " " << side << " " << max_n;
+          (a.connected ? connected : disconnected) += 1;
+          collided += c_rows.empty() ? 0 : 1;
+        }
+        EXPECT_EQ(memo_bits.hits(), memo_rows.hits());
+      }
+    }
+  }
+  EXPECT_GT(connected, 0);
+  EXPECT_GT(disconnected, 0);
+  EXPECT_GT(collided, 0);
+}
+
 TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
   Scenario sc;
   sc.obstacles.clear();
@@ -457,15 +512,15 @@ TEST(Lambda2Memo, ReusesAGraphSeenLatelyAndForgetsTheLeastRecentlyUsed) {
     for (int b = 0; b < 12; ++b) {
       if (k & (1 << b)) edges.emplace_back(0, b + 2);
     }
-    return graph_of(14, edges);
+    return bit_graph_of(graph_of(14, edges));
   };
   Lambda2Memo memo;
   int solved = 0;
-  const auto solve = [&solved](const NeighborGraph& g) {
+  const auto solve = [&solved](const BitGraph& g) {
     ++solved;
     return algebraic_connectivity(g);
   };
-  const NeighborGraph a = graph(0), b = graph(1);
+  const BitGraph a = graph(0), b = graph(1);
   const double lambda_a = memo.lambda2(a, solve);
   memo.lambda2(b, solve);
   EXPECT_EQ(memo.lambda2(a, solve), lambda_a);  // A, B, A: the same bits, not solved again
@@ -490,34 +545,47 @@ TEST(Lambda2Memo, ReusesAGraphSeenLatelyAndForgetsTheLeastRecentlyUsed) {
 }
 
 TEST(Lambda2Memo, KeepsItsGraphsWithinItsBytes) {
-  // Complete graphs on m vertices, less the edges (0, 1 .. cut): 4 m (m - 1) B of indices.
-  const auto graph = [](int m, int cut) {
-    std::vector<std::pair<int, int>> edges;
-    for (int a = 0; a < m; ++a) {
-      for (int b = a + 1; b < m; ++b) {
-        if (a > 0 || b > cut) edges.emplace_back(a, b);
-      }
+  // Complete graphs on m vertices, less the edges (0, 1 .. cut): m ceil(m / 64) words of bits.
+  const auto graph = [](std::size_t m, std::size_t cut) {
+    BitGraph g;
+    g.n = m;
+    const std::size_t words = g.words();
+    g.bits.assign(m * words, ~std::uint64_t{0});
+    const auto clear = [&](std::size_t a, std::size_t b) {
+      g.bits[a * words + b / 64] &= ~(std::uint64_t{1} << (b % 64));
+    };
+    for (std::size_t a = 0; a < m; ++a) {
+      for (std::size_t b = m; b < 64 * words; ++b) clear(a, b);  // past the last vertex
+      clear(a, a);
     }
-    return graph_of(static_cast<std::size_t>(m), edges);
+    for (std::size_t b = 1; b <= cut; ++b) {
+      clear(0, b);
+      clear(b, 0);
+    }
+    return g;
+  };
+  const auto edges = [](const BitGraph& g) {
+    std::size_t ends = 0;
+    for (const std::uint64_t word : g.bits) ends += static_cast<std::size_t>(std::popcount(word));
+    return static_cast<double>(ends / 2);
   };
   Lambda2Memo memo;
-  const auto solve = [](const NeighborGraph& g) { return static_cast<double>(g.edge_count()); };
-  // 1500 vertices: 9 MB, more than the memo holds, so solved every time.
-  const NeighborGraph huge = graph(1500, 0);
-  ASSERT_GT(huge.indices.size() * sizeof(std::int32_t), Lambda2Memo::max_bytes);
-  memo.lambda2(huge, solve);
-  memo.lambda2(huge, solve);
+  // 8200 vertices: 8.4 MB, more than the memo holds, so solved every time.
+  const BitGraph huge = graph(8200, 0);
+  ASSERT_GT(huge.bits.size() * sizeof(std::uint64_t), Lambda2Memo::max_bytes);
+  memo.lambda2(huge, edges);
+  memo.lambda2(huge, edges);
   EXPECT_EQ(memo.solves(), 2);
-  // 1000 vertices: 4 MB each, so two fit but not three; the least recently used gives way.
-  const NeighborGraph a = graph(1000, 0), b = graph(1000, 1), c = graph(1000, 2);
-  memo.lambda2(a, solve);
-  memo.lambda2(b, solve);
-  memo.lambda2(a, solve);
+  // 5000 vertices: 3.2 MB each, so two fit but not three; the least recently used gives way.
+  const BitGraph a = graph(5000, 0), b = graph(5000, 1), c = graph(5000, 2);
+  memo.lambda2(a, edges);
+  memo.lambda2(b, edges);
+  memo.lambda2(a, edges);
   EXPECT_EQ(memo.solves(), 4);
-  memo.lambda2(c, solve);  // forgets B
-  memo.lambda2(a, solve);
+  memo.lambda2(c, edges);  // forgets B
+  memo.lambda2(a, edges);
   EXPECT_EQ(memo.solves(), 5);
-  EXPECT_EQ(memo.lambda2(b, solve), static_cast<double>(b.edge_count()));
+  EXPECT_EQ(memo.lambda2(b, edges), edges(b));
   EXPECT_EQ(memo.solves(), 6);
 }
 

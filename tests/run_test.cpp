@@ -86,22 +86,7 @@ TEST(Run, SameScenarioAndSeedGiveTheSameRun) {
   EXPECT_NE(a.state_hash, simulate(paper("case1", "altitude-consensus", "lm-apf", 6)).state_hash);
 }
 
-/// The bits of every number in a step's metrics, in order.
-std::vector<std::uint64_t> bits_of(const StepMetrics& m) {
-  std::vector<std::uint64_t> bits;
-  for (const double x : {m.t, m.e_q, m.e_h, m.kappa, m.lambda2, m.lambda2_largest,
-                         m.min_separation, m.min_clearance, m.leader.x(), m.leader.y(),
-                         m.leader.z(), m.leader_velocity.x(), m.leader_velocity.y(),
-                         m.leader_velocity.z()}) {
-    bits.push_back(std::bit_cast<std::uint64_t>(x));
-  }
-  for (const std::int64_t x : {std::int64_t{m.connected}, m.components, m.inside, m.degree_sum}) {
-    bits.push_back(static_cast<std::uint64_t>(x));
-  }
-  return bits;
-}
-
-/// The same for a run's metrics.
+/// The bits of every number in a run's metrics, in order.
 std::vector<std::uint64_t> bits_of(const RunMetrics& m) {
   std::vector<std::uint64_t> bits;
   for (const double x : {m.kappa_bar, m.e_q_bar, m.e_h_bar, m.Lambda, m.lambda2_min,
@@ -149,12 +134,12 @@ TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
       const std::thread::id caller = std::this_thread::get_id();
       bool elsewhere = false;
       hooks.on_step = [&](const StepMetrics& m) {
-        sunk[beside].push_back(bits_of(m));
+        sunk[beside].push_back(test::bits_of(m));
         elsewhere = std::this_thread::get_id() != caller;
       };
       const RunResult r = simulate(sc, hooks);
       EXPECT_EQ(elsewhere, beside) << method;
-      for (const StepMetrics& m : r.series) series[beside].push_back(bits_of(m));
+      for (const StepMetrics& m : r.series) series[beside].push_back(test::bits_of(m));
       metrics[beside] = bits_of(r.metrics);
       hash[beside] = r.state_hash;
     });
@@ -177,7 +162,7 @@ TEST(Run, ASnapshotSinkSeesTheGraphsRowsAlsoWithTheMetricsBeside) {
     hooks.on_snapshot = [&](const SwarmState& s, const Workspace& ws) {
       ++snapshots;
       NeighborGraph from_bits;
-      graph_from_bits(ws.pair_bits, s.uav.size(), from_bits);
+      graph_from_bits(ws.graph_bits, from_bits);
       ASSERT_EQ(ws.graph.size(), s.uav.size()) << beside;
       ASSERT_EQ(ws.graph.indices, from_bits.indices) << beside;
     };

@@ -72,7 +72,7 @@ TEST(Step, WithoutTheGraphsRowsTheStepsAreTheSameAndTheBitsHoldTheGraph) {
     step(sc, without, bits_only);
     ASSERT_EQ(bits_only.graph.size(), 0u) << k;
     NeighborGraph from_bits;
-    graph_from_bits(bits_only.pair_bits, with.uav.size(), from_bits);
+    graph_from_bits(bits_only.graph_bits, from_bits);
     ASSERT_EQ(from_bits.offsets, rows.graph.offsets) << k;
     ASSERT_EQ(from_bits.indices, rows.graph.indices) << k;
   }

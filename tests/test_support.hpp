@@ -2,11 +2,14 @@
 // Helpers shared by the tests: central finite differences and hand-made swarms.
 
 #include "wingflock/math.hpp"
+#include "wingflock/metrics.hpp"
 #include "wingflock/scenario.hpp"
 #include "wingflock/vehicle.hpp"
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -14,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -22,6 +26,21 @@ namespace wingflock::test {
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
 inline std::filesystem::path paper_scenario(const std::string& name) {
   return source_dir() / "scenarios" / "paper" / (name + ".yaml");
+}
+
+/// The bits of every number in a step's metrics, in order.
+inline std::vector<std::uint64_t> bits_of(const StepMetrics& m) {
+  std::vector<std::uint64_t> bits;
+  for (const double x : {m.t, m.e_q, m.e_h, m.kappa, m.lambda2, m.lambda2_largest,
+                         m.min_separation, m.min_clearance, m.leader.x(), m.leader.y(),
+                         m.leader.z(), m.leader_velocity.x(), m.leader_velocity.y(),
+                         m.leader_velocity.z()}) {
+    bits.push_back(std::bit_cast<std::uint64_t>(x));
+  }
+  for (const std::int64_t x : {std::int64_t{m.connected}, m.components, m.inside, m.degree_sum}) {
+    bits.push_back(static_cast<std::uint64_t>(x));
+  }
+  return bits;
 }
 
 /// A fresh, empty folder for the current test, named after it and the process, removed at

@@ -86,14 +86,13 @@ struct NeighbourSums {
 [[nodiscard]] NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
                                            const NeighborGraph& graph, std::size_t i);
 
-/// The graph of find_neighbors_brute_force (radius params.r), as an n x n bit matrix in
-/// `bits` (rows of ceil(n / 64) words; graph_from_bits turns it into the same rows, bit for
-/// bit), and every UAV's neighbour_sums, in one pass over the pairs that visits each pair
-/// once: a pair within r adds to the sums of both UAVs (the pair gradient is odd in
-/// q_i - q_j bit for bit, and each sum still runs over ascending j). O(n^2), serial: for
-/// swarms that step on one thread.
+/// The graph of find_neighbors_brute_force (radius params.r) as a bit matrix in `graph`
+/// (graph_from_bits turns it into the same rows, bit for bit), and every UAV's
+/// neighbour_sums, in one pass over the pairs that visits each pair once: a pair within r adds
+/// to the sums of both UAVs (the pair gradient is odd in q_i - q_j bit for bit, and each sum
+/// still runs over ascending j). O(n^2), serial: for swarms that step on one thread.
 void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
-                         std::span<NeighbourSums> sums, std::vector<std::uint64_t>& bits);
+                         std::span<NeighbourSums> sums, BitGraph& graph);
 
 /// Flocking part of UAV i's acceleration (everything but the obstacle term) [m/s^2]:
 /// f_f + f_n of eq. 8 for normal flocking, eq. 18 and 21 without f_o for altitude consensus.

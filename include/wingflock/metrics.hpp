@@ -16,8 +16,10 @@
 namespace wingflock {
 
 /// Second-smallest eigenvalue lambda_2 of the graph Laplacian L = D - A (eq. 23-25), by a
-/// dense symmetric eigen-solver; 0 for fewer than two vertices.
+/// dense symmetric eigen-solver; 0 for fewer than two vertices. The same bits from the rows
+/// and from the bit matrix of a graph.
 [[nodiscard]] double algebraic_connectivity(const NeighborGraph& graph);
+[[nodiscard]] double algebraic_connectivity(const BitGraph& graph);
 
 /// lambda_2 of a connected graph's Laplacian for graphs too large for the dense solver: Lanczos
 /// (Spectra) on P (L + eps I)^-1 P, P the projection off the constant vector (the eigenvector
@@ -30,9 +32,11 @@ namespace wingflock {
 /// The subgraph induced by the largest connected component (the one with the smallest vertex
 /// among equals), its vertices renumbered in ascending order.
 [[nodiscard]] NeighborGraph largest_component(const NeighborGraph& graph);
+[[nodiscard]] BitGraph largest_component(const BitGraph& graph);
 
-/// Number of connected components, by breadth-first search (exact, no tolerance).
+/// Number of connected components, by graph search (exact, no tolerance).
 [[nodiscard]] std::size_t connected_components(const NeighborGraph& graph);
+[[nodiscard]] std::size_t connected_components(const BitGraph& graph);
 
 /// Maneuvering index kappa(t) over one step (SPEC 6, eq. 26 with the 1/N):
 /// (1/N) sum_i |wrap(psi_i(t+dt) - psi_i(t))| / ((n_max g / V_i(t)) dt)
@@ -62,7 +66,8 @@ struct StepMetrics {
 /// lambda2 of the graphs seen lately: a graph seen again has the same Laplacian, hence the
 /// same lambda2, bit for bit. Under altitude-consensus flocking the edges near r flicker on and
 /// off, so a graph often comes back within a few hundred steps (the paper's case 1: 2048 graph
-/// changes in 3200 steps, 1252 graphs new to the last 64 and 724 new to the last 1024).
+/// changes in 3200 steps, 1252 graphs new to the last 64 and 724 new to the last 1024). The
+/// graphs are remembered as bit matrices: n words each at the paper's size.
 class Lambda2Memo {
  public:
   static constexpr std::size_t capacity = 1024;  ///< graphs remembered at most
@@ -71,7 +76,7 @@ class Lambda2Memo {
   /// lambda2 of `graph`: the remembered value if the graph is among the last ones solved,
   /// else solve(graph), then remembered (the least recently used graph is forgotten first).
   template <class Solve>
-  double lambda2(const NeighborGraph& graph, Solve&& solve) {
+  double lambda2(const BitGraph& graph, Solve&& solve) {
     if (const double* value = find_last(graph)) return *value;  // most steps: no change, no hash
     const std::uint64_t hash = hash_graph(graph);
     if (const double* value = find(hash, graph)) return *value;
@@ -86,15 +91,15 @@ class Lambda2Memo {
   static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
   struct Entry {
     std::uint64_t hash = 0;
-    NeighborGraph graph;    ///< empty: a free slot
+    BitGraph graph;         ///< empty: a free slot
     double value = 0.0;
     std::int64_t used = 0;  ///< clock_ at its last use
   };
-  static std::uint64_t hash_graph(const NeighborGraph& graph);
-  static std::size_t bytes_of(const NeighborGraph& graph);
-  const double* find_last(const NeighborGraph& graph);
-  const double* find(std::uint64_t hash, const NeighborGraph& graph);
-  void remember(std::uint64_t hash, const NeighborGraph& graph, double value);
+  static std::uint64_t hash_graph(const BitGraph& graph);
+  static std::size_t bytes_of(const BitGraph& graph);
+  const double* find_last(const BitGraph& graph);
+  const double* find(std::uint64_t hash, const BitGraph& graph);
+  void remember(std::uint64_t hash, const BitGraph& graph, double value);
   void forget(std::size_t slot);
   [[nodiscard]] std::size_t least_recently_used() const;
 
@@ -112,10 +117,14 @@ class Lambda2Memo {
 /// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
 /// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of a graph (or of a
 /// disconnected graph's largest component) seen lately is reused instead of solved again (the
-/// result is the same).
+/// result is the same). The graph as rows or as a bit matrix gives the same metrics.
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
+    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr);
+[[nodiscard]] StepMetrics measure_step(
+    const Scenario& scenario, double t, std::span<const VehicleState> now,
+    const BitGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
     std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr);
 
 /// Run-level metrics (Table 3 and beyond), accumulated step by step.

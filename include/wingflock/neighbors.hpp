@@ -3,6 +3,7 @@
 
 #include "wingflock/math.hpp"
 
+#include <bit>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -31,9 +32,40 @@ struct NeighborGraph {
 /// The test compares squared distances, which is symmetric in i and j bit for bit.
 void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph& graph);
 
-/// The graph whose row i lists, ascending, the set bits of row i of an n x n bit matrix (rows
-/// of ceil(n / 64) words; bit j of word j / 64).
-void graph_from_bits(std::span<const std::uint64_t> bits, std::size_t n, NeighborGraph& graph);
+/// The same graph as an n x n bit matrix: row i is words() words, and bit j % 64 of its word
+/// j / 64 is set when j is a neighbour of i. What the pass over the pairs of a small swarm
+/// leaves (neighbours_and_sums): at the paper's size a tenth of the rows' bytes, compared in
+/// n words, its components grown a row at a time.
+struct BitGraph {
+  std::size_t n = 0;                ///< vertices; 0: no graph
+  std::vector<std::uint64_t> bits;  ///< (n x words()) the rows
+
+  [[nodiscard]] bool empty() const { return n == 0; }
+  [[nodiscard]] std::size_t size() const { return n; }
+  [[nodiscard]] std::size_t words() const { return (n + 63) / 64; }
+  [[nodiscard]] std::span<const std::uint64_t> row(std::size_t i) const {
+    return {bits.data() + i * words(), words()};
+  }
+  /// Calls f(j) for each neighbour j >= from of i, ascending.
+  template <class F>
+  void for_each_neighbour(std::size_t i, F&& f, std::size_t from = 0) const {
+    const std::span<const std::uint64_t> words_of_i = row(i);
+    for (std::size_t w = from / 64; w < words_of_i.size(); ++w) {
+      std::uint64_t word = words_of_i[w];
+      if (w == from / 64) word &= ~std::uint64_t{0} << (from % 64);
+      for (; word != 0; word &= word - 1) {
+        f(static_cast<std::int32_t>(64 * w + static_cast<std::size_t>(std::countr_zero(word))));
+      }
+    }
+  }
+  bool operator==(const BitGraph&) const = default;
+};
+
+/// The graph whose row i lists, ascending, the neighbours of i in `bits`.
+void graph_from_bits(const BitGraph& bits, NeighborGraph& graph);
+
+/// The bit matrix of a graph's rows.
+[[nodiscard]] BitGraph bit_graph_of(const NeighborGraph& graph);
 
 /// Scratch storage of the grid search, reused from step to step.
 struct NeighborGrid {

@@ -38,12 +38,12 @@ struct Workspace {
   NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
   NeighborGrid grid;                ///< scratch of the grid neighbour search
   std::vector<NeighbourSums> sums;  ///< (n_uav, small swarms only) neighbour sums of each UAV
-  /// Small swarms: the graph of t_k as the pass over the pairs left it, an n x n bit matrix
-  /// (graph_from_bits); empty for swarms searched by the grid.
-  std::vector<std::uint64_t> pair_bits;
+  /// Small swarms: the graph of t_k as the pass over the pairs left it, a bit matrix; empty
+  /// for swarms searched by the grid.
+  BitGraph graph_bits;
   /// Small swarms: whether compute_commands also writes the graph's rows into `graph`; when
-  /// false, `graph` is left empty and the graph is in `pair_bits` only. The step itself needs
-  /// no rows: simulate() clears it when the metrics, measured beside the steps, take the bits.
+  /// false, `graph` is left empty and the graph is in `graph_bits` only. The step itself needs
+  /// no rows, nor do the metrics: simulate() clears it unless a snapshot sink looks on.
   bool graph_rows = true;
   LeaderSample leader;              ///< leader at t_k
   std::vector<Vec3> u;              ///< (n_uav) commanded acceleration [m/s^2] (eq. 8 / 18, 21)
@@ -99,7 +99,7 @@ void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 void sort_by_id(SwarmState& state);
 
 /// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph (and, for
-/// small swarms, ws.pair_bits; see Workspace::graph_rows), ws.leader, ws.u, ws.command,
+/// small swarms, ws.graph_bits; see Workspace::graph_rows), ws.leader, ws.u, ws.command,
 /// ws.nu_next and the speed-command clamp bits. Reads `state` only.
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
