@@ -17,30 +17,50 @@ namespace wingflock {
 namespace {
 
 /// The symmetric tridiagonal T (diagonal a, couplings c_i = b_(i-1)^2 with c_0 = 0) seen from a
-/// point x through the pivots of T - x I.
+/// point x through the pivots of T - x I, whose product is det(T - x I).
 struct SturmPoint {
-  int below = 0;      ///< eigenvalues of T below x: the negative pivots (Sturm count)
-  double step = 0.0;  ///< Newton's step from x towards a root of det(T - x I)
+  int below = 0;           ///< eigenvalues of T below x: the negative pivots (Sturm count)
+  double slope = 0.0;      ///< (ln |det(T - x I)|)' = the sum over the eigenvalues of 1 / (x - lambda)
+  double curvature = 0.0;  ///< -(ln |det(T - x I)|)'' = the sum of 1 / (x - lambda)^2
+  bool singular = false;   ///< a pivot was 0 (x an eigenvalue of a leading block): no slope, no curvature
 };
 
 template <class Vector>
 SturmPoint sturm_point(const Vector& a, const Vector& coupling, double x) {
-  // det(T - x I) is the product of the pivots d_i = a_i - x - c_i / d_(i-1), so
-  // det' / det = sum d_i' / d_i with d_i' = -1 + c_i d_(i-1)' / d_(i-1)^2: one division a row.
+  // The pivots are d_i = a_i - x - c_i / d_(i-1), so d_i' = -1 + c_i d_(i-1)' / d_(i-1)^2 and
+  // d_i'' = c_i (d_(i-1)'' d_(i-1) - 2 d_(i-1)'^2) / d_(i-1)^3: one division a row, on the
+  // chain of pivots; the derivatives hang off it.
   SturmPoint p;
-  double inverse = 0.0;     // 1 / d_(i-1)
-  double derivative = 0.0;  // d_(i-1)'
-  double ratio = 0.0;       // det' / det
+  double inverse = 0.0;  // 1 / d_(i-1)
+  double first = 0.0;    // d_(i-1)'
+  double second = 0.0;   // d_(i-1)''
   for (Eigen::Index i = 0; i < a.size(); ++i) {
     double pivot = a(i) - x - coupling(i) * inverse;
-    if (pivot == 0.0) pivot = -1e-300;  // x is an eigenvalue of the leading block: count it
-    derivative = -1.0 + coupling(i) * derivative * inverse * inverse;
+    if (pivot == 0.0) {  // count it as below, as the eigenvalue it is of the leading block
+      pivot = -1e-300;
+      p.singular = true;
+    }
+    const double previous = first * inverse;  // d_(i-1)' / d_(i-1)
+    second = coupling(i) * (second * inverse - 2.0 * previous * previous) * inverse;
+    first = -1.0 + coupling(i) * previous * inverse;
     inverse = 1.0 / pivot;
-    ratio += derivative * inverse;
+    const double ratio = first * inverse;  // d_i' / d_i
+    p.slope += ratio;
+    p.curvature += ratio * ratio - second * inverse;
     p.below += pivot < 0.0 ? 1 : 0;
   }
-  p.step = -1.0 / ratio;
   return p;
+}
+
+/// Laguerre's step from x towards a root of det(T - x I) / x, whose roots are the eigenvalues of
+/// a connected graph's Laplacian but lambda_1 = 0 (m = n - 1 of them, all real). From below
+/// them all it rises monotonically to the smallest, lambda_2, converging cubically to a simple
+/// one; the known root 0 taken out, nothing lies between.
+double laguerre_step(const SturmPoint& p, double x, double m) {
+  const double g = p.slope - 1.0 / x;
+  const double h = p.curvature - 1.0 / (x * x);
+  const double root = std::sqrt(std::max(0.0, (m - 1.0) * (m * h - g * g)));
+  return -m / (g < 0.0 ? g - root : g + root);
 }
 
 /// lambda2 of the graph's Laplacian from a tridiagonal matrix T with its eigenvalues: the
@@ -58,33 +78,42 @@ double second_smallest_eigenvalue(const Vector& a, const Vector& b) {
     const double r = (i > 0 ? std::abs(b(i - 1)) : 0.0) + (i + 1 < n ? std::abs(b(i)) : 0.0);
     hi = std::max(hi, a(i) + r);
   }
-  // A disconnected graph's lambda2 is 0; round-off leaves it within the tolerance of 0, far
-  // below any connected graph's (>= 4 / n^2 for n vertices).
   const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * std::max(hi, 1.0);
-  if (sturm_point(a, coupling, tolerance).below >= 2) return 0.0;
+  hi += tolerance;  // open: lambda2 may be the bound itself
 
-  // Keep (lo, hi] around lambda2: fewer than 2 eigenvalues below lo, at least 2 below hi.
-  // Bisect until lambda2 is the only eigenvalue left in it (2 below hi), then take Newton's
-  // steps, which converge to it quadratically; bisect again whenever one would leave (lo, hi).
-  // A multiple lambda2 is never alone, and bisection alone finds it.
-  double lo = tolerance;
+  // A connected graph's lambda2 is at least 4 / (n diameter) > 4 / n^2, a disconnected graph's
+  // is 0, which round-off leaves far below: two eigenvalues below 2 / n^2, and it is 0.
+  const auto size = static_cast<double>(n);
+  double x = 2.0 / (size * size);
+  SturmPoint p = sturm_point(a, coupling, x);
+  if (p.below >= 2) return 0.0;
+
+  // Keep (lo, hi] around lambda2: fewer than 2 eigenvalues below lo, at least 2 below hi, and
+  // rise by Laguerre's steps from below it. A step is trusted from below (x = lo) or once
+  // lambda2 is the only eigenvalue left in (lo, hi] (2 below hi), and if it stays inside;
+  // else bisect. A multiple lambda2, never alone, is reached from below.
+  double lo = 0.0;
   int below_hi = static_cast<int>(n);
-  double x = 0.5 * (lo + hi);
-  for (int iteration = 0; iteration < 200 && hi - lo > tolerance; ++iteration) {
-    const SturmPoint p = sturm_point(a, coupling, x);
+  for (int iteration = 0;; ++iteration) {
     if (p.below >= 2) {
       hi = x;
       below_hi = p.below;
     } else {
       lo = x;
     }
+    const double step = laguerre_step(p, x, size - 1.0);
+    const double next = x + step;
+    const bool trusted = !p.singular && next >= lo && next <= hi && (below_hi == 2 || x == lo);
+    if (trusted && std::abs(step) <= tolerance) return next;
+    if (iteration == 200 || hi - lo <= tolerance) return 0.5 * (lo + hi);
     // A converged step may round onto an end of the interval (x + step == x == lo).
-    const double newton = x + p.step;
-    const bool inside = below_hi == 2 && newton >= lo && newton <= hi;
-    if (inside && std::abs(p.step) <= tolerance) return newton;
-    x = inside && newton != lo && newton != hi ? newton : 0.5 * (lo + hi);
+    x = trusted && next != lo && next != hi ? next : 0.5 * (lo + hi);
+    p = sturm_point(a, coupling, x);
+    if (p.singular) {  // x is an eigenvalue of a leading block, maybe lambda2: look from just below
+      x -= 0.25 * tolerance;
+      p = sturm_point(a, coupling, x);
+    }
   }
-  return 0.5 * (lo + hi);
 }
 
 /// Calls f(j) for each neighbour j of vertex i, ascending: the same for rows and bits.

@@ -229,6 +229,27 @@ TEST(AlgebraicConnectivity, DenseAgreesWithAllEigenvaluesByQr) {
     }
   }
   EXPECT_GE(tested, 18);
+  // Dense random graphs, as the paper's swarms make, and complete bipartite ones K_(h, n - h)
+  // (lambda2 = h <= n - h but 2 for K_(1, 1); an integer, often multiple: the pivots meet 0
+  // at it).
+  std::mt19937_64 gen(8);
+  for (const std::size_t n : {2u, 3u, 7u, 20u, 32u, 33u, 50u}) {
+    for (const double p : {0.5, 0.9, 0.97}) {
+      for (int k = 0; k < 3; ++k) {
+        const NeighborGraph g = random_graph(n, p, gen);
+        const double expected = connected_components(g) == 1 ? by_qr(g) : 0.0;
+        EXPECT_NEAR(algebraic_connectivity(g), expected, 1e-12 * std::max(1.0, expected)) << n << " " << p;
+      }
+    }
+    for (std::size_t h = 1; 2 * h <= n; ++h) {
+      std::vector<std::pair<int, int>> edges;
+      for (std::size_t a = 0; a < h; ++a) {
+        for (std::size_t b = h; b < n; ++b) edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
+      }
+      const double expected = n == 2 ? 2.0 : static_cast<double>(h);
+      EXPECT_NEAR(algebraic_connectivity(graph_of(n, edges)), expected, 1e-12 * expected) << n << " " << h;
+    }
+  }
   std::vector<std::pair<int, int>> cycle;
   for (int k = 0; k < 40; ++k) cycle.emplace_back(k, (k + 1) % 40);
   EXPECT_NEAR(algebraic_connectivity(graph_of(40, cycle)), by_qr(graph_of(40, cycle)), 1e-13);
