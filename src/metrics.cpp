@@ -358,13 +358,17 @@ Components label_components(const BitGraph& graph) {
   const std::size_t n = graph.n, words = graph.words();
   Components c;
   c.label.assign(n, -1);
-  std::vector<std::uint64_t> component(words);  // reached
-  std::vector<std::uint64_t> frontier(words);   // reached, rows not yet added
+  // The component's bits (reached) and its frontier (reached, rows not yet added); up to 256
+  // vertices, as the swarms measured beside their steps, without the heap.
+  std::array<std::uint64_t, 8> few;
+  std::vector<std::uint64_t> many(words > few.size() / 2 ? 2 * words : 0);
+  std::uint64_t* const component = many.empty() ? few.data() : many.data();
+  std::uint64_t* const frontier = component + words;
   for (std::size_t start = 0; start < n; ++start) {
     if (c.label[start] >= 0) continue;  // numbered in the order of their smallest vertex
-    std::fill(component.begin(), component.end(), 0);
+    std::fill(component, component + words, 0);
     component[start / 64] = std::uint64_t{1} << (start % 64);
-    frontier = component;
+    std::copy(component, component + words, frontier);
     for (std::size_t w = start / 64; w < words;) {
       if (frontier[w] == 0) {
         ++w;
