@@ -72,9 +72,9 @@ NeighborGraph random_graph(std::size_t n, double p, std::mt19937_64& gen) {
 
 TEST(BitGraph, RowsAndBitsGiveTheSameComponentsAndLambda2) {
   // The rows' components come from the block search, the bits' from whole rows of bits, over
-  // one to three words a row.
+  // one to five words a row.
   std::mt19937_64 gen(21);
-  for (const std::size_t n : {1u, 2u, 5u, 20u, 31u, 33u, 63u, 64u, 65u, 127u, 130u}) {
+  for (const std::size_t n : {1u, 2u, 5u, 20u, 31u, 33u, 63u, 64u, 65u, 127u, 130u, 300u}) {
     for (const double p : {0.02, 0.08, 0.3}) {
       const NeighborGraph rows = random_graph(n, p, gen);
       const BitGraph bits = bit_graph_of(rows);
