@@ -17,12 +17,14 @@ namespace wingflock {
 namespace {
 
 /// The symmetric tridiagonal T (diagonal a, couplings c_i = b_(i-1)^2 with c_0 = 0) seen from a
-/// point x through the pivots of T - x I, whose product is det(T - x I).
+/// point x through the pivots of T - x I, whose product is det(T - x I). Over T's eigenvalues:
+/// slope = (ln |det(T - x I)|)' = sum 1 / (x - lambda), curvature = -(ln |det|)'' =
+/// sum 1 / (x - lambda)^2.
 struct SturmPoint {
   int below = 0;           ///< eigenvalues of T below x: the negative pivots (Sturm count)
-  double slope = 0.0;      ///< (ln |det(T - x I)|)' = the sum over the eigenvalues of 1 / (x - lambda)
-  double curvature = 0.0;  ///< -(ln |det(T - x I)|)'' = the sum of 1 / (x - lambda)^2
-  bool singular = false;   ///< a pivot was 0 (x an eigenvalue of a leading block): no slope, no curvature
+  double slope = 0.0;
+  double curvature = 0.0;
+  bool singular = false;   ///< a pivot was 0 (x an eigenvalue of a leading block): slope unusable
 };
 
 template <class Vector>
@@ -53,9 +55,9 @@ SturmPoint sturm_point(const Vector& a, const Vector& coupling, double x) {
 }
 
 /// Laguerre's step from x towards a root of det(T - x I) / x, whose roots are the eigenvalues of
-/// a connected graph's Laplacian but lambda_1 = 0 (m = n - 1 of them, all real). From below
-/// them all it rises monotonically to the smallest, lambda_2, converging cubically to a simple
-/// one; the known root 0 taken out, nothing lies between.
+/// a connected graph's Laplacian but lambda_1 = 0 (m = n - 1 of them, all real). From x in
+/// (0, lambda_2), below them all once 0 is taken out, it rises monotonically to the smallest,
+/// lambda_2, converging cubically to a simple one.
 double laguerre_step(const SturmPoint& p, double x, double m) {
   const double g = p.slope - 1.0 / x;
   const double h = p.curvature - 1.0 / (x * x);
@@ -109,7 +111,7 @@ double second_smallest_eigenvalue(const Vector& a, const Vector& b) {
     // A converged step may round onto an end of the interval (x + step == x == lo).
     x = trusted && next != lo && next != hi ? next : 0.5 * (lo + hi);
     p = sturm_point(a, coupling, x);
-    if (p.singular) {  // x is an eigenvalue of a leading block, maybe lambda2: look from just below
+    if (p.singular) {  // x is an eigenvalue of a leading block, maybe lambda2: look from below
       x -= 0.25 * tolerance;
       p = sturm_point(a, coupling, x);
     }

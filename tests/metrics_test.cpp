@@ -238,16 +238,20 @@ TEST(AlgebraicConnectivity, DenseAgreesWithAllEigenvaluesByQr) {
       for (int k = 0; k < 3; ++k) {
         const NeighborGraph g = random_graph(n, p, gen);
         const double expected = connected_components(g) == 1 ? by_qr(g) : 0.0;
-        EXPECT_NEAR(algebraic_connectivity(g), expected, 1e-12 * std::max(1.0, expected)) << n << " " << p;
+        EXPECT_NEAR(algebraic_connectivity(g), expected, 1e-12 * std::max(1.0, expected))
+            << n << " " << p;
       }
     }
     for (std::size_t h = 1; 2 * h <= n; ++h) {
       std::vector<std::pair<int, int>> edges;
       for (std::size_t a = 0; a < h; ++a) {
-        for (std::size_t b = h; b < n; ++b) edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
+        for (std::size_t b = h; b < n; ++b) {
+          edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
+        }
       }
       const double expected = n == 2 ? 2.0 : static_cast<double>(h);
-      EXPECT_NEAR(algebraic_connectivity(graph_of(n, edges)), expected, 1e-12 * expected) << n << " " << h;
+      EXPECT_NEAR(algebraic_connectivity(graph_of(n, edges)), expected, 1e-12 * expected)
+          << n << " " << h;
     }
   }
   std::vector<std::pair<int, int>> cycle;

@@ -32,7 +32,7 @@ struct NeighborGraph {
 /// The test compares squared distances, which is symmetric in i and j bit for bit.
 void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph& graph);
 
-/// The same graph as an n x n bit matrix: row i is words() words, and bit j % 64 of its word
+/// A neighbour graph as an n x n bit matrix: row i is words() words, and bit j % 64 of its word
 /// j / 64 is set when j is a neighbour of i. What the pass over the pairs of a small swarm
 /// leaves (neighbours_and_sums): at the paper's size a tenth of the rows' bytes, compared in
 /// n words, its components grown a row at a time.
