@@ -72,8 +72,8 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<N
     for (std::size_t w = (i + 1) / 64; w < words; ++w) {
       std::uint64_t word = 0;  // row i's bits of this word, in a register
       for (std::size_t j = std::max(i + 1, 64 * w); j < std::min(n, 64 * w + 64); ++j) {
+        if (!(squared_distance(qi, q[j]) <= r2)) continue;  // the test of find_neighbors_brute_force
         const Vec3 delta = qi - q[j];
-        if (!(delta.squaredNorm() <= r2)) continue;  // the test of find_neighbors_brute_force
         word |= std::uint64_t{1} << (j % 64);
         bit[j * words + i / 64] |= bit_i;
         const Vec3 gradient = pair_gradient(d, s_min, potential_delta<method>(delta));

@@ -6,6 +6,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <utility>
 
@@ -18,7 +19,7 @@ void find_neighbors_brute_force(std::span<const Vec3> q, double r, NeighborGraph
   graph.indices.clear();
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
-      if (j != i && (q[i] - q[j]).squaredNorm() <= r2) {
+      if (j != i && squared_distance(q[i], q[j]) <= r2) {
         graph.indices.push_back(static_cast<std::int32_t>(j));
       }
     }
@@ -58,6 +59,50 @@ BitGraph bit_graph_of(const NeighborGraph& graph) {
 }
 
 namespace {
+
+/// Two doubles in the lanes of a SIMD register (GCC's vector extension, which clang compiles
+/// too; SSE2 on x86-64), and the mask of a comparison of two.
+using Pair = double __attribute__((vector_size(16)));
+using PairMask = std::int64_t __attribute__((vector_size(16)));
+
+/// Writes order[k] for each candidate k of [first, last) to out[filled ..] and keeps those
+/// within sqrt(r2) of qi (squared_distance, the test of brute force): returns the new
+/// `filled`. Every candidate is written and kept only if it passes: no branch on the distance
+/// test, which a branch predictor could not guess. Two candidates at a time, one per lane:
+/// their six coordinates are three registers, [x0, y0], [z0, x1], [y1, z1], and each lane
+/// takes squared_distance's operations in its order, so the same bits.
+std::size_t append_within(const Vec3& qi, double r2, const Vec3* sorted_q,
+                          const std::int32_t* order, std::size_t first, std::size_t last,
+                          std::size_t self, std::int32_t* out, std::size_t filled) {
+  static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3s lie in memory as x, y, z, x, ...");
+  const Pair xy{qi.x(), qi.y()}, zx{qi.z(), qi.x()}, yz{qi.y(), qi.z()}, within{r2, r2};
+  std::size_t k = first;
+  for (; k + 1 < last; k += 2) {
+    Pair a, b, c;
+    const double* const at = sorted_q[k].data();
+    std::memcpy(&a, at, sizeof a);
+    std::memcpy(&b, at + 2, sizeof b);
+    std::memcpy(&c, at + 4, sizeof c);
+    a -= xy;  // [-dx0, -dy0] (squared below: the same bits as dx0, dy0)
+    b -= zx;  // [-dz0, -dx1]
+    c -= yz;  // [-dy1, -dz1]
+    a *= a;
+    b *= b;
+    c *= c;
+    const Pair s = (__builtin_shufflevector(a, b, 0, 3) + __builtin_shufflevector(a, c, 1, 2)) +
+                   __builtin_shufflevector(b, c, 0, 3);
+    const PairMask near = s <= within;  // -1 (kept) or 0 per lane
+    out[filled] = order[k];
+    filled += static_cast<std::size_t>(-near[0]) & static_cast<std::size_t>(k != self);
+    out[filled] = order[k + 1];
+    filled += static_cast<std::size_t>(-near[1]) & static_cast<std::size_t>(k + 1 != self);
+  }
+  if (k < last) {
+    out[filled] = order[k];
+    filled += static_cast<std::size_t>((k != self) & (squared_distance(qi, sorted_q[k]) <= r2));
+  }
+  return filled;
+}
 
 /// The uniform grid of one search: cells a hair wider than r, keyed (x, y, z) with a margin of
 /// one empty cell on every side, and the UAVs sorted by (cell key, index) into grid.order.
@@ -197,9 +242,14 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
                          NeighborGrid& grid) {
   const std::size_t n = q.size();
   const double r2 = r * r;
-  graph.offsets.assign(n + 1, 0);
-  graph.indices.clear();
-  if (n == 0) return;
+  // Every entry of both arrays is written below: only their size is set here (a resize
+  // zero-fills only what it adds; at 10^6 UAVs a fill of both was 30 MB of stores per step).
+  graph.offsets.resize(n + 1);
+  graph.offsets[0] = 0;
+  if (n == 0) {
+    graph.indices.clear();
+    return;
+  }
   const Cells cells(q, r, grid);
 
   // Positions in cell order (exact copies), so a cell's candidates lie next to each other.
@@ -217,28 +267,25 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   // the three stretches are one.
   const bool flat = cells.height() <= 4;
   const std::int32_t* order = grid.order.data();
-  // Appends the neighbours found to row[0 .. filled), `row` a buffer that only grows. Every
-  // candidate is written and kept only if it passes: no branch on the distance test, which a
-  // branch predictor could not guess.
-  const auto visit = [&cells, flat, order, sorted_q, r2](std::size_t self, std::vector<std::int32_t>& row,
-                                                          std::size_t& filled) {
+  // Appends the neighbours found to row[0 .. filled), `row` a buffer that only grows. The
+  // cells around come from the UAV's own key by the keys' strides (the margins keep every one
+  // of them inside the grid).
+  const std::uint64_t x_stride = cells.key(1, 0, 0), y_stride = cells.key(0, 1, 0);
+  const auto visit = [&cells, &grid, flat, order, sorted_q, r2, x_stride, y_stride](
+                         std::size_t self, std::vector<std::int32_t>& row, std::size_t& filled) {
     const Vec3 qi = sorted_q[self];
-    const std::uint64_t cx = cells.coord(qi, 0), cy = cells.coord(qi, 1), cz = cells.coord(qi, 2);
+    const std::uint64_t own = grid.cell[static_cast<std::size_t>(order[self])];
     const auto scan = [&](std::uint64_t from, std::uint64_t to) {
       const auto [first, last] = cells.range(from, to);
       if (row.size() < filled + (last - first)) row.resize(2 * (filled + (last - first)));
-      std::int32_t* out = row.data();
-      for (std::size_t k = first; k < last; ++k) {
-        out[filled] = order[k];
-        filled += static_cast<std::size_t>((k != self) & ((qi - sorted_q[k]).squaredNorm() <= r2));
-      }
+      filled = append_within(qi, r2, sorted_q, order, first, last, self, row.data(), filled);
     };
-    for (std::uint64_t x = cx - 1; x <= cx + 1; ++x) {
+    for (std::uint64_t column = own - x_stride; column <= own + x_stride; column += x_stride) {
       if (flat) {
-        scan(cells.key(x, cy - 1, cz - 1), cells.key(x, cy + 1, cz + 1));
+        scan(column - y_stride - 1, column + y_stride + 1);
         continue;
       }
-      for (std::uint64_t y = cy - 1; y <= cy + 1; ++y) scan(cells.key(x, y, cz - 1), cells.key(x, y, cz + 1));
+      for (std::uint64_t y = column - y_stride; y <= column + y_stride; y += y_stride) scan(y - 1, y + 1);
     }
   };
 

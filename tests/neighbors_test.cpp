@@ -100,6 +100,54 @@ TEST(NeighborsGrid, PairsExactlyAtRadiusAndOnCellBorders) {
                     25.0, "borders");
 }
 
+TEST(NeighborsGrid, PairsAtRadiusByTheUlpInAnyDirection) {
+  // Pairs a distance r apart in random directions near the origin, the far point moved by up
+  // to two ulps in each coordinate, so that the squared distances straddle r^2 at the last
+  // bit, where another order of the sum of squares would decide otherwise (counted below: the
+  // test would see such a change). Up to two more UAVs near the first put the pair's
+  // candidates in either lane of the grid's two-at-a-time test and in its odd tail.
+  std::mt19937_64 gen(11);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uni(-10.0, 10.0), near(-1.0, 1.0);
+  std::uniform_int_distribution<int> ulps(-2, 2), extra(0, 2);
+  const double r = 25.0, r2 = r * r;
+  int decided_otherwise = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const Vec3 centre(uni(gen), uni(gen), uni(gen));
+    const Vec3 direction = Vec3(normal(gen), normal(gen), normal(gen)).normalized();
+    Vec3 far = centre + r * direction;
+    for (Eigen::Index k = 0; k < 3; ++k) {
+      for (int step = ulps(gen); step != 0; step += step > 0 ? -1 : 1) {
+        far(k) = std::nextafter(far(k), step > 0 ? HUGE_VAL : -HUGE_VAL);
+      }
+    }
+    const Vec3 d = centre - far;
+    const double other_order = d.x() * d.x() + (d.y() * d.y() + d.z() * d.z());
+    decided_otherwise += (squared_distance(centre, far) <= r2) != (other_order <= r2);
+    std::vector<Vec3> q{centre, far};
+    for (int k = extra(gen); k > 0; --k) q.insert(q.begin(), centre + Vec3(near(gen), near(gen), near(gen)));
+    expect_same_graph(q, r, "a pair at r by the ulp");
+    if (HasFailure()) break;
+  }
+  EXPECT_GT(decided_otherwise, 20);
+}
+
+TEST(NeighborsGrid, GraphReusedFromALargerOrSmallerSwarm) {
+  // The search writes every entry of the graph it is given, whatever that graph held.
+  std::mt19937_64 gen(5);
+  std::uniform_real_distribution<double> uni(-100.0, 100.0);
+  NeighborGraph graph, brute;
+  NeighborGrid scratch;
+  for (const int n : {900, 300, 1200, 0, 500}) {
+    std::vector<Vec3> q;
+    for (int k = 0; k < n; ++k) q.emplace_back(uni(gen), uni(gen), 100.0 + 0.1 * uni(gen));
+    find_neighbors_grid(q, 25.0, graph, scratch);
+    find_neighbors_brute_force(q, 25.0, brute);
+    EXPECT_EQ(graph.offsets, brute.offsets) << n;
+    EXPECT_EQ(graph.indices, brute.indices) << n;
+  }
+}
+
 TEST(NeighborsGrid, DenseAndSparseTablesAgree) {
   // A compact swarm takes the dense cell table, a widely spread one the sorted keys; both
   // must match brute force (MatchesBruteForceOnRandomSwarms covers both extents too).

@@ -12,6 +12,14 @@ using Vec2 = Eigen::Vector2d;  ///< horizontal vector [x, y] (inertial frame)
 using Vec3 = Eigen::Vector3d;  ///< 3D vector [x, y, h] (inertial frame, h up)
 using Mat3 = Eigen::Matrix3d;  ///< 3x3 matrix in the [x, y, h] frame
 
+/// ||a - b||^2 as ((dx^2 + dy^2) + dz^2): the neighbour test of eq. 6 in one order of
+/// operations for every search (brute force, the grid, the pass over the pairs), which then
+/// agree bit for bit; symmetric in a and b, bit for bit.
+inline double squared_distance(const Vec3& a, const Vec3& b) {
+  const double dx = a.x() - b.x(), dy = a.y() - b.y(), dz = a.z() - b.z();
+  return (dx * dx + dy * dy) + dz * dz;
+}
+
 /// Wraps an angle to (-pi, pi] [rad]. Headings are wrapped wherever they are compared or
 /// differenced (SPEC 1).
 inline double wrap_angle(double a) {
