@@ -28,6 +28,19 @@ Vec3 potential_delta(const Vec3& delta) {
   }
 }
 
+/// grad U_f of q_i - q_j as the flocking law sees it (potential_delta), from the squares the
+/// neighbour test forms: horizontal2 = dx^2 + dy^2 and s2 = horizontal2 + dz^2, the squared
+/// norms of the horizontal and the 3D delta (squared_norm's order; + 0^2 changes no bit).
+template <FlockingMethod method>
+[[gnu::always_inline]] inline Vec3 potential_gradient(double d, double s_min, const Vec3& delta,
+                                                      double horizontal2, double s2) {
+  if constexpr (method == FlockingMethod::normal) {
+    return pair_gradient(d, s_min, delta, s2);
+  } else {
+    return pair_gradient(d, s_min, potential_delta<method>(delta), horizontal2);
+  }
+}
+
 /// UAV i's sums from its row. The sums and the laws are inlined into their callers (once per
 /// UAV and step), so the sums pass to the law in registers.
 template <FlockingMethod method>
@@ -40,7 +53,10 @@ template <FlockingMethod method>
     const auto j = static_cast<std::size_t>(jj);
     if constexpr (method == FlockingMethod::altitude_consensus) q += kin.q[j];
     p += kin.p[j];
-    potential += pair_gradient(cp.d, cp.s_min, potential_delta<method>(qi - kin.q[j]));
+    const Vec3 delta = qi - kin.q[j];
+    const double horizontal2 = delta.x() * delta.x() + delta.y() * delta.y();
+    potential += potential_gradient<method>(cp.d, cp.s_min, delta, horizontal2,
+                                            horizontal2 + delta.z() * delta.z());
   }
   return {q, p, potential, static_cast<double>(graph.degree(i))};
 }
@@ -72,11 +88,13 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<N
     for (std::size_t w = (i + 1) / 64; w < words; ++w) {
       std::uint64_t word = 0;  // row i's bits of this word, in a register
       for (std::size_t j = std::max(i + 1, 64 * w); j < std::min(n, 64 * w + 64); ++j) {
-        if (!(squared_distance(qi, q[j]) <= r2)) continue;  // the test of find_neighbors_brute_force
         const Vec3 delta = qi - q[j];
+        const double horizontal2 = delta.x() * delta.x() + delta.y() * delta.y();
+        const double s2 = horizontal2 + delta.z() * delta.z();  // squared_distance(qi, q[j])
+        if (!(s2 <= r2)) continue;  // the test of find_neighbors_brute_force
         word |= std::uint64_t{1} << (j % 64);
         bit[j * words + i / 64] |= bit_i;
-        const Vec3 gradient = pair_gradient(d, s_min, potential_delta<method>(delta));
+        const Vec3 gradient = potential_gradient<method>(d, s_min, delta, horizontal2, s2);
         NeighbourSums& sj = out[j];
         if constexpr (sum_q) {
           si.q += q[j];

@@ -12,13 +12,13 @@ using Vec2 = Eigen::Vector2d;  ///< horizontal vector [x, y] (inertial frame)
 using Vec3 = Eigen::Vector3d;  ///< 3D vector [x, y, h] (inertial frame, h up)
 using Mat3 = Eigen::Matrix3d;  ///< 3x3 matrix in the [x, y, h] frame
 
-/// ||a - b||^2 as ((dx^2 + dy^2) + dz^2): the neighbour test of eq. 6 in one order of
-/// operations for every search (brute force, the grid, the pass over the pairs), which then
-/// agree bit for bit; symmetric in a and b, bit for bit.
-inline double squared_distance(const Vec3& a, const Vec3& b) {
-  const double dx = a.x() - b.x(), dy = a.y() - b.y(), dz = a.z() - b.z();
-  return (dx * dx + dy * dy) + dz * dz;
-}
+/// ||v||^2 as (x^2 + y^2) + z^2, the order of Eigen's squaredNorm of a Vec3, in one place.
+inline double squared_norm(const Vec3& v) { return (v.x() * v.x() + v.y() * v.y()) + v.z() * v.z(); }
+
+/// ||a - b||^2 as squared_norm(a - b): the neighbour test of eq. 6 in one order of operations
+/// for every search (brute force, the grid, the pass over the pairs), which then agree bit for
+/// bit; symmetric in a and b, bit for bit.
+inline double squared_distance(const Vec3& a, const Vec3& b) { return squared_norm(a - b); }
 
 /// Wraps an angle to (-pi, pi] [rad]. Headings are wrapped wherever they are compared or
 /// differenced (SPEC 1).

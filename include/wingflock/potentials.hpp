@@ -21,9 +21,8 @@ namespace wingflock {
 /// delta / s. At s = 0 there is no direction and the gradient is zero. For the horizontal
 /// channel pass delta with a zero third component. Defined here: the flocking sums call it
 /// for every neighbour, and inlined it costs a third less.
-[[nodiscard]] inline Vec3 pair_gradient(double d, double s_min, const Vec3& delta) {
+[[nodiscard]] inline Vec3 pair_gradient(double d, double s_min, const Vec3& delta, double s2) {
   // grad U_f(||delta||) = U_f'(s) delta / s, with the slope taken at max(s, s_min).
-  const double s2 = delta.squaredNorm();
   if (s2 == 0.0) return Vec3::Zero();
   if (s2 >= s_min * s_min) {
     // U_f'(s) / s = (2 / s^2) (1 - d^2 / s^2): no square root and one division.
@@ -31,6 +30,11 @@ namespace wingflock {
     return (2.0 * inverse * (1.0 - d * d * inverse)) * delta;
   }
   return (pair_potential_slope(d, s_min) / std::sqrt(s2)) * delta;
+}
+
+/// The same, s2 = squared_norm(delta) given: the neighbour test has it already.
+[[nodiscard]] inline Vec3 pair_gradient(double d, double s_min, const Vec3& delta) {
+  return pair_gradient(d, s_min, delta, squared_norm(delta));
 }
 
 /// Hessian with respect to q_i of the guarded U_f(||delta||), consistent with pair_gradient.
