@@ -398,45 +398,42 @@ Components label_components(const BitGraph& graph) {
   return c;
 }
 
-/// Linear in the edges and parallel: blocks of vertices are searched at the same time, each
-/// by depth-first search over its inner edges, every vertex pointing to the smallest vertex
-/// of its part; then the edges between blocks, found on the way, unite the parts in block
-/// order. The partition, and with the smallest vertex as each tree's root the numbering, is
-/// the same whatever the order of the unions, so the result is the same for any number of
-/// threads.
+/// Linear in the edges and parallel: blocks of vertices are united at the same time, each by
+/// a union-find over its inner edges whose roots are the smallest vertices (each edge once,
+/// from its later end: the rows are ascending); then the edges between blocks, found on the
+/// way, unite the parts in block order. The partition, and with the smallest vertex as each
+/// tree's root the numbering, is the same whatever the order of the unions, so the result is
+/// the same for any number of threads. (A depth-first search per block took a third longer at
+/// 10^6 vertices: each step waits on the vertex just pushed, where the unions of consecutive
+/// edges overlap.)
 Components label_components(const NeighborGraph& graph) {
   const std::size_t n = graph.size();
   constexpr std::size_t block = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
   const std::size_t blocks = (n + block - 1) / block;
-  std::vector<std::int32_t> parent(n, -1);
+  std::vector<std::int32_t> parent(n);
   std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> crossing(blocks);
   detail::parallel_for(blocks, [&](std::size_t b) {
     const std::size_t first = b * block, last = std::min(n, first + block);
-    // Plain pointers: the writes to parent cannot then make the compiler reload the graph.
+    // A block's unions read and write its own vertices only (every parent is a smaller vertex
+    // of the same block), beside the other blocks'.
     std::int32_t* const part = parent.data();
     const std::int64_t* const offsets = graph.offsets.data();
     const std::int32_t* const indices = graph.indices.data();
-    std::vector<std::int32_t> stack;
-    for (std::size_t start = first; start < last; ++start) {
-      if (part[start] >= 0) continue;
-      const auto root = static_cast<std::int32_t>(start);
-      part[start] = root;
-      stack.assign(1, root);
-      while (!stack.empty()) {
-        const auto v = static_cast<std::size_t>(stack.back());
-        stack.pop_back();
-        const std::int32_t* const row_end = indices + offsets[v + 1];
-        for (const std::int32_t* w = indices + offsets[v]; w != row_end; ++w) {
-          const auto uw = static_cast<std::size_t>(*w);
-          if (uw < first) {
-            crossing[b].emplace_back(static_cast<std::int32_t>(v), *w);  // each once, from the later block
-          } else if (uw < last && part[uw] < 0) {
-            part[uw] = root;
-            stack.push_back(*w);
-          }
+    for (std::size_t v = first; v < last; ++v) part[v] = static_cast<std::int32_t>(v);
+    MinRootForest forest(parent);
+    for (std::size_t v = first; v < last; ++v) {
+      const auto self = static_cast<std::int32_t>(v);
+      const std::int32_t* const row_end = indices + offsets[v + 1];
+      for (const std::int32_t* w = indices + offsets[v]; w != row_end && *w < self; ++w) {
+        if (static_cast<std::size_t>(*w) < first) {
+          crossing[b].emplace_back(self, *w);  // each once, from the later block
+        } else {
+          forest.unite(self, *w);
         }
       }
     }
+    // Every vertex straight to its root: ascending, a parent is done before its children.
+    for (std::size_t v = first; v < last; ++v) part[v] = part[static_cast<std::size_t>(part[v])];
   }, detail::parallel_min_chunks);
   MinRootForest forest(parent);
   for (const auto& edges : crossing) {
