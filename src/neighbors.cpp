@@ -197,14 +197,47 @@ class Cells {
       detail::parallel_for(n, [&](std::size_t k) { grid_.order[k] = static_cast<std::int32_t>(k); });
       return;
     }
-    start.assign(cells + 1, 0);
-    for (const std::uint64_t c : cell) ++start[c + 1];
-    for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-    for (std::size_t i = 0; i < n; ++i) {  // advances start, then restores it
-      grid_.order[static_cast<std::size_t>(start[cell[i]]++)] = static_cast<std::int32_t>(i);
-    }
-    for (std::size_t c = start.size() - 1; c > 0; --c) start[c] = start[c - 1];
-    start[0] = 0;
+    // By parts of the key range, one per thread, side by side: each part counts, numbers and
+    // places the UAVs of its own cells, reading every key in ascending UAV order (a stable
+    // sort), so the table and the order are those of one counting sort, for any number of
+    // parts. The parts split at the keys of evenly spaced UAVs, which the step's swarm keeps
+    // almost sorted.
+    const auto parts = static_cast<std::size_t>(std::clamp(detail::max_threads(), 1, 64));
+    std::vector<std::uint64_t> bound(parts + 1, cells);
+    bound[0] = 0;
+    for (std::size_t p = 1; p < parts; ++p) bound[p] = std::min<std::uint64_t>(cell[p * n / parts], cells);
+    std::sort(bound.begin() + 1, bound.end() - 1);
+    std::vector<std::int64_t> base(parts + 1, 0);  // UAVs in the cells before each part
+    start.resize(cells + 1);
+    detail::parallel_for(parts, [&](std::size_t p) {
+      const std::uint64_t from = bound[p], to = bound[p + 1];
+      std::fill(start.begin() + static_cast<std::ptrdiff_t>(from), start.begin() + static_cast<std::ptrdiff_t>(to), 0);
+      std::int64_t count = 0;
+      for (const std::uint64_t c : cell) {
+        if (c >= from && c < to) {
+          ++start[c];
+          ++count;
+        }
+      }
+      base[p + 1] = count;
+    }, 2);
+    for (std::size_t p = 0; p < parts; ++p) base[p + 1] += base[p];
+    detail::parallel_for(parts, [&](std::size_t p) {
+      const std::uint64_t from = bound[p], to = bound[p + 1];
+      for (std::int64_t at = base[p], c = static_cast<std::int64_t>(from); c < static_cast<std::int64_t>(to); ++c) {
+        const std::int64_t count = start[static_cast<std::size_t>(c)];
+        start[static_cast<std::size_t>(c)] = at;
+        at += count;
+      }
+      for (std::size_t i = 0; i < n; ++i) {  // advances the starts to the cells' ends ...
+        if (cell[i] >= from && cell[i] < to) {
+          grid_.order[static_cast<std::size_t>(start[cell[i]]++)] = static_cast<std::int32_t>(i);
+        }
+      }
+      for (std::uint64_t c = to; c > from + 1; --c) start[c - 1] = start[c - 2];  // ... and back
+      if (from < to) start[from] = base[p];
+    }, 2);
+    start[cells] = static_cast<std::int64_t>(n);
   }
 
   /// Sparse: keys sorted by a comparison sort, searched with binary searches.

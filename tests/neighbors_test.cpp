@@ -2,8 +2,14 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <random>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace wingflock {
 namespace {
@@ -67,6 +73,38 @@ TEST(NeighborsGrid, CellOrderSortsByCellAndIndex) {
   EXPECT_TRUE(cell_order(std::vector<Vec3>{{1, 1, 0}, {2, 2, 1}, {0, 0, 30}}, 25.0, grid));
   EXPECT_EQ(grid.order, (std::vector<std::int32_t>{0, 1, 2}));
   EXPECT_TRUE(cell_order({}, 25.0, grid));
+}
+
+TEST(NeighborsGrid, CountingSortByPartsIsOneStableSortForAnyThreadCount) {
+  // A compact swarm (the dense cell table) in random order: the counting sort runs in parts
+  // of the key range, one per thread; order and table must be those of one stable sort.
+  std::mt19937_64 gen(9);
+  std::uniform_real_distribution<double> uni(-600.0, 600.0);
+  std::vector<Vec3> q;
+  for (int k = 0; k < 30000; ++k) q.emplace_back(uni(gen), uni(gen), 100.0 + 0.02 * uni(gen));
+  for (const int threads : {1, 2, 3, 4}) {
+#ifdef _OPENMP
+    omp_set_num_threads(threads);
+#endif
+    NeighborGrid grid;
+    EXPECT_FALSE(cell_order(q, 25.0, grid));
+    std::vector<std::int32_t> reference(q.size());
+    std::iota(reference.begin(), reference.end(), 0);
+    std::stable_sort(reference.begin(), reference.end(), [&](std::int32_t a, std::int32_t b) {
+      return grid.cell[static_cast<std::size_t>(a)] < grid.cell[static_cast<std::size_t>(b)];
+    });
+    EXPECT_EQ(grid.order, reference) << threads;
+    ASSERT_FALSE(grid.cell_start.empty());
+    std::vector<std::uint64_t> sorted(grid.cell);
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t c = 0; c < grid.cell_start.size(); ++c) {
+      const auto before = std::lower_bound(sorted.begin(), sorted.end(), c) - sorted.begin();
+      ASSERT_EQ(grid.cell_start[c], before) << "cell " << c << ", " << threads << " threads";
+    }
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
 }
 
 TEST(NeighborsGrid, MatchesBruteForceOnRandomSwarms) {
