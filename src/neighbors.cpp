@@ -344,7 +344,10 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     }
   }, detail::parallel_min_chunks);
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
-  graph.indices.resize(static_cast<std::size_t>(graph.offsets[n]));
+  const auto entries = static_cast<std::size_t>(graph.offsets[n]);
+  // Growing from empty allocates just what is needed (from a size, a vector doubles).
+  if (graph.indices.capacity() < entries) graph.indices.clear();
+  graph.indices.resize(entries);
   detail::parallel_for(chunks, [&](std::size_t c) {
     const std::int32_t* from = grid.rows[c].data();
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {

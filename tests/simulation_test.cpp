@@ -153,6 +153,9 @@ TEST(Step, StateAndWorkspaceStayUnder300BytesPerUav) {
   EXPECT_GE(static_cast<double>(m.state) / n, 60.0);  // 6 doubles of VehicleState, nu, the id
   // The graph: offsets and one int32 per neighbour (at least what it holds).
   EXPECT_GE(m.graph, 8 * (10000 + 1) + 4 * ws.graph.indices.size());
+  // ... and not much more, step after step (a vector grown from its size doubles).
+  const auto held = static_cast<double>(8 * (10000 + 1) + 4 * ws.graph.indices.size());
+  EXPECT_LT(static_cast<double>(m.graph), 1.25 * held);
   EXPECT_EQ(m.total(), m.state + m.workspace + m.graph);
 }
 
