@@ -205,13 +205,15 @@ class Cells {
     const auto parts = static_cast<std::size_t>(std::clamp(detail::max_threads(), 1, 64));
     std::vector<std::uint64_t> bound(parts + 1, cells);
     bound[0] = 0;
-    for (std::size_t p = 1; p < parts; ++p) bound[p] = std::min<std::uint64_t>(cell[p * n / parts], cells);
+    for (std::size_t p = 1; p < parts; ++p) {
+      bound[p] = std::min<std::uint64_t>(cell[p * n / parts], cells);
+    }
     std::sort(bound.begin() + 1, bound.end() - 1);
     std::vector<std::int64_t> base(parts + 1, 0);  // UAVs in the cells before each part
     start.resize(cells + 1);
     detail::parallel_for(parts, [&](std::size_t p) {
       const std::uint64_t from = bound[p], to = bound[p + 1];
-      std::fill(start.begin() + static_cast<std::ptrdiff_t>(from), start.begin() + static_cast<std::ptrdiff_t>(to), 0);
+      for (std::uint64_t c = from; c < to; ++c) start[c] = 0;
       std::int64_t count = 0;
       for (const std::uint64_t c : cell) {
         if (c >= from && c < to) {
@@ -224,9 +226,10 @@ class Cells {
     for (std::size_t p = 0; p < parts; ++p) base[p + 1] += base[p];
     detail::parallel_for(parts, [&](std::size_t p) {
       const std::uint64_t from = bound[p], to = bound[p + 1];
-      for (std::int64_t at = base[p], c = static_cast<std::int64_t>(from); c < static_cast<std::int64_t>(to); ++c) {
-        const std::int64_t count = start[static_cast<std::size_t>(c)];
-        start[static_cast<std::size_t>(c)] = at;
+      std::int64_t at = base[p];
+      for (std::uint64_t c = from; c < to; ++c) {
+        const std::int64_t count = start[c];
+        start[c] = at;
         at += count;
       }
       for (std::size_t i = 0; i < n; ++i) {  // advances the starts to the cells' ends ...
@@ -318,7 +321,9 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
         scan(column - y_stride - 1, column + y_stride + 1);
         continue;
       }
-      for (std::uint64_t y = column - y_stride; y <= column + y_stride; y += y_stride) scan(y - 1, y + 1);
+      for (std::uint64_t y = column - y_stride; y <= column + y_stride; y += y_stride) {
+        scan(y - 1, y + 1);
+      }
     }
   };
 

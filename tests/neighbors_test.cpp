@@ -163,7 +163,9 @@ TEST(NeighborsGrid, PairsAtRadiusByTheUlpInAnyDirection) {
     const double other_order = d.x() * d.x() + (d.y() * d.y() + d.z() * d.z());
     decided_otherwise += (squared_distance(centre, far) <= r2) != (other_order <= r2);
     std::vector<Vec3> q{centre, far};
-    for (int k = extra(gen); k > 0; --k) q.insert(q.begin(), centre + Vec3(near(gen), near(gen), near(gen)));
+    for (int k = extra(gen); k > 0; --k) {
+      q.insert(q.begin(), centre + Vec3(near(gen), near(gen), near(gen)));
+    }
     expect_same_graph(q, r, "a pair at r by the ulp");
     if (HasFailure()) break;
   }

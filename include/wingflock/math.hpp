@@ -13,7 +13,9 @@ using Vec3 = Eigen::Vector3d;  ///< 3D vector [x, y, h] (inertial frame, h up)
 using Mat3 = Eigen::Matrix3d;  ///< 3x3 matrix in the [x, y, h] frame
 
 /// ||v||^2 as (x^2 + y^2) + z^2, the order of Eigen's squaredNorm of a Vec3, in one place.
-inline double squared_norm(const Vec3& v) { return (v.x() * v.x() + v.y() * v.y()) + v.z() * v.z(); }
+inline double squared_norm(const Vec3& v) {
+  return (v.x() * v.x() + v.y() * v.y()) + v.z() * v.z();
+}
 
 /// ||a - b||^2 as squared_norm(a - b): the neighbour test of eq. 6 in one order of operations
 /// for every search (brute force, the grid, the pass over the pairs), which then agree bit for
