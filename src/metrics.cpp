@@ -231,8 +231,9 @@ double laplacian_lambda2(const Graph& graph) {
     });
     L(i, i) = degree;
   }
-  // Householder to tridiagonal T (same eigenvalues), then bisection and Newton on T's Sturm
-  // sequence for its second-smallest eigenvalue alone: cheaper than every eigenvalue by QR.
+  // Householder to tridiagonal T (same eigenvalues), then Laguerre's steps and bisection on
+  // T's Sturm sequence for its second-smallest eigenvalue alone: cheaper than every
+  // eigenvalue by QR.
   const Eigen::Tridiagonalization<Eigen::MatrixXd> tri(L);
   const Eigen::VectorXd a = tri.diagonal();
   Eigen::VectorXd b(n);
