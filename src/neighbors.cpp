@@ -104,6 +104,20 @@ std::size_t append_within(const Vec3& qi, double r2, const Vec3* sorted_q,
   return filled;
 }
 
+/// Sizes v to hold `entries`, each of which the caller writes, keeping its capacity within
+/// [entries, 1.25 entries]: a vector outside that band is reallocated with an eighth to
+/// spare. A swarm's neighbour count drifts a little every step. Reallocated at every rise, the
+/// graph's indices at 10^6 UAVs were 22 MB of fresh pages each step, faulted in and
+/// zero-filled on one thread (about 75 ms of a 250 ms step); grown from its size, a vector
+/// doubles, and could hold twice the memory.
+void size_for(std::vector<std::int32_t>& v, std::size_t entries) {
+  if (v.capacity() < entries || v.capacity() > entries + entries / 4) {
+    std::vector<std::int32_t>().swap(v);  // the old block freed before the new one is taken
+    v.reserve(entries + entries / 8);
+  }
+  v.resize(entries);
+}
+
 /// The uniform grid of one search: cells a hair wider than r, keyed (x, y, z) with a margin of
 /// one empty cell on every side, and the UAVs sorted by (cell key, index) into grid.order.
 class Cells {
@@ -349,10 +363,7 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     }
   }, detail::parallel_min_chunks);
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
-  const auto entries = static_cast<std::size_t>(graph.offsets[n]);
-  // Growing from empty allocates just what is needed (from a size, a vector doubles).
-  if (graph.indices.capacity() < entries) graph.indices.clear();
-  graph.indices.resize(entries);
+  size_for(graph.indices, static_cast<std::size_t>(graph.offsets[n]));
   detail::parallel_for(chunks, [&](std::size_t c) {
     const std::int32_t* from = grid.rows[c].data();
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {

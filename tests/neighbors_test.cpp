@@ -188,6 +188,35 @@ TEST(NeighborsGrid, GraphReusedFromALargerOrSmallerSwarm) {
   }
 }
 
+TEST(NeighborsGrid, IndicesKeptAsTheCountDriftsAndBoundedWhenItFalls) {
+  // As a run's swarm contracts its neighbour count rises a little each step: the indices keep
+  // their block (no reallocation, no fresh pages) while the count stays within their spare
+  // eighth, and hold at most 1.25 x the count once it falls.
+  std::mt19937_64 gen(8);
+  std::uniform_real_distribution<double> uni(-150.0, 150.0);
+  std::vector<Vec3> q;
+  for (int k = 0; k < 3000; ++k) q.emplace_back(uni(gen), uni(gen), 100.0 + 0.05 * uni(gen));
+  NeighborGraph graph, brute;
+  NeighborGrid scratch;
+  find_neighbors_grid(q, 25.0, graph, scratch);
+  const std::int32_t* const block = graph.indices.data();
+  const std::size_t first = graph.indices.size();
+  for (int step = 1; step <= 5; ++step) {
+    for (Vec3& p : q) p.head<2>() *= 0.997;  // about 0.6 % more pairs within r a step
+    find_neighbors_grid(q, 25.0, graph, scratch);
+    find_neighbors_brute_force(q, 25.0, brute);
+    ASSERT_EQ(graph.indices, brute.indices) << step;
+    ASSERT_GT(graph.indices.size(), first);
+    EXPECT_LE(graph.indices.size(), first + first / 8);
+    EXPECT_EQ(graph.indices.data(), block) << step;
+  }
+  for (Vec3& p : q) p.head<2>() *= 2.0;  // a quarter of the pairs
+  find_neighbors_grid(q, 25.0, graph, scratch);
+  find_neighbors_brute_force(q, 25.0, brute);
+  EXPECT_EQ(graph.indices, brute.indices);
+  EXPECT_LE(static_cast<double>(graph.indices.capacity()), 1.25 * static_cast<double>(graph.indices.size()));
+}
+
 TEST(NeighborsGrid, DenseAndSparseTablesAgree) {
   // A compact swarm takes the dense cell table, a widely spread one the sorted keys; both
   // must match brute force (MatchesBruteForceOnRandomSwarms covers both extents too).
