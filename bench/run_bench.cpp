@@ -197,6 +197,7 @@ void BM_ScaleStepWithConnectivity(benchmark::State& state) {
   x.run_step();
   const SwarmState start = x.s;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  ComponentSearch components;
   for (auto _ : state) {  // as simulate() does it
     state.PauseTiming();
     x.s = start;
@@ -204,8 +205,31 @@ void BM_ScaleStepWithConnectivity(benchmark::State& state) {
     const double t = x.s.t;
     x.run_step();
     collisions.clear();
-    benchmark::DoNotOptimize(
-        measure_step(x.sc, t, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav, collisions).components);
+    benchmark::DoNotOptimize(measure_step(x.sc, t, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav,
+                                          collisions, nullptr, &components)
+                                 .components);
+  }
+  x.report(state);
+}
+
+/// The same per-step work as a run does it, step after step from the draw: the swarm moves,
+/// its neighbour count drifts, and the step's and the metrics' arrays are reused as they
+/// stand (a run's state between steps, which restoring one state every iteration hides).
+/// Only for large swarms, which stay near the paper's density over the iterations taken. The
+/// first step, which sorts the draw, is taken before.
+void BM_ScaleRunSteps(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  x.without_lambda2();
+  x.run_step();
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  ComponentSearch components;
+  for (auto _ : state) {
+    const double t = x.s.t;
+    x.run_step();
+    collisions.clear();
+    benchmark::DoNotOptimize(measure_step(x.sc, t, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav,
+                                          collisions, nullptr, &components)
+                                 .components);
   }
   x.report(state);
 }
@@ -238,10 +262,12 @@ void BM_ScaleMetrics(benchmark::State& state) {
   x.without_lambda2();
   x.run_step();  // ws.next: the states of t = 0, in the slots of the new ones
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  ComponentSearch components;
   for (auto _ : state) {
     collisions.clear();
-    benchmark::DoNotOptimize(
-        measure_step(x.sc, 0.0, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav, collisions).components);
+    benchmark::DoNotOptimize(measure_step(x.sc, 0.0, x.ws.next, x.ws.graph, x.ws.leader,
+                                          x.s.uav, collisions, nullptr, &components)
+                                 .components);
   }
   x.report(state);
 }
@@ -255,6 +281,11 @@ void scale_args(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_ScaleStep)->Apply(scale_args);
 BENCHMARK(BM_ScaleStepFixedDensity)->Apply(scale_args);
 BENCHMARK(BM_ScaleStepWithConnectivity)->Apply(scale_args);
+BENCHMARK(BM_ScaleRunSteps)
+    ->ArgsProduct({{100000, 1000000}, {1, 2}})
+    ->ArgNames({"N", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_ScaleCommands)->Apply(scale_args);
 BENCHMARK(BM_ScaleNeighbours)->Apply(scale_args);
 BENCHMARK(BM_ScaleMetrics)->Apply(scale_args);

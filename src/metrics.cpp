@@ -321,13 +321,6 @@ double algebraic_connectivity_sparse(const NeighborGraph& graph) {
 
 namespace {
 
-/// Connected components: each vertex's component index (numbered in order of their smallest
-/// vertex) and each component's size.
-struct Components {
-  std::vector<std::int32_t> label;  ///< (vertices) component of each vertex
-  std::vector<std::size_t> size;    ///< (components) vertices in each
-};
-
 /// Union-find forest in which every tree's root is its smallest vertex: a union links the
 /// larger root under the smaller.
 class MinRootForest {
@@ -357,10 +350,10 @@ class MinRootForest {
 };
 
 /// Components of a bit matrix: each grows by whole rows at a time, from its smallest vertex.
-Components label_components(const BitGraph& graph) {
+void label_components(const BitGraph& graph, ComponentSearch& c) {
   const std::size_t n = graph.n, words = graph.words();
-  Components c;
   c.label.assign(n, -1);
+  c.size.clear();
   // The component's bits (reached) and its frontier (reached, rows not yet added); up to 256
   // vertices, as the swarms measured beside their steps, without the heap.
   std::array<std::uint64_t, 8> few;
@@ -396,7 +389,6 @@ Components label_components(const BitGraph& graph) {
     }
     c.size.push_back(size);
   }
-  return c;
 }
 
 /// Linear in the edges and parallel: blocks of vertices are united at the same time, each by
@@ -407,12 +399,15 @@ Components label_components(const BitGraph& graph) {
 /// the same for any number of threads. (A depth-first search per block took a third longer at
 /// 10^6 vertices: each step waits on the vertex just pushed, where the unions of consecutive
 /// edges overlap.)
-Components label_components(const NeighborGraph& graph) {
+void label_components(const NeighborGraph& graph, ComponentSearch& c) {
   const std::size_t n = graph.size();
   constexpr std::size_t block = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
   const std::size_t blocks = (n + block - 1) / block;
-  std::vector<std::int32_t> parent(n);
-  std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> crossing(blocks);
+  std::vector<std::int32_t>& parent = c.parent;
+  parent.resize(n);  // every entry is written below
+  auto& crossing = c.crossing;
+  crossing.resize(blocks);
+  for (auto& edges : crossing) edges.clear();
   detail::parallel_for(blocks, [&](std::size_t b) {
     const std::size_t first = b * block, last = std::min(n, first + block);
     // A block's unions read and write its own vertices only (every parent is a smaller vertex
@@ -442,7 +437,6 @@ Components label_components(const NeighborGraph& graph) {
   }
 
   // Roots are the components' smallest vertices: number them in vertex order.
-  Components c;
   c.label.resize(n);
   detail::parallel_for(n, [&](std::size_t v) { c.label[v] = forest.root(static_cast<std::int32_t>(v)); }, block);
   std::vector<std::int32_t>& number = parent;  // the forest is done with: a root's number
@@ -453,12 +447,11 @@ Components label_components(const NeighborGraph& graph) {
   detail::parallel_for(n, [&](std::size_t v) { c.label[v] = number[static_cast<std::size_t>(c.label[v])]; }, block);
   c.size.assign(static_cast<std::size_t>(components), 0);
   for (const std::int32_t l : c.label) ++c.size[static_cast<std::size_t>(l)];
-  return c;
 }
 
 /// The subgraph induced by the largest component (the first among equals), its vertices
 /// renumbered in ascending order, so rows stay sorted.
-NeighborGraph largest_of(const NeighborGraph& graph, const Components& c) {
+NeighborGraph largest_of(const NeighborGraph& graph, const ComponentSearch& c) {
   const std::size_t n = graph.size();
   NeighborGraph sub;
   sub.offsets.assign(1, 0);
@@ -479,7 +472,7 @@ NeighborGraph largest_of(const NeighborGraph& graph, const Components& c) {
 }
 
 /// The same for a bit matrix.
-BitGraph largest_of(const BitGraph& graph, const Components& c) {
+BitGraph largest_of(const BitGraph& graph, const ComponentSearch& c) {
   BitGraph sub;
   if (c.size.empty()) return sub;
   const auto best = static_cast<std::int32_t>(
@@ -505,19 +498,29 @@ BitGraph largest_of(const BitGraph& graph, const Components& c) {
 
 }  // namespace
 
-NeighborGraph largest_component(const NeighborGraph& graph) {
-  return largest_of(graph, label_components(graph));
-}
-BitGraph largest_component(const BitGraph& graph) {
-  return largest_of(graph, label_components(graph));
+namespace {
+
+template <class Graph>
+Graph largest_component_of(const Graph& graph) {
+  ComponentSearch c;
+  label_components(graph, c);
+  return largest_of(graph, c);
 }
 
-std::size_t connected_components(const NeighborGraph& graph) {
-  return label_components(graph).size.size();
+template <class Graph>
+std::size_t components_of(const Graph& graph) {
+  ComponentSearch c;
+  label_components(graph, c);
+  return c.size.size();
 }
-std::size_t connected_components(const BitGraph& graph) {
-  return label_components(graph).size.size();
-}
+
+}  // namespace
+
+NeighborGraph largest_component(const NeighborGraph& graph) { return largest_component_of(graph); }
+BitGraph largest_component(const BitGraph& graph) { return largest_component_of(graph); }
+
+std::size_t connected_components(const NeighborGraph& graph) { return components_of(graph); }
+std::size_t connected_components(const BitGraph& graph) { return components_of(graph); }
 
 namespace {
 
@@ -649,7 +652,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
                                std::span<const VehicleState> now, const Graph& graph,
                                const LeaderSample& leader, std::span<const VehicleState> next,
                                std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                               Lambda2Memo* memo) {
+                               Lambda2Memo* memo, ComponentSearch* search) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   const std::size_t n = now.size();
   StepMetrics m;
@@ -704,7 +707,9 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   m.kappa = n == 0 ? 0.0 : kappa_sum / static_cast<double>(n);
 
   // Graph: algebraic connectivity and exact connectivity by search.
-  const Components components = label_components(graph);
+  ComponentSearch own;
+  ComponentSearch& components = search ? *search : own;
+  label_components(graph, components);
   m.components = static_cast<std::int64_t>(components.size.size());
   m.connected = m.components == 1;
   // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs a solver:
@@ -756,16 +761,16 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
                          const NeighborGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
                          std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo) {
-  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo);
+                         Lambda2Memo* memo, ComponentSearch* components) {
+  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components);
 }
 
 StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
                          const BitGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
                          std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo) {
-  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo);
+                         Lambda2Memo* memo, ComponentSearch* components) {
+  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components);
 }
 
 void RunMetricsAccumulator::add(const StepMetrics& m,

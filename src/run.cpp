@@ -72,7 +72,7 @@ class alignas(cache_line) StepMeasurer {
                const Slots& slots, const Graph& graph, const LeaderSample& leader,
                const ClampCounts& clamps) {
     collisions_.clear();
-    const StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_);
+    const StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_, &components_);
     for (auto& [i, j] : collisions_) {  // slots to UAVs, the smaller first
       const auto a = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(i)));
       const auto b = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(j)));
@@ -99,6 +99,7 @@ class alignas(cache_line) StepMeasurer {
   RunResult& result_;
   RunMetricsAccumulator accumulator_;
   Lambda2Memo memo_;
+  ComponentSearch components_;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions_;
 };
 

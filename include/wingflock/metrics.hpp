@@ -34,6 +34,19 @@ namespace wingflock {
 [[nodiscard]] NeighborGraph largest_component(const NeighborGraph& graph);
 [[nodiscard]] BitGraph largest_component(const BitGraph& graph);
 
+/// The connected components of the graph searched last: each vertex's component (numbered in
+/// the order of their smallest vertices) and each component's size, with the search's working
+/// arrays. Kept from graph to graph, as a run's metrics keep it from step to step, it takes
+/// no fresh memory once grown: at 10^6 UAVs, fresh arrays each step were 2000 pages faulted in,
+/// 25-30 ms of the metrics' 65 ms.
+struct ComponentSearch {
+  std::vector<std::int32_t> label;   ///< (vertices) component of each vertex
+  std::vector<std::size_t> size;     ///< (components) vertices in each
+  std::vector<std::int32_t> parent;  ///< (vertices) the search's union-find forest
+  /// (blocks of vertices) the edges from each block to earlier ones, found by the search
+  std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> crossing;
+};
+
 /// Number of connected components, by graph search (exact, no tolerance).
 [[nodiscard]] std::size_t connected_components(const NeighborGraph& graph);
 [[nodiscard]] std::size_t connected_components(const BitGraph& graph);
@@ -117,15 +130,18 @@ class Lambda2Memo {
 /// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
 /// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of a graph (or of a
 /// disconnected graph's largest component) seen lately is reused instead of solved again (the
-/// result is the same). The graph as rows or as a bit matrix gives the same metrics.
+/// result is the same). With `components`, the component search works in its arrays and leaves
+/// the graph's components there. The graph as rows or as a bit matrix gives the same metrics.
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
-    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr);
+    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
+    ComponentSearch* components = nullptr);
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const BitGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
-    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr);
+    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
+    ComponentSearch* components = nullptr);
 
 /// Run-level metrics (Table 3 and beyond), accumulated step by step.
 struct RunMetrics {
