@@ -6,6 +6,9 @@ option(WINGFLOCK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(WINGFLOCK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WINGFLOCK_FUZZ "Build the libFuzzer targets (needs clang; implies the sanitizers)" OFF)
 option(WINGFLOCK_OPENMP "Run the per-UAV loops of the step on OpenMP threads" ON)
+option(WINGFLOCK_JEMALLOC
+       "Link the wingflock program and the benchmarks against jemalloc, on transparent huge pages"
+       ON)
 set(WINGFLOCK_VIEWER AUTO CACHE STRING
     "Build the browser viewer of `wingflock view` (Node.js + viewer/node_modules): AUTO, ON, OFF")
 set_property(CACHE WINGFLOCK_VIEWER PROPERTY STRINGS AUTO ON OFF)
@@ -84,6 +87,15 @@ set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
 target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
 target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt)
+
+# The programs' allocator: jemalloc on transparent huge pages (apps/allocator.cpp says why).
+# The library leaves the choice to its users; the sanitizers bring their own malloc.
+if(WINGFLOCK_JEMALLOC AND NOT (WINGFLOCK_SANITIZE OR WINGFLOCK_FUZZ))
+  find_library(JEMALLOC_LIBRARY jemalloc REQUIRED)
+  add_library(wingflock_allocator OBJECT apps/allocator.cpp)
+  target_link_libraries(wingflock_allocator INTERFACE ${JEMALLOC_LIBRARY})
+  target_link_libraries(wingflock_cli PRIVATE wingflock_allocator)
+endif()
 
 # The viewer template of `wingflock view`: three.js and uPlot bundled by esbuild from
 # viewer/node_modules (scripts/install-deps runs `npm ci` there), put beside the binary.

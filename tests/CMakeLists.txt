@@ -36,6 +36,17 @@ target_link_libraries(wingflock_tests PRIVATE wingflock::wingflock GTest::gtest_
 add_dependencies(wingflock_tests wingflock_cli)
 gtest_discover_tests(wingflock_tests DISCOVERY_TIMEOUT 60)
 
+# The program runs on jemalloc with its options in force (a misspelt option is only a warning
+# at start-up): jemalloc's statistics at exit name the options it took.
+if(TARGET wingflock_allocator)
+  add_test(NAME cli.allocator
+           COMMAND ${CMAKE_COMMAND} -E env MALLOC_CONF=stats_print:true
+                   $<TARGET_FILE:wingflock_cli> --help)
+  set_tests_properties(cli.allocator PROPERTIES
+    PASS_REGULAR_EXPRESSION "opt\\.thp: \"always\""
+    FAIL_REGULAR_EXPRESSION "<jemalloc>")
+endif()
+
 # The 3D replay in a headless browser: Debian's Chromium driven by playwright-core.
 if(WINGFLOCK_VIEWER_BUILT)
   add_test(NAME viewer.data
