@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -93,6 +94,15 @@ void print_metrics(const Scenario& sc, const RunResult& r) {
   fmt::print("  clamps (UAV-steps): speed command {}, speed state {}, turn rate {}, climb rate {}\n",
              m.clamps.speed_command, m.clamps.speed_state, m.clamps.turn_rate,
              m.clamps.climb_rate);
+  // The rate at the neighbours per UAV it was reached with.
+  fmt::print("  {:.3g} agent-steps/s in the steps, metrics and outputs at {:.2f} mean neighbours "
+             "(setup {:.3f} s and lambda2 samples {:.3f} s apart)\n",
+             r.agent_steps_per_s(sc.swarm.n_uav, sc.simulation.steps()), m.mean_neighbors,
+             r.setup_wall_s, r.lambda2_sample_wall_s);
+  const double n = static_cast<double>(std::max<std::int64_t>(sc.swarm.n_uav, 1));
+  fmt::print("  memory per UAV: state {:.0f} B, workspace {:.0f} B, neighbour graph {:.0f} B\n",
+             static_cast<double>(r.memory.state) / n, static_cast<double>(r.memory.workspace) / n,
+             static_cast<double>(r.memory.graph) / n);
 }
 
 int cmd_run(const ScenarioOptions& opts, const std::string& out) {

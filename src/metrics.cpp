@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -726,11 +727,18 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   const std::int64_t k = std::llround(t / scenario.simulation.dt);
   if (!dense && (mp.lambda2_sparse_every == 0 || k % mp.lambda2_sparse_every != 0)) {
     m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
-  } else if (!m.connected) {
-    m.lambda2 = 0.0;
-    m.lambda2_largest = solve(largest_of(graph, components));
   } else {
-    m.lambda2 = m.lambda2_largest = solve(graph);
+    using Clock = std::chrono::steady_clock;
+    const Clock::time_point began = dense ? Clock::time_point{} : Clock::now();
+    if (!m.connected) {
+      m.lambda2 = 0.0;
+      m.lambda2_largest = solve(largest_of(graph, components));
+    } else {
+      m.lambda2 = m.lambda2_largest = solve(graph);
+    }
+    if (!dense) {
+      m.lambda2_sample_wall_s = std::chrono::duration<double>(Clock::now() - began).count();
+    }
   }
 
   // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an

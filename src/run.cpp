@@ -79,6 +79,7 @@ class alignas(cache_line) StepMeasurer {
       std::tie(i, j) = std::minmax(a, b);
     }
     accumulator_.add(m, collisions_, clamps);
+    lambda2_sample_wall_s_ += m.lambda2_sample_wall_s;
     if (hooks_.on_step) hooks_.on_step(m);
     if (hooks_.keep_series) result_.series.push_back(m);
   }
@@ -92,6 +93,7 @@ class alignas(cache_line) StepMeasurer {
   }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
+  [[nodiscard]] double lambda2_sample_wall_s() const { return lambda2_sample_wall_s_; }
 
  private:
   const Scenario& scenario_;
@@ -101,6 +103,7 @@ class alignas(cache_line) StepMeasurer {
   Lambda2Memo memo_;
   ComponentSearch components_;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions_;
+  double lambda2_sample_wall_s_ = 0.0;
 };
 
 /// Waits, briefly spinning, then yielding the core, until ready() holds. A step of a small
@@ -222,6 +225,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   RunResult result;
   SwarmState state = initial_state(scenario, scenario.simulation.seed);
   Workspace ws = make_workspace(scenario);
+  result.setup_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   SwarmState before;  // snapshot k for the sink, kept while the state moves on to k + 1
   StepMeasurer measurer(scenario, hooks, result);
   // A swarm small enough to step on one thread is measured on a second one, if there is one.
@@ -268,6 +272,8 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   }
 
   result.metrics = measurer.result();
+  result.lambda2_sample_wall_s = measurer.lambda2_sample_wall_s();
+  result.memory = memory_use(state, ws);
   sort_by_id(state);
   result.state_hash = hash_state(state);
   result.final_state = std::move(state);

@@ -112,8 +112,18 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
         {"climb_rate", m.clamps.climb_rate}}},
   };
   j["state_hash"] = fmt::format("{:016x}", result.state_hash);
+  const auto n = static_cast<double>(scenario.swarm.n_uav);
+  const auto per_uav = [n](std::size_t bytes) { return n > 0.0 ? static_cast<double>(bytes) / n : 0.0; };
+  j["memory"] = {{"state_B_per_uav", per_uav(result.memory.state)},
+                 {"workspace_B_per_uav", per_uav(result.memory.workspace)},
+                 {"graph_B_per_uav", per_uav(result.memory.graph)}};
   // The only key that differs between two runs of the same scenario and seed.
-  j["timing"] = {{"wall_time_s", result.wall_time_s}};
+  j["timing"] = {
+      {"wall_time_s", result.wall_time_s},
+      {"setup_wall_s", result.setup_wall_s},
+      {"lambda2_sample_wall_s", result.lambda2_sample_wall_s},
+      {"agent_steps_per_s",
+       result.agent_steps_per_s(scenario.swarm.n_uav, scenario.simulation.steps())}};
   return j.dump(2) + "\n";
 }
 

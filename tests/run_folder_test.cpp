@@ -74,7 +74,9 @@ TEST(RunFolder, FilesHaveTheSpecColumnsAndRows) {
   EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 20 * 81);  // t_0 .. t_80
   const std::string summary = read(dir / "summary.json");
   for (const char* key : {"\"schema\": 1", "\"scenario\": \"case1\"", "\"kappa_bar\"",
-                          "\"Lambda\"", "\"clamps\"", "\"wall_time_s\"", "\"steps\": 80"}) {
+                          "\"Lambda\"", "\"clamps\"", "\"wall_time_s\"", "\"steps\": 80",
+                          "\"state_B_per_uav\"", "\"workspace_B_per_uav\"", "\"graph_B_per_uav\"",
+                          "\"setup_wall_s\"", "\"lambda2_sample_wall_s\"", "\"agent_steps_per_s\""}) {
     EXPECT_NE(summary.find(key), std::string::npos) << key;
   }
   EXPECT_EQ(r.metrics.steps, 80);

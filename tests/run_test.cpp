@@ -86,6 +86,41 @@ TEST(Run, SameScenarioAndSeedGiveTheSameRun) {
   EXPECT_NE(a.state_hash, simulate(paper("case1", "altitude-consensus", "lm-apf", 6)).state_hash);
 }
 
+TEST(Run, ReportsItsTimesMemoryAndRate) {
+  // A swarm above lambda2_max_n, sampled every 5th step: 4 samples in 20 steps.
+  Scenario sc = load_scenario_file(test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+                                   {{"swarm.n_uav", "2000"},
+                                    {"simulation.duration", "0.5"},
+                                    {"metrics.lambda2_max_n", "100"},
+                                    {"metrics.lambda2_sparse_every", "5"}});
+  const RunResult r = simulate(sc);
+  ASSERT_EQ(r.metrics.lambda2_samples, 4);
+  EXPECT_GT(r.setup_wall_s, 0.0);
+  EXPECT_GT(r.lambda2_sample_wall_s, 0.0);
+  EXPECT_LT(r.setup_wall_s + r.lambda2_sample_wall_s, r.wall_time_s);
+  double sampled = 0.0;
+  for (const StepMetrics& m : r.series) {
+    EXPECT_EQ(m.lambda2_sample_wall_s > 0.0, !std::isnan(m.lambda2)) << m.t;
+    sampled += m.lambda2_sample_wall_s;
+  }
+  EXPECT_EQ(sampled, r.lambda2_sample_wall_s);
+  const double stepping = r.wall_time_s - r.setup_wall_s - r.lambda2_sample_wall_s;
+  EXPECT_DOUBLE_EQ(r.agent_steps_per_s(2000, 20), 2000.0 * 20.0 / stepping);
+  // The state: six doubles, the damping and the id per UAV (the vectors hold just those).
+  EXPECT_GE(r.memory.state, 2000u * 60u);
+  EXPECT_LT(r.memory.state, 2000u * 60u + 1024u);
+  EXPECT_GT(r.memory.workspace, 2000u * 100u);
+  EXPECT_GE(r.memory.graph, 8u * 2001u);
+
+  // Under the dense solver lambda2 is part of every step: no samples to time apart.
+  const RunResult dense = simulate(load_scenario_file(
+      test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+      {{"swarm.n_uav", "300"}, {"simulation.duration", "0.1"}}));
+  EXPECT_EQ(dense.metrics.lambda2_samples, 4);
+  EXPECT_EQ(dense.lambda2_sample_wall_s, 0.0);
+  EXPECT_GT(dense.agent_steps_per_s(300, 4), 0.0);
+}
+
 /// The bits of every number in a run's metrics, in order.
 std::vector<std::uint64_t> bits_of(const RunMetrics& m) {
   std::vector<std::uint64_t> bits;

@@ -74,6 +74,9 @@ struct StepMetrics {
   std::int64_t degree_sum = 0;  ///< sum of neighbour counts over UAVs (2 x edges)
   Vec3 leader = Vec3::Zero();   ///< q_L(t_k) [m]
   Vec3 leader_velocity = Vec3::Zero();  ///< p_L(t_k) [m/s]
+  /// Wall time of this step's sparse lambda2 sample, the largest component's included [s]; 0
+  /// where none was taken. Not a metric: the one field two identical runs do not share.
+  double lambda2_sample_wall_s = 0.0;
 };
 
 /// lambda2 of the graphs seen lately: a graph seen again has the same Laplacian, hence the

@@ -41,7 +41,19 @@ struct RunResult {
   RunMetrics metrics;               ///< run-level metrics
   SwarmState final_state;           ///< state at T, UAV k in slot k
   std::uint64_t state_hash = 0;     ///< FNV-1a hash of the final state's bytes
-  double wall_time_s = 0.0;         ///< wall time of the step loop and metrics [s]
+  double wall_time_s = 0.0;         ///< wall time of the run: the setup, the steps, the metrics [s]
+  double setup_wall_s = 0.0;        ///< of which the initial draw and the workspace [s]
+  /// Of which the sparse lambda2 samples [s] (0 under the dense solver, part of every step).
+  double lambda2_sample_wall_s = 0.0;
+  MemoryUse memory;  ///< the state's and workspace's memory at the end of the step loop
+
+  /// UAV-steps per second of wall time in the steps and their per-step metrics, the setup and
+  /// the sparse lambda2 samples apart; 0 when no time was measured.
+  [[nodiscard]] double agent_steps_per_s(std::int64_t n_uav, std::int64_t steps) const {
+    const double stepping_s = wall_time_s - setup_wall_s - lambda2_sample_wall_s;
+    return stepping_s > 0.0 ? static_cast<double>(n_uav) * static_cast<double>(steps) / stepping_s
+                            : 0.0;
+  }
 };
 
 /// Runs the scenario from the initial draw of scenario.simulation.seed. Throws NumericalError
