@@ -497,10 +497,6 @@ BitGraph largest_of(const BitGraph& graph, const ComponentSearch& c) {
   return sub;
 }
 
-}  // namespace
-
-namespace {
-
 template <class Graph>
 Graph largest_component_of(const Graph& graph) {
   ComponentSearch c;
