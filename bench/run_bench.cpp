@@ -121,6 +121,8 @@ struct ScaleSetup {
   Scenario sc;
   SwarmState s;
   Workspace ws;
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  ComponentSearch components;
   ScaleSetup(std::int64_t n, int threads) {
     sc = load_scenario_file(
         std::filesystem::path(WINGFLOCK_SOURCE_DIR) / "scenarios" / "scale" / "case1.yaml",
@@ -137,6 +139,14 @@ struct ScaleSetup {
   void run_step() {
     sort_by_cell(sc, s, ws);
     step(sc, s, ws);
+  }
+  /// The per-step metrics of the step just taken from time t, as a run's measurer takes them
+  /// (its collision list and component search kept from call to call): the components.
+  std::int64_t measure(double t) {
+    collisions.clear();
+    return measure_step(sc, t, ws.next, ws.graph, ws.leader, s.uav, collisions, nullptr,
+                        &components)
+        .components;
   }
   /// Leaves lambda2 out of the metrics (it has its own benchmarks).
   void without_lambda2() {
@@ -196,18 +206,13 @@ void BM_ScaleStepWithConnectivity(benchmark::State& state) {
   x.without_lambda2();
   x.run_step();
   const SwarmState start = x.s;
-  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
-  ComponentSearch components;
   for (auto _ : state) {  // as simulate() does it
     state.PauseTiming();
     x.s = start;
     state.ResumeTiming();
     const double t = x.s.t;
     x.run_step();
-    collisions.clear();
-    benchmark::DoNotOptimize(measure_step(x.sc, t, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav,
-                                          collisions, nullptr, &components)
-                                 .components);
+    benchmark::DoNotOptimize(x.measure(t));
   }
   x.report(state);
 }
@@ -221,15 +226,10 @@ void BM_ScaleRunSteps(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
   x.without_lambda2();
   x.run_step();
-  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
-  ComponentSearch components;
   for (auto _ : state) {
     const double t = x.s.t;
     x.run_step();
-    collisions.clear();
-    benchmark::DoNotOptimize(measure_step(x.sc, t, x.ws.next, x.ws.graph, x.ws.leader, x.s.uav,
-                                          collisions, nullptr, &components)
-                                 .components);
+    benchmark::DoNotOptimize(x.measure(t));
   }
   x.report(state);
 }
@@ -261,14 +261,7 @@ void BM_ScaleMetrics(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
   x.without_lambda2();
   x.run_step();  // ws.next: the states of t = 0, in the slots of the new ones
-  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
-  ComponentSearch components;
-  for (auto _ : state) {
-    collisions.clear();
-    benchmark::DoNotOptimize(measure_step(x.sc, 0.0, x.ws.next, x.ws.graph, x.ws.leader,
-                                          x.s.uav, collisions, nullptr, &components)
-                                 .components);
-  }
+  for (auto _ : state) benchmark::DoNotOptimize(x.measure(0.0));
   x.report(state);
 }
 
