@@ -37,13 +37,15 @@ add_dependencies(wingflock_tests wingflock_cli)
 gtest_discover_tests(wingflock_tests DISCOVERY_TIMEOUT 60)
 
 # The program runs on jemalloc with its options in force (a misspelt option is only a warning
-# at start-up): jemalloc's statistics at exit name the options it took.
+# at start-up): jemalloc's statistics at exit name the options it took. metadata_thp shows
+# "auto" wherever the options were read; thp itself reads "not supported" on a kernel without
+# transparent huge pages, whatever was asked.
 if(TARGET wingflock_allocator)
   add_test(NAME cli.allocator
            COMMAND ${CMAKE_COMMAND} -E env MALLOC_CONF=stats_print:true
                    $<TARGET_FILE:wingflock_cli> --help)
   set_tests_properties(cli.allocator PROPERTIES
-    PASS_REGULAR_EXPRESSION "opt\\.thp: \"always\""
+    PASS_REGULAR_EXPRESSION "opt\\.metadata_thp: \"auto\""
     FAIL_REGULAR_EXPRESSION "<jemalloc>")
 endif()
 
