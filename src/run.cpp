@@ -72,7 +72,8 @@ class alignas(cache_line) StepMeasurer {
                const Slots& slots, const Graph& graph, const LeaderSample& leader,
                const ClampCounts& clamps) {
     collisions_.clear();
-    const StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_, &components_);
+    const StepMetrics m =
+        measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_, &components_);
     for (auto& [i, j] : collisions_) {  // slots to UAVs, the smaller first
       const auto a = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(i)));
       const auto b = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(j)));
@@ -225,7 +226,8 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   RunResult result;
   SwarmState state = initial_state(scenario, scenario.simulation.seed);
   Workspace ws = make_workspace(scenario);
-  result.setup_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.setup_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   SwarmState before;  // snapshot k for the sink, kept while the state moves on to k + 1
   StepMeasurer measurer(scenario, hooks, result);
   // A swarm small enough to step on one thread is measured on a second one, if there is one.

@@ -113,7 +113,9 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
   };
   j["state_hash"] = fmt::format("{:016x}", result.state_hash);
   const auto n = static_cast<double>(scenario.swarm.n_uav);
-  const auto per_uav = [n](std::size_t bytes) { return n > 0.0 ? static_cast<double>(bytes) / n : 0.0; };
+  const auto per_uav = [n](std::size_t bytes) {
+    return n > 0.0 ? static_cast<double>(bytes) / n : 0.0;
+  };
   j["memory"] = {{"state_B_per_uav", per_uav(result.memory.state)},
                  {"workspace_B_per_uav", per_uav(result.memory.workspace)},
                  {"graph_B_per_uav", per_uav(result.memory.graph)}};

@@ -214,7 +214,8 @@ TEST(NeighborsGrid, IndicesKeptAsTheCountDriftsAndBoundedWhenItFalls) {
   find_neighbors_grid(q, 25.0, graph, scratch);
   find_neighbors_brute_force(q, 25.0, brute);
   EXPECT_EQ(graph.indices, brute.indices);
-  EXPECT_LE(static_cast<double>(graph.indices.capacity()), 1.25 * static_cast<double>(graph.indices.size()));
+  EXPECT_LE(static_cast<double>(graph.indices.capacity()),
+            1.25 * static_cast<double>(graph.indices.size()));
 }
 
 TEST(NeighborsGrid, DenseAndSparseTablesAgree) {

@@ -76,7 +76,8 @@ TEST(RunFolder, FilesHaveTheSpecColumnsAndRows) {
   for (const char* key : {"\"schema\": 1", "\"scenario\": \"case1\"", "\"kappa_bar\"",
                           "\"Lambda\"", "\"clamps\"", "\"wall_time_s\"", "\"steps\": 80",
                           "\"state_B_per_uav\"", "\"workspace_B_per_uav\"", "\"graph_B_per_uav\"",
-                          "\"setup_wall_s\"", "\"lambda2_sample_wall_s\"", "\"agent_steps_per_s\""}) {
+                          "\"setup_wall_s\"", "\"lambda2_sample_wall_s\"",
+                          "\"agent_steps_per_s\""}) {
     EXPECT_NE(summary.find(key), std::string::npos) << key;
   }
   EXPECT_EQ(r.metrics.steps, 80);
