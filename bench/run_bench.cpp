@@ -265,6 +265,33 @@ void BM_ScaleMetrics(benchmark::State& state) {
   x.report(state);
 }
 
+/// RK4 of every UAV on one thread, `lanes` UAVs at a time in SIMD registers (1, 2 or 4;
+/// the step uses the widest the CPU has): {N, lanes}. The commands and headings are those of
+/// the 41st step, when the swarm has turned from its random headings into the flock's (in
+/// the first steps most UAVs turn at the limit).
+void BM_ScaleAdvance(benchmark::State& state) {
+  ScaleSetup x(state.range(0), 1);
+  const auto width = static_cast<int>(state.range(1));
+  if (width > rk4_lanes()) {
+    state.SkipWithError("this CPU has no SIMD registers that wide");
+    return;
+  }
+  for (int k = 0; k < 40; ++k) x.run_step();
+  sort_by_cell(x.sc, x.s, x.ws);
+  compute_commands(x.sc, x.s, x.ws);
+  for (auto _ : state) {
+    advance_rk4(x.sc.vehicle, x.s.uav, x.ws.heading, x.ws.command, x.sc.simulation.dt, x.ws.next,
+                x.ws.clamp_bits, width);
+    benchmark::ClobberMemory();
+  }
+  x.report(state);
+}
+BENCHMARK(BM_ScaleAdvance)
+    ->ArgsProduct({{100000}, {1, 2, 4}})
+    ->ArgNames({"N", "lanes"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 void scale_args(benchmark::internal::Benchmark* b) {
   for (const std::int64_t n : {20, 1000, 10000, 100000, 1000000}) {
     for (const std::int64_t threads : {1, 2}) b->Args({n, threads});

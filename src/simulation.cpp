@@ -4,6 +4,7 @@
 
 #include "parallel.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -240,23 +241,24 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   compute_commands(scenario, state, ws);
 
   // Advance: every UAV under its held command (zero-order hold), into separate storage. RK4
-  // takes two UAVs at a time, one per SIMD lane (the same bits as one at a time).
-  const auto one = [&](std::size_t i) {
-    ws.next[i] = advance(scenario.vehicle, scenario.simulation.integrator, state.uav[i],
-                         ws.heading[i], ws.command[i], dt, ws.clamp_bits[i]);
-  };
+  // takes blocks of UAVs, several at a time in the lanes of SIMD registers (the same bits as
+  // one at a time, on any CPU).
   if (scenario.simulation.integrator == Integrator::rk4) {
-    detail::parallel_for(n / 2, [&](std::size_t pair) {
-      const std::size_t i = 2 * pair;
-      advance_rk4(scenario.vehicle, std::span<const VehicleState, 2>(&state.uav[i], 2),
-                  std::span<const Heading, 2>(&ws.heading[i], 2),
-                  std::span<const Command, 2>(&ws.command[i], 2), dt,
-                  std::span<VehicleState, 2>(&ws.next[i], 2),
-                  std::span<unsigned, 2>(&ws.clamp_bits[i], 2));
-    });
-    if (n % 2 == 1) one(n - 1);
+    constexpr std::size_t block = 64;
+    detail::parallel_for((n + block - 1) / block, [&](std::size_t b) {
+      const std::size_t from = b * block;
+      const std::size_t count = std::min(block, n - from);
+      advance_rk4(scenario.vehicle, std::span(state.uav).subspan(from, count),
+                  std::span(ws.heading).subspan(from, count),
+                  std::span(ws.command).subspan(from, count), dt,
+                  std::span(ws.next).subspan(from, count),
+                  std::span(ws.clamp_bits).subspan(from, count));
+    }, detail::parallel_min_items / block);
   } else {
-    detail::parallel_for(n, one);
+    detail::parallel_for(n, [&](std::size_t i) {
+      ws.next[i] = advance(scenario.vehicle, Integrator::euler, state.uav[i], ws.heading[i],
+                           ws.command[i], dt, ws.clamp_bits[i]);
+    });
   }
 
   // Check, by chunks in parallel: the only throw of the loop is a numerical-health failure

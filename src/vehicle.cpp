@@ -5,7 +5,10 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <type_traits>
 
 namespace wingflock {
@@ -42,14 +45,22 @@ Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s
 
 namespace {
 
-// The integrator is written once for a number type T: double, one UAV, or Pair, two UAVs in
-// the two lanes of a SIMD register (GCC's vector extension; SSE2 on x86-64). Each lane takes
-// the one-UAV code's operations in the same order, so both give the same bits. What branches
-// per UAV (a limit that binds, a large turn, a heading to wrap) is a mask of lanes.
+// The integrator is written once for a number type T: double, one UAV, or W doubles, W UAVs
+// in the W lanes of a SIMD register (GCC's vector extension): 2 in SSE2's, which every x86-64
+// has, or 4 in AVX2's, where the CPU has them. Each lane takes the one-UAV code's operations
+// in the same order, and every operation is IEEE's, one rounding each (the build forbids
+// contracting a multiply and an add into one FMA), so every width gives the same bits. What
+// branches per UAV (a limit that binds, a large turn, a heading to wrap) is a mask of lanes.
+//
+// The helpers below take the wider vectors by value. GCC notes that their ABI would depend on
+// AVX, but they are always inlined into the functions compiled for it, never called.
+#pragma GCC diagnostic ignored "-Wpsabi"
 using Pair = double __attribute__((vector_size(16)));
+using Quad = double __attribute__((vector_size(32)));
 
+/// UAVs per value of T.
 template <class T>
-constexpr int lanes = std::is_same_v<T, double> ? 1 : 2;
+constexpr int lanes = static_cast<int>(sizeof(T) / sizeof(double));
 
 template <class T>
 struct StateOf {
@@ -63,46 +74,75 @@ template <class T>
 struct CommandOf {
   T V_c, psi_c, h_c;
 };
-/// The ClampBit sets of a UAV, one per lane.
+/// The ClampBit set of a UAV (unsigned), or of each lane (in 64-bit integer lanes).
 template <class T>
-using ClampsOf = std::array<unsigned, lanes<T>>;
+using ClampsOf = std::conditional_t<std::is_same_v<T, double>, unsigned, decltype(T{} < T{})>;
 
-// Lane k of a value or a mask (a bool for one UAV; for a pair, what its comparisons give).
-[[gnu::always_inline]] inline double lane(double x, int) { return x; }
-[[gnu::always_inline]] inline double lane(Pair x, int k) { return x[k]; }
-[[gnu::always_inline]] inline bool lane(bool m, int) { return m; }
-template <class Mask>
-[[gnu::always_inline]] inline bool lane(Mask m, int k) {
-  return m[k] != 0;
+// Lane k of a value, and of a mask (a bool for one UAV; for lanes, what their comparisons
+// give: all bits set where true).
+template <class T>
+[[gnu::always_inline]] inline double lane(const T& x, int k) {
+  if constexpr (std::is_same_v<T, double>) {
+    return x;
+  } else {
+    return x[k];
+  }
 }
-[[gnu::always_inline]] inline void set_lane(double& x, int, double v) { x = v; }
-[[gnu::always_inline]] inline void set_lane(Pair& x, int k, double v) { x[k] = v; }
+template <class T>
+[[gnu::always_inline]] inline void set_lane(T& x, int k, double v) {
+  if constexpr (std::is_same_v<T, double>) {
+    x = v;
+  } else {
+    x[k] = v;
+  }
+}
+template <class Mask>
+[[gnu::always_inline]] inline bool holds(const Mask& m, int k) {
+  if constexpr (std::is_same_v<Mask, bool>) {
+    return m;
+  } else {
+    return m[k] != 0;
+  }
+}
+template <class Mask>
+[[gnu::always_inline]] inline bool any(const Mask& m) {
+  if constexpr (std::is_same_v<Mask, bool>) {
+    return m;
+  } else if constexpr (lanes<Mask> == 4) {
+    return any(__builtin_shufflevector(m, m, 0, 1) | __builtin_shufflevector(m, m, 2, 3));
+  } else {
+    return (m[0] | m[1]) != 0;
+  }
+}
 
-[[gnu::always_inline]] inline double magnitude(double x) { return std::abs(x); }
-[[gnu::always_inline]] inline Pair magnitude(Pair x) {
-  // The sign bits cleared, as std::abs does.
-  using Bits = std::uint64_t __attribute__((vector_size(16)));
-  return std::bit_cast<Pair>(std::bit_cast<Bits>(x) & ~(Bits{} + (std::uint64_t{1} << 63)));
+/// x with the sign bit of `sign` (std::copysign lane by lane); |x| (std::abs) with sign 0.0.
+template <class T>
+[[gnu::always_inline]] inline T with_sign_of(T x, T sign) {
+  if constexpr (std::is_same_v<T, double>) {
+    return std::copysign(x, sign);
+  } else {
+    using Bits = decltype(x < x);
+    const Bits sign_bit = Bits{} + std::numeric_limits<std::int64_t>::min();
+    return std::bit_cast<T>((std::bit_cast<Bits>(x) & ~sign_bit) |
+                            (std::bit_cast<Bits>(sign) & sign_bit));
+  }
 }
-template <class Mask>
-[[gnu::always_inline]] inline bool any(Mask m) {
-  bool some = false;
-  for (int k = 0; k < lanes<Pair>; ++k) some = some || lane(m, k);
-  return some;
+template <class T>
+[[gnu::always_inline]] inline T magnitude(T x) {
+  return with_sign_of(x, T{} + 0.0);
 }
-[[gnu::always_inline]] inline bool any(bool m) { return m; }
 /// a where m holds, else b.
-[[gnu::always_inline]] inline double pick(bool m, double a, double b) { return m ? a : b; }
-template <class Mask>
-[[gnu::always_inline]] inline Pair pick(Mask m, Pair a, Pair b) {
+template <class Mask, class T>
+[[gnu::always_inline]] inline T pick(Mask m, T a, T b) {
   return m ? a : b;
 }
 /// Sets `bit` in the clamps of the lanes where m holds.
 template <class T, class Mask>
 [[gnu::always_inline]] inline void mark(Mask m, unsigned bit, ClampsOf<T>& clamps) {
-  if (!any(m)) return;
-  for (int k = 0; k < lanes<T>; ++k) {
-    if (lane(m, k)) clamps[static_cast<std::size_t>(k)] |= bit;
+  if constexpr (std::is_same_v<T, double>) {
+    if (m) clamps |= bit;
+  } else {
+    clamps |= m & static_cast<std::int64_t>(bit);
   }
 }
 /// std::clamp lane by lane: lo below it, hi above it, else x (NaN stays NaN).
@@ -123,7 +163,7 @@ template <class T>
   const auto large = !(magnitude(delta) <= 0.125);
   if (any(large)) {
     for (int k = 0; k < lanes<T>; ++k) {
-      if (!lane(large, k)) continue;
+      if (!holds(large, k)) continue;
       set_lane(cos_delta, k, std::cos(lane(delta, k)));
       set_lane(sin_delta, k, std::sin(lane(delta, k)));
     }
@@ -161,10 +201,7 @@ template <class T>
   r.psi = psidot;
   const auto limited = magnitude(psidot) * s.V > k.lateral;
   if (any(limited)) {
-    for (int i = 0; i < lanes<T>; ++i) {
-      if (!lane(limited, i)) continue;
-      set_lane(r.psi, i, std::copysign(k.lateral / lane(s.V, i), lane(psidot, i)));
-    }
+    r.psi = pick(limited, with_sign_of(k.lateral / s.V, psidot), psidot);
     mark<T>(limited, clamp_turn_rate, clamps);
   }
 
@@ -173,10 +210,8 @@ template <class T>
   r.hdot = -s.hdot * k.hd + (c.h_c - s.h) * k.h;
   const auto at_edge =
       (s.hdot >= vp.climb_max && r.hdot > 0.0) || (s.hdot <= vp.glide_max && r.hdot < 0.0);
-  if (any(at_edge)) {
-    r.hdot = pick(at_edge, T{}, r.hdot);
-    mark<T>(at_edge, clamp_climb_rate, clamps);
-  }
+  r.hdot = pick(at_edge, T{}, r.hdot);
+  mark<T>(at_edge, clamp_climb_rate, clamps);
   return r;
 }
 
@@ -238,12 +273,8 @@ Heading Heading::turned(double delta) const {
 VehicleState state_rate(const VehicleParams& vp, const VehicleState& s, const Command& c,
                         unsigned& clamps) {
   const Heading heading = Heading::of(s.psi);
-  ClampsOf<double> bits{clamps};
-  const StateOf<double> r =
-      rate(vp, Gains(vp), of(s), HeadingOf<double>{heading.cos_psi, heading.sin_psi},
-           CommandOf<double>{c.V_c, c.psi_c, c.h_c}, bits);
-  clamps = bits[0];
-  return of(r);
+  return of(rate(vp, Gains(vp), of(s), HeadingOf<double>{heading.cos_psi, heading.sin_psi},
+                 CommandOf<double>{c.V_c, c.psi_c, c.h_c}, clamps));
 }
 
 VehicleState advance(const VehicleParams& vp, Integrator integrator, const VehicleState& s,
@@ -253,39 +284,125 @@ VehicleState advance(const VehicleParams& vp, Integrator integrator, const Vehic
 
 VehicleState advance(const VehicleParams& vp, Integrator integrator, const VehicleState& s,
                      const Heading& heading, const Command& c, double dt, unsigned& clamps) {
-  ClampsOf<double> bits{clamps};
   const HeadingOf<double> h{heading.cos_psi, heading.sin_psi};
   const CommandOf<double> command{c.V_c, c.psi_c, c.h_c};
   StateOf<double> n;
   switch (integrator) {
     case Integrator::euler:
-      n = axpy(of(s), dt, rate(vp, Gains(vp), of(s), h, command, bits));
-      project(vp, n, bits);
+      n = axpy(of(s), dt, rate(vp, Gains(vp), of(s), h, command, clamps));
+      project(vp, n, clamps);
       break;
     case Integrator::rk4:
-      n = rk4(vp, of(s), h, command, dt, bits);
+      n = rk4(vp, of(s), h, command, dt, clamps);
       break;
   }
-  clamps = bits[0];
   return of(n);
 }
 
-void advance_rk4(const VehicleParams& vp, std::span<const VehicleState, 2> s,
-                 std::span<const Heading, 2> heading, std::span<const Command, 2> c, double dt,
-                 std::span<VehicleState, 2> next, std::span<unsigned, 2> clamps) {
-  const StateOf<Pair> pair{{s[0].x, s[1].x}, {s[0].y, s[1].y}, {s[0].h, s[1].h},
-                           {s[0].V, s[1].V}, {s[0].psi, s[1].psi}, {s[0].hdot, s[1].hdot}};
-  const HeadingOf<Pair> h{{heading[0].cos_psi, heading[1].cos_psi},
-                          {heading[0].sin_psi, heading[1].sin_psi}};
-  const CommandOf<Pair> command{
-      {c[0].V_c, c[1].V_c}, {c[0].psi_c, c[1].psi_c}, {c[0].h_c, c[1].h_c}};
-  ClampsOf<Pair> bits{clamps[0], clamps[1]};
-  const StateOf<Pair> n = rk4(vp, pair, h, command, dt, bits);
-  for (std::size_t k = 0; k < 2; ++k) {
-    const int i = static_cast<int>(k);
-    next[k] = {lane(n.x, i), lane(n.y, i),   lane(n.h, i),
-               lane(n.V, i), lane(n.psi, i), lane(n.hdot, i)};
-    clamps[k] = bits[k];
+namespace {
+
+/// RK4 of the UAVs [0, count - count % W) of the arrays, W = lanes<T> at a time.
+template <class T>
+[[gnu::always_inline]] inline std::size_t rk4_in_lanes(const VehicleParams& vp,
+                                                       const VehicleState* s,
+                                                       const Heading* heading, const Command* c,
+                                                       double dt, std::size_t count,
+                                                       VehicleState* next, unsigned* clamps) {
+  constexpr int width = lanes<T>;
+  const std::size_t whole = count - count % width;
+  for (std::size_t first = 0; first < whole; first += width) {
+    // One field of the `width` UAVs from `first` on, as lanes.
+    const auto gather = [first](const auto& field) {
+      std::array<double, static_cast<std::size_t>(width)> v;
+      for (std::size_t k = 0; k < v.size(); ++k) v[k] = field(first + k);
+      return std::bit_cast<T>(v);
+    };
+    const StateOf<T> state{gather([s](std::size_t i) { return s[i].x; }),
+                           gather([s](std::size_t i) { return s[i].y; }),
+                           gather([s](std::size_t i) { return s[i].h; }),
+                           gather([s](std::size_t i) { return s[i].V; }),
+                           gather([s](std::size_t i) { return s[i].psi; }),
+                           gather([s](std::size_t i) { return s[i].hdot; })};
+    const HeadingOf<T> h{gather([heading](std::size_t i) { return heading[i].cos_psi; }),
+                         gather([heading](std::size_t i) { return heading[i].sin_psi; })};
+    const CommandOf<T> command{gather([c](std::size_t i) { return c[i].V_c; }),
+                               gather([c](std::size_t i) { return c[i].psi_c; }),
+                               gather([c](std::size_t i) { return c[i].h_c; })};
+    ClampsOf<T> bits{};
+    for (int k = 0; k < width; ++k) bits[k] = clamps[first + static_cast<std::size_t>(k)];
+    const StateOf<T> n = rk4(vp, state, h, command, dt, bits);
+    for (int k = 0; k < width; ++k) {
+      const std::size_t i = first + static_cast<std::size_t>(k);
+      next[i] = {lane(n.x, k), lane(n.y, k),   lane(n.h, k),
+                 lane(n.V, k), lane(n.psi, k), lane(n.hdot, k)};
+      clamps[i] = static_cast<unsigned>(bits[k]);
+    }
+  }
+  return whole;
+}
+
+using Rk4Batch = std::size_t (*)(const VehicleParams&, const VehicleState*, const Heading*,
+                                 const Command*, double, std::size_t, VehicleState*, unsigned*);
+
+std::size_t rk4_by_2(const VehicleParams& vp, const VehicleState* s, const Heading* heading,
+                     const Command* c, double dt, std::size_t count, VehicleState* next,
+                     unsigned* clamps) {
+  return rk4_in_lanes<Pair>(vp, s, heading, c, dt, count, next, clamps);
+}
+
+// The wider lanes, compiled for AVX2 and called only where the CPU has it. GCC on x86-64 only:
+// clang checks the ABI of the always-inline helpers, which take the wide vectors by value,
+// before it inlines them into these functions. AVX-512's 8 lanes ran slower than these 4 on
+// the machine measured (docs/performance.md).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define WINGFLOCK_WIDE_LANES 1
+[[gnu::target("avx2")]] std::size_t rk4_by_4(const VehicleParams& vp, const VehicleState* s,
+                                             const Heading* heading, const Command* c, double dt,
+                                             std::size_t count, VehicleState* next,
+                                             unsigned* clamps) {
+  return rk4_in_lanes<Quad>(vp, s, heading, c, dt, count, next, clamps);
+}
+#endif
+
+int widest_rk4_lanes() {
+#ifdef WINGFLOCK_WIDE_LANES
+  if (__builtin_cpu_supports("avx2")) return 4;
+#endif
+  return 2;
+}
+
+}  // namespace
+
+int rk4_lanes() {
+  static const int widest = widest_rk4_lanes();
+  return widest;
+}
+
+void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
+                 std::span<const Heading> heading, std::span<const Command> c, double dt,
+                 std::span<VehicleState> next, std::span<unsigned> clamps, int width) {
+  const std::size_t count = s.size();
+  if (heading.size() != count || c.size() != count || next.size() != count ||
+      clamps.size() != count) {
+    throw std::invalid_argument("advance_rk4: the states, headings, commands, next states and "
+                                "clamps differ in length");
+  }
+  if (width == 0) width = rk4_lanes();
+  Rk4Batch batch = nullptr;
+  if (width == 2) batch = rk4_by_2;
+#ifdef WINGFLOCK_WIDE_LANES
+  if (width == 4 && rk4_lanes() >= 4) batch = rk4_by_4;
+#endif
+  if (width != 1 && batch == nullptr) {
+    throw std::invalid_argument("advance_rk4: no width of " + std::to_string(width) +
+                                " lanes: 1, 2 or 4 (with AVX2), at most " +
+                                std::to_string(rk4_lanes()) + " on this CPU");
+  }
+  const std::size_t done =
+      batch ? batch(vp, s.data(), heading.data(), c.data(), dt, count, next.data(), clamps.data())
+            : 0;
+  for (std::size_t i = done; i < count; ++i) {  // those that fill no register of lanes
+    next[i] = advance(vp, Integrator::rk4, s[i], heading[i], c[i], dt, clamps[i]);
   }
 }
 

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
 namespace wingflock {
 namespace {
@@ -96,9 +98,10 @@ TEST(Vehicle, AdvanceKeepsEveryConstraintUnderExtremeCommands) {
   }
 }
 
-TEST(Vehicle, Rk4OfTwoUavsAtOnceIsTheSameBitsAsOneAtATime) {
-  // States and commands that make every limit bind in one lane or both: the turn rate, the
-  // climb band, the speed band, turns beyond the Taylor series' 1/8 and headings to wrap.
+TEST(Vehicle, Rk4InLanesIsTheSameBitsAsOneAtATime) {
+  // States and commands that make every limit bind in some lanes or all: the turn rate, the
+  // climb band, the speed band, turns beyond the Taylor series' 1/8 and headings to wrap. Every
+  // width this CPU runs, over batches whose lengths leave UAVs over.
   const VehicleParams vp;
   std::mt19937_64 gen(23);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
@@ -107,34 +110,60 @@ TEST(Vehicle, Rk4OfTwoUavsAtOnceIsTheSameBitsAsOneAtATime) {
                                         std::bit_cast<std::uint64_t>(v.h), std::bit_cast<std::uint64_t>(v.V),
                                         std::bit_cast<std::uint64_t>(v.psi), std::bit_cast<std::uint64_t>(v.hdot)};
   };
+  std::vector<int> widths{1, 2};
+  if (rk4_lanes() >= 4) widths.push_back(4);
+  ASSERT_EQ(widths.back(), rk4_lanes());
   std::array<int, 4> seen{};  // UAV-steps with the turn, climb and speed clamps, and wraps
-  for (int k = 0; k < 20000; ++k) {
-    std::array<VehicleState, 2> s;
-    std::array<Heading, 2> heading;
-    std::array<Command, 2> c;
-    for (std::size_t i = 0; i < 2; ++i) {
+  for (int k = 0; k < 4000; ++k) {
+    const std::size_t count = 1 + static_cast<std::size_t>(k % 11);
+    std::vector<VehicleState> s(count);
+    std::vector<Heading> heading(count);
+    std::vector<Command> c(count);
+    std::vector<unsigned> before(count);
+    for (std::size_t i = 0; i < count; ++i) {
       const double scale = k % 3 == 0 ? 1e-2 : k % 3 == 1 ? 1.0 : 30.0;  // gentle to violent
       s[i] = {100 * uni(gen), 100 * uni(gen), 100 + 20 * uni(gen), 10 + 5.5 * uni(gen),  // V a hair beyond the band at times
               std::numbers::pi * uni(gen), 5 * uni(gen)};
       heading[i] = Heading::of(s[i].psi);
       c[i] = {std::clamp(s[i].V + 10 * scale * uni(gen), vp.v_min, vp.v_max), s[i].psi + scale * uni(gen),
               s[i].h + 10 * scale * uni(gen)};
+      before[i] = i % 2 == 0 ? 1u << 7 : 0;  // bits already set stay set
     }
-    std::array<VehicleState, 2> pair;
-    std::array<unsigned, 2> pair_clamps{1u << 7, 0};  // bits already set stay set
-    advance_rk4(vp, s, heading, c, 0.025, pair, pair_clamps);
-    for (std::size_t i = 0; i < 2; ++i) {
-      unsigned clamps = i == 0 ? 1u << 7 : 0;
-      const VehicleState one = advance(vp, Integrator::rk4, s[i], heading[i], c[i], 0.025, clamps);
-      ASSERT_EQ(bits(pair[i]), bits(one)) << "pair " << k << ", UAV " << i;
-      ASSERT_EQ(pair_clamps[i], clamps) << "pair " << k << ", UAV " << i;
-      seen[0] += (clamps & clamp_turn_rate) ? 1 : 0;
-      seen[1] += (clamps & clamp_climb_rate) ? 1 : 0;
-      seen[2] += (clamps & clamp_speed_state) ? 1 : 0;
-      seen[3] += std::abs(one.psi - s[i].psi) > std::numbers::pi ? 1 : 0;  // wrapped across +-pi
+    std::vector<VehicleState> one(count);
+    std::vector<unsigned> one_clamps = before;
+    for (std::size_t i = 0; i < count; ++i) {
+      one[i] = advance(vp, Integrator::rk4, s[i], heading[i], c[i], 0.025, one_clamps[i]);
+      seen[0] += (one_clamps[i] & clamp_turn_rate) ? 1 : 0;
+      seen[1] += (one_clamps[i] & clamp_climb_rate) ? 1 : 0;
+      seen[2] += (one_clamps[i] & clamp_speed_state) ? 1 : 0;
+      seen[3] += std::abs(one[i].psi - s[i].psi) > std::numbers::pi ? 1 : 0;  // wrapped across +-pi
+    }
+    for (const int width : widths) {
+      std::vector<VehicleState> next(count);
+      std::vector<unsigned> clamps = before;
+      advance_rk4(vp, s, heading, c, 0.025, next, clamps, width);
+      for (std::size_t i = 0; i < count; ++i) {
+        ASSERT_EQ(bits(next[i]), bits(one[i])) << "batch " << k << ", UAV " << i << ", width " << width;
+        ASSERT_EQ(clamps[i], one_clamps[i]) << "batch " << k << ", UAV " << i << ", width " << width;
+      }
     }
   }
   for (const int count : seen) EXPECT_GT(count, 10);
+}
+
+TEST(Vehicle, Rk4InLanesRejectsArraysOfOtherLengthsAndWidthsItCannotRun) {
+  const VehicleParams vp;
+  const std::vector<VehicleState> s(3, VehicleState{0, 0, 100, 10, 0, 0});
+  const std::vector<Heading> heading(3);
+  const std::vector<Command> c(3, Command{10, 0, 100});
+  std::vector<VehicleState> next(3);
+  std::vector<unsigned> clamps(3);
+  std::vector<VehicleState> short_next(2);
+  EXPECT_THROW(advance_rk4(vp, s, heading, c, 0.025, short_next, clamps), std::invalid_argument);
+  EXPECT_THROW(advance_rk4(vp, s, heading, c, 0.025, next, clamps, 3), std::invalid_argument);
+  EXPECT_THROW(advance_rk4(vp, s, heading, c, 0.025, next, clamps, 2 * rk4_lanes()),
+               std::invalid_argument);
+  EXPECT_NO_THROW(advance_rk4(vp, s, heading, c, 0.025, next, clamps, rk4_lanes()));
 }
 
 TEST(Vehicle, Rk4FollowsTheExactAirspeedLag) {

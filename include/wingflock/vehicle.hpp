@@ -127,10 +127,17 @@ struct ClampCounts {
                                    const VehicleState& s, const Heading& heading,
                                    const Command& c, double dt, unsigned& clamps);
 
-/// advance() by RK4 for two UAVs at once, in the two lanes of SIMD registers: the same bits as
-/// two calls. Writes next[k] and sets bits in clamps[k].
-void advance_rk4(const VehicleParams& vp, std::span<const VehicleState, 2> s,
-                 std::span<const Heading, 2> heading, std::span<const Command, 2> c, double dt,
-                 std::span<VehicleState, 2> next, std::span<unsigned, 2> clamps);
+/// advance() by RK4 for every UAV of the arrays (of one length), several at once in the lanes
+/// of SIMD registers: `width` UAVs at a time (1, 2 or 4; 0: rk4_lanes()), those left over
+/// one at a time. The same bits as one call of advance() per UAV, at every width. Writes
+/// next[k] and sets bits in clamps[k]. Throws std::invalid_argument for arrays of different
+/// lengths, or a width this CPU cannot run.
+void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
+                 std::span<const Heading> heading, std::span<const Command> c, double dt,
+                 std::span<VehicleState> next, std::span<unsigned> clamps, int width = 0);
+
+/// The widest lanes advance_rk4 runs on this CPU: 4 with AVX2 (in GCC's x86-64 builds), else 2
+/// (SSE2's, which every x86-64 has; GCC's vector extension elsewhere).
+[[nodiscard]] int rk4_lanes();
 
 }  // namespace wingflock
