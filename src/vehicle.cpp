@@ -1,5 +1,7 @@
 #include "wingflock/vehicle.hpp"
 
+#include "simd.hpp"
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -47,10 +49,11 @@ namespace {
 
 // The integrator is written once for a number type T: double, one UAV, or W doubles, W UAVs
 // in the W lanes of a SIMD register (GCC's vector extension): 2 in SSE2's, which every x86-64
-// has, or 4 in AVX2's, where the CPU has them. Each lane takes the one-UAV code's operations
-// in the same order, and every operation is IEEE's, one rounding each (the build forbids
-// contracting a multiply and an add into one FMA), so every width gives the same bits. What
-// branches per UAV (a limit that binds, a large turn, a heading to wrap) is a mask of lanes.
+// has, or 4 in AVX2's, where the CPU has them (simd.hpp). Each lane takes the one-UAV code's
+// operations in the same order, and every operation is IEEE's, one rounding each (the build
+// forbids contracting a multiply and an add into one FMA), so every width gives the same bits.
+// What branches per UAV (a limit that binds, a large turn, a heading to wrap) is a mask of
+// lanes.
 //
 // The helpers below take the wider vectors by value. GCC notes that their ABI would depend on
 // AVX, but they are always inlined into the functions compiled for it, never called.
@@ -350,12 +353,9 @@ std::size_t rk4_by_2(const VehicleParams& vp, const VehicleState* s, const Headi
   return rk4_in_lanes<Pair>(vp, s, heading, c, dt, count, next, clamps);
 }
 
-// The wider lanes, compiled for AVX2 and called only where the CPU has it. GCC on x86-64 only:
-// clang checks the ABI of the always-inline helpers, which take the wide vectors by value,
-// before it inlines them into these functions. AVX-512's 8 lanes ran slower than these 4 on
-// the machine measured (docs/performance.md).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define WINGFLOCK_WIDE_LANES 1
+// The wider lanes, compiled for AVX2 and called only where the CPU has it (simd.hpp).
+// AVX-512's 8 lanes ran slower than these 4 on the machine measured (docs/performance.md).
+#ifdef WINGFLOCK_AVX2_LANES
 [[gnu::target("avx2")]] std::size_t rk4_by_4(const VehicleParams& vp, const VehicleState* s,
                                              const Heading* heading, const Command* c, double dt,
                                              std::size_t count, VehicleState* next,
@@ -364,19 +364,9 @@ std::size_t rk4_by_2(const VehicleParams& vp, const VehicleState* s, const Headi
 }
 #endif
 
-int widest_rk4_lanes() {
-#ifdef WINGFLOCK_WIDE_LANES
-  if (__builtin_cpu_supports("avx2")) return 4;
-#endif
-  return 2;
-}
-
 }  // namespace
 
-int rk4_lanes() {
-  static const int widest = widest_rk4_lanes();
-  return widest;
-}
+int rk4_lanes() { return detail::has_avx2_lanes() ? 4 : 2; }
 
 void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
                  std::span<const Heading> heading, std::span<const Command> c, double dt,
@@ -390,7 +380,7 @@ void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
   if (width == 0) width = rk4_lanes();
   Rk4Batch batch = nullptr;
   if (width == 2) batch = rk4_by_2;
-#ifdef WINGFLOCK_WIDE_LANES
+#ifdef WINGFLOCK_AVX2_LANES
   if (width == 4 && rk4_lanes() >= 4) batch = rk4_by_4;
 #endif
   if (width != 1 && batch == nullptr) {
