@@ -132,12 +132,9 @@ void for_each_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
 /// smaller end.
 template <class F>
 void for_each_later_neighbour(const NeighborGraph& graph, std::size_t i, F&& f) {
-  // The row's neighbours below i counted without a branch: a row holds a few, and a binary
-  // search's branches go either way.
   const std::span<const std::int32_t> row = graph.of(i);
-  std::size_t earlier = 0;
-  for (const std::int32_t j : row) earlier += static_cast<std::size_t>(j <= static_cast<std::int32_t>(i));
-  for (const std::int32_t j : row.subspan(earlier)) f(j);
+  const auto tail = std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i));
+  for (auto it = tail; it != row.end(); ++it) f(*it);
 }
 template <class F>
 void for_each_later_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
@@ -666,30 +663,20 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   const double collide2 = scenario.metrics.collision_radius * scenario.metrics.collision_radius;
   const KappaScale kappa_scale(scenario.vehicle, scenario.simulation.dt);
   const auto chunks = detail::parallel_chunks<ChunkMetrics>(n, [&](std::size_t begin, std::size_t end) {
-    // The sums in locals, whose addresses never escape: in the chunk's fields the compiler
-    // would keep them in memory, since the collisions' growth may write anywhere in it.
     ChunkMetrics c;
     ClearanceFold clearance(scenario.obstacles);
-    Vec3 position_sum = Vec3::Zero();
-    double kappa_sum = 0.0;
-    double min2 = inf;
-    std::int64_t edges = 0;
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3 q = now[i].position();
-      position_sum += q;
-      kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
+      c.position_sum += q;
+      c.kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
       for_each_later_neighbour(graph, i, [&](std::int32_t j) {
         const double d2 = (q - now[static_cast<std::size_t>(j)].position()).squaredNorm();
-        min2 = std::min(min2, d2);
+        c.min2 = std::min(c.min2, d2);
         if (d2 < collide2) c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
-        ++edges;
+        ++c.edges;
       });
       clearance.add(q);
     }
-    c.position_sum = position_sum;
-    c.kappa_sum = kappa_sum;
-    c.min2 = min2;
-    c.edges = edges;
     c.min_clearance = clearance.min();
     c.inside = clearance.inside();
     return c;
