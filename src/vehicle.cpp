@@ -157,13 +157,15 @@ template <class T>
 /// Heading::turned, inlined into the integrator's stages.
 template <class T>
 [[gnu::always_inline]] inline HeadingOf<T> turn(const HeadingOf<T>& heading, T delta) {
-  // Truncated after the delta^10 and delta^9 terms: the next ones are below 3e-20 and 3e-17
-  // relative, a fraction of an ulp. Horner's scheme, in multiplications only. Turns beyond
-  // 1/8 take the library's sine and cosine instead.
+  // Truncated after the delta^12 and delta^11 terms: at |delta| = 1/4 the next ones are below
+  // 5e-20 and 1e-17 relative, a fraction of an ulp. Horner's scheme, in multiplications only.
+  // Turns beyond 1/4 take the library's sine and cosine instead. (A stage turns by at most
+  // dt n_max g / v_min: 0.245 at the paper's limits, so only other limits or a longer dt reach
+  // the library.)
   const T d2 = delta * delta;
-  T cos_delta = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 - d2 * (1.0 / 3628800)))));
-  T sin_delta = delta + delta * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880))));
-  const auto large = !(magnitude(delta) <= 0.125);
+  T cos_delta = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 + d2 * (-1.0 / 3628800 + d2 * (1.0 / 479001600))))));
+  T sin_delta = delta + delta * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880 - d2 * (1.0 / 39916800)))));
+  const auto large = !(magnitude(delta) <= 0.25);
   if (any(large)) {
     for (int k = 0; k < lanes<T>; ++k) {
       if (!holds(large, k)) continue;

@@ -100,7 +100,8 @@ TEST(Vehicle, AdvanceKeepsEveryConstraintUnderExtremeCommands) {
 
 TEST(Vehicle, Rk4InLanesIsTheSameBitsAsOneAtATime) {
   // States and commands that make every limit bind in some lanes or all: the turn rate, the
-  // climb band, the speed band, turns beyond the Taylor series' 1/8 and headings to wrap. Every
+  // climb band, the speed band, headings to wrap and, in the batches of the longer step,
+  // turns beyond the Taylor series' 1/4 (at 0.025 s a stage turns by at most 0.245). Every
   // width this CPU runs, over batches whose lengths leave UAVs over.
   const VehicleParams vp;
   std::mt19937_64 gen(23);
@@ -113,9 +114,10 @@ TEST(Vehicle, Rk4InLanesIsTheSameBitsAsOneAtATime) {
   std::vector<int> widths{1, 2};
   if (rk4_lanes() >= 4) widths.push_back(4);
   ASSERT_EQ(widths.back(), rk4_lanes());
-  std::array<int, 4> seen{};  // UAV-steps with the turn, climb and speed clamps, and wraps
+  std::array<int, 5> seen{};  // UAV-steps with the turn, climb and speed clamps, wraps, and turns for the library
   for (int k = 0; k < 4000; ++k) {
     const std::size_t count = 1 + static_cast<std::size_t>(k % 11);
+    const double dt = k % 4 == 3 ? 0.1 : 0.025;  // at 0.1 s a turn at the limit exceeds 1/4
     std::vector<VehicleState> s(count);
     std::vector<Heading> heading(count);
     std::vector<Command> c(count);
@@ -132,16 +134,17 @@ TEST(Vehicle, Rk4InLanesIsTheSameBitsAsOneAtATime) {
     std::vector<VehicleState> one(count);
     std::vector<unsigned> one_clamps = before;
     for (std::size_t i = 0; i < count; ++i) {
-      one[i] = advance(vp, Integrator::rk4, s[i], heading[i], c[i], 0.025, one_clamps[i]);
+      one[i] = advance(vp, Integrator::rk4, s[i], heading[i], c[i], dt, one_clamps[i]);
       seen[0] += (one_clamps[i] & clamp_turn_rate) ? 1 : 0;
       seen[1] += (one_clamps[i] & clamp_climb_rate) ? 1 : 0;
       seen[2] += (one_clamps[i] & clamp_speed_state) ? 1 : 0;
       seen[3] += std::abs(one[i].psi - s[i].psi) > std::numbers::pi ? 1 : 0;  // wrapped across +-pi
+      seen[4] += dt > 0.05 && (one_clamps[i] & clamp_turn_rate) ? 1 : 0;
     }
     for (const int width : widths) {
       std::vector<VehicleState> next(count);
       std::vector<unsigned> clamps = before;
-      advance_rk4(vp, s, heading, c, 0.025, next, clamps, width);
+      advance_rk4(vp, s, heading, c, dt, next, clamps, width);
       for (std::size_t i = 0; i < count; ++i) {
         ASSERT_EQ(bits(next[i]), bits(one[i])) << "batch " << k << ", UAV " << i << ", width " << width;
         ASSERT_EQ(clamps[i], one_clamps[i]) << "batch " << k << ", UAV " << i << ", width " << width;
@@ -198,10 +201,10 @@ TEST(Vehicle, StraightLevelFlightIsExact) {
 
 TEST(Heading, TurnedIsWithinAnUlpOfTheExactSineAndCosine) {
   // Against sin and cos of the exact sum (long double). The series of small turns is within
-  // 3e-16 (a term short, 4.4e-16 at |delta| near 1/8); larger turns take the library's.
+  // 3e-16 (a term short, 3.2e-16 at |delta| near 1/4); larger turns take the library's.
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> angle(-std::numbers::pi, std::numbers::pi);
-  std::uniform_real_distribution<double> small(-0.125, 0.125);
+  std::uniform_real_distribution<double> small(-0.25, 0.25);
   const auto expect_near_exact = [](double psi, double delta, double tolerance) {
     const Heading h = Heading::of(psi).turned(delta);
     const long double sum = static_cast<long double>(psi) + static_cast<long double>(delta);
@@ -210,7 +213,7 @@ TEST(Heading, TurnedIsWithinAnUlpOfTheExactSineAndCosine) {
   };
   for (int k = 0; k < 200000; ++k) {
     const double psi = angle(rng);
-    for (const double delta : {small(rng), 0.125, -0.125, 0.0}) expect_near_exact(psi, delta, 3e-16);
+    for (const double delta : {small(rng), 0.25, -0.25, 0.0}) expect_near_exact(psi, delta, 3e-16);
     expect_near_exact(psi, angle(rng), 1e-15);
   }
   EXPECT_EQ(Heading::of(0.3).turned(0.0).sin_psi, std::sin(0.3));

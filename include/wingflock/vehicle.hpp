@@ -48,7 +48,7 @@ struct Heading {
   double sin_psi = 0.0;
   [[nodiscard]] static Heading of(double psi) { return {std::cos(psi), std::sin(psi)}; }
   /// The heading psi + delta, by the angle-sum formulas. The small turns of an integrator
-  /// stage (|delta| <= 1/8) take the sine and cosine of delta from their Taylor series, within
+  /// stage (|delta| <= 1/4) take the sine and cosine of delta from their Taylor series, within
   /// an ulp of the library's at a fraction of its cost; larger ones from the library.
   [[nodiscard]] Heading turned(double delta) const;
   /// The velocity p of `s`, whose heading this is.
