@@ -163,8 +163,10 @@ template <class T>
   // dt n_max g / v_min: 0.245 at the paper's limits, so only other limits or a longer dt reach
   // the library.)
   const T d2 = delta * delta;
-  T cos_delta = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 + d2 * (-1.0 / 3628800 + d2 * (1.0 / 479001600))))));
-  T sin_delta = delta + delta * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880 - d2 * (1.0 / 39916800)))));
+  T cos_delta = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 +
+                d2 * (-1.0 / 3628800 + d2 * (1.0 / 479001600))))));
+  T sin_delta = delta + delta * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 +
+                d2 * (1.0 / 362880 - d2 * (1.0 / 39916800)))));
   const auto large = !(magnitude(delta) <= 0.25);
   if (any(large)) {
     for (int k = 0; k < lanes<T>; ++k) {

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace wingflock {
@@ -114,7 +115,8 @@ TEST(Vehicle, Rk4InLanesIsTheSameBitsAsOneAtATime) {
   std::vector<int> widths{1, 2};
   if (rk4_lanes() >= 4) widths.push_back(4);
   ASSERT_EQ(widths.back(), rk4_lanes());
-  std::array<int, 5> seen{};  // UAV-steps with the turn, climb and speed clamps, wraps, and turns for the library
+  // UAV-steps with the turn, climb and speed clamps, wraps, and turns for the library.
+  std::array<int, 5> seen{};
   for (int k = 0; k < 4000; ++k) {
     const std::size_t count = 1 + static_cast<std::size_t>(k % 11);
     const double dt = k % 4 == 3 ? 0.1 : 0.025;  // at 0.1 s a turn at the limit exceeds 1/4
@@ -146,8 +148,12 @@ TEST(Vehicle, Rk4InLanesIsTheSameBitsAsOneAtATime) {
       std::vector<unsigned> clamps = before;
       advance_rk4(vp, s, heading, c, dt, next, clamps, width);
       for (std::size_t i = 0; i < count; ++i) {
-        ASSERT_EQ(bits(next[i]), bits(one[i])) << "batch " << k << ", UAV " << i << ", width " << width;
-        ASSERT_EQ(clamps[i], one_clamps[i]) << "batch " << k << ", UAV " << i << ", width " << width;
+        const auto where = [&] {
+          return "batch " + std::to_string(k) + ", UAV " + std::to_string(i) + ", width " +
+                 std::to_string(width);
+        };
+        ASSERT_EQ(bits(next[i]), bits(one[i])) << where();
+        ASSERT_EQ(clamps[i], one_clamps[i]) << where();
       }
     }
   }
