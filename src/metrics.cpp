@@ -3,6 +3,7 @@
 #include "parallel.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 #include <Spectra/SymEigsSolver.h>
 
@@ -257,32 +258,45 @@ double algebraic_connectivity(const BitGraph& graph) { return dense_lambda2(grap
 
 namespace {
 
-/// y = P (L + eps I)^-1 P x, P = I - 1 1^T / n: Spectra's operator for the sparse lambda2.
+/// y = P (L + eps I)^-1 P x, P = I - 1 1^T / n: Spectra's operator for the sparse lambda2, on
+/// the vertices renumbered once into the factor's fill-reducing order. Renumbering Q changes
+/// no eigenvalue (the operator becomes Q M Q^T, and Q 1 = 1 keeps P as it is), so the Lanczos
+/// iteration runs in that order throughout and a product is the factor's two triangular
+/// solves: no vector is permuted in and out of the order (at 10^6 vertices two scattered
+/// passes over 8 MB in every product, which the factorisation's own order needed).
 class DeflatedInverseLaplacian {
  public:
   using Scalar = double;
   DeflatedInverseLaplacian(const NeighborGraph& graph, double eps) : n_(static_cast<Eigen::Index>(graph.size())) {
-    // L + eps I column by column (L is symmetric: column i is row i of the graph), each
-    // column's entries inserted in ascending row order into reserved room: the matrix
-    // setFromTriplets would build, without its sort (2 s at 10^6 UAVs).
-    Eigen::SparseMatrix<double> L(n_, n_);
+    // The lower triangle of L + eps I column by column (column i: the diagonal, then the
+    // neighbours after i, the end of row i), inserted in ascending row order into reserved
+    // room: the matrix setFromTriplets would build, without its sort (2 s at 10^6 UAVs).
+    const auto later = [&graph](std::size_t i) {
+      const std::span<const std::int32_t> row = graph.of(i);
+      return std::span(std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i)), row.end());
+    };
+    Eigen::SparseMatrix<double> lower(n_, n_);
     Eigen::VectorXi room(n_);
-    for (std::size_t i = 0; i < graph.size(); ++i) room(static_cast<Eigen::Index>(i)) = static_cast<int>(graph.degree(i)) + 1;
-    L.reserve(room);
+    for (std::size_t i = 0; i < graph.size(); ++i) {
+      room(static_cast<Eigen::Index>(i)) = static_cast<int>(later(i).size()) + 1;
+    }
+    lower.reserve(room);
     for (std::size_t i = 0; i < graph.size(); ++i) {
       const auto col = static_cast<Eigen::Index>(i);
-      bool diagonal = false;
-      for (const std::int32_t j : graph.of(i)) {
-        if (!diagonal && static_cast<std::size_t>(j) > i) {
-          L.insert(col, col) = static_cast<double>(graph.degree(i)) + eps;
-          diagonal = true;
-        }
-        L.insert(j, col) = -1.0;
-      }
-      if (!diagonal) L.insert(col, col) = static_cast<double>(graph.degree(i)) + eps;
+      lower.insert(col, col) = static_cast<double>(graph.degree(i)) + eps;
+      for (const std::int32_t j : later(i)) lower.insert(j, col) = -1.0;
     }
-    L.makeCompressed();
-    cholesky_.compute(L);
+    lower.makeCompressed();
+    // AMD's order, as SimplicialLDLT would choose it (it returns the inverse permutation),
+    // applied once: the upper triangle of the renumbered matrix, which the factorisation in
+    // natural order takes as it is.
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> inverse_order;
+    Eigen::AMDOrdering<int>()(lower.selfadjointView<Eigen::Lower>(), inverse_order);
+    Eigen::SparseMatrix<double> renumbered(n_, n_);
+    renumbered.selfadjointView<Eigen::Upper>() =
+        lower.selfadjointView<Eigen::Lower>().twistedBy(inverse_order.inverse());
+    lower = Eigen::SparseMatrix<double>();  // freed before the factor is built
+    cholesky_.compute(renumbered);
     if (cholesky_.info() != Eigen::Success) {
       throw std::runtime_error("sparse lambda2: the Cholesky factorisation failed");
     }
@@ -298,7 +312,7 @@ class DeflatedInverseLaplacian {
 
  private:
   Eigen::Index n_;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> cholesky_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>> cholesky_;
 };
 
 }  // namespace
