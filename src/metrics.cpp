@@ -325,7 +325,11 @@ double algebraic_connectivity_sparse(const NeighborGraph& graph) {
   constexpr double eps = 1e-6;
   DeflatedInverseLaplacian op(graph, eps);
   const auto ni = static_cast<Eigen::Index>(n);
-  Spectra::SymEigsSolver<DeflatedInverseLaplacian> eigs(op, 1, std::min<Eigen::Index>(20, ni - 1));
+  // A basis of 10 vectors: each product is orthogonalised against the basis, which at 10^6
+  // vertices is read twice a product (80 MB). With 20 the iteration took 21 products and with
+  // 10 it takes 16, at 10^6 (docs/performance.md).
+  constexpr Eigen::Index basis = 10;
+  Spectra::SymEigsSolver<DeflatedInverseLaplacian> eigs(op, 1, std::min(basis, ni - 1));
   eigs.init();
   eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-12);
   if (eigs.info() != Spectra::CompInfo::Successful) {
