@@ -129,13 +129,16 @@ template <class F>
 void for_each_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
   graph.for_each_neighbour(i, f);
 }
-/// Calls f(j) for each neighbour j > i of vertex i, ascending: each edge once, from its
+/// The neighbours j > i of vertex i, ascending (the end of its row): each edge once, from its
 /// smaller end.
+std::span<const std::int32_t> later_neighbours(const NeighborGraph& graph, std::size_t i) {
+  const std::span<const std::int32_t> row = graph.of(i);
+  return {std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i)), row.end()};
+}
+/// Calls f(j) for each neighbour j > i of vertex i, ascending.
 template <class F>
 void for_each_later_neighbour(const NeighborGraph& graph, std::size_t i, F&& f) {
-  const std::span<const std::int32_t> row = graph.of(i);
-  const auto tail = std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i));
-  for (auto it = tail; it != row.end(); ++it) f(*it);
+  for (const std::int32_t j : later_neighbours(graph, i)) f(j);
 }
 template <class F>
 void for_each_later_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
@@ -271,20 +274,16 @@ class DeflatedInverseLaplacian {
     // The lower triangle of L + eps I column by column (column i: the diagonal, then the
     // neighbours after i, the end of row i), inserted in ascending row order into reserved
     // room: the matrix setFromTriplets would build, without its sort (2 s at 10^6 UAVs).
-    const auto later = [&graph](std::size_t i) {
-      const std::span<const std::int32_t> row = graph.of(i);
-      return std::span(std::upper_bound(row.begin(), row.end(), static_cast<std::int32_t>(i)), row.end());
-    };
     Eigen::SparseMatrix<double> lower(n_, n_);
     Eigen::VectorXi room(n_);
     for (std::size_t i = 0; i < graph.size(); ++i) {
-      room(static_cast<Eigen::Index>(i)) = static_cast<int>(later(i).size()) + 1;
+      room(static_cast<Eigen::Index>(i)) = static_cast<int>(later_neighbours(graph, i).size()) + 1;
     }
     lower.reserve(room);
     for (std::size_t i = 0; i < graph.size(); ++i) {
       const auto col = static_cast<Eigen::Index>(i);
       lower.insert(col, col) = static_cast<double>(graph.degree(i)) + eps;
-      for (const std::int32_t j : later(i)) lower.insert(j, col) = -1.0;
+      for (const std::int32_t j : later_neighbours(graph, i)) lower.insert(j, col) = -1.0;
     }
     lower.makeCompressed();
     // AMD's order, as SimplicialLDLT would choose it (it returns the inverse permutation),
