@@ -77,6 +77,11 @@ target_include_directories(wingflock PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_compile_options(wingflock PRIVATE ${WINGFLOCK_WARNINGS})
+# RK4's helpers take AVX2 vectors by value and are always inlined (src/vehicle.cpp): GCC's note
+# on their ABI, which a diagnostic pragma does not silence, is off for that file.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/vehicle.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+endif()
 target_link_libraries(wingflock
   PUBLIC Eigen3::Eigen $<$<BOOL:${WINGFLOCK_OPENMP}>:OpenMP::OpenMP_CXX>
   PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Spectra::Spectra

@@ -56,8 +56,8 @@ namespace {
 // lanes.
 //
 // The helpers below take the wider vectors by value. GCC notes that their ABI would depend on
-// AVX, but they are always inlined into the functions compiled for it, never called.
-#pragma GCC diagnostic ignored "-Wpsabi"
+// AVX, but they are always inlined into the functions compiled for it, never called: this file
+// is compiled with -Wno-psabi (CMakeLists.txt; GCC 12 ignores the diagnostic pragma for it).
 using Pair = double __attribute__((vector_size(16)));
 using Quad = double __attribute__((vector_size(32)));
 
