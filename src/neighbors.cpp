@@ -366,6 +366,11 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   size_for(graph.indices, static_cast<std::size_t>(graph.offsets[n]));
   detail::parallel_for(chunks, [&](std::size_t c) {
     const std::int32_t* from = grid.rows[c].data();
+    if (cells.in_order()) {  // the chunk's UAVs are consecutive, and so are their rows
+      const std::int64_t begin = graph.offsets[c * chunk], end = graph.offsets[chunk_end(c)];
+      std::copy(from, from + (end - begin), graph.indices.begin() + begin);
+      return;
+    }
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
       const auto i = static_cast<std::size_t>(grid.order[k]);
       const auto degree = static_cast<std::size_t>(graph.offsets[i + 1] - graph.offsets[i]);
