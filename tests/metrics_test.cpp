@@ -286,6 +286,19 @@ TEST(AlgebraicConnectivity, SparseSolverAgreesWithTheDenseOne) {
   for (int k = 0; k < 3000; ++k) cycle.emplace_back(k, (k + 1) % 3000);
   const double exact = 2.0 * (1.0 - std::cos(2.0 * std::numbers::pi / 3000.0));
   EXPECT_NEAR(algebraic_connectivity_sparse(graph_of(3000, cycle)), exact, 1e-6 * exact);
+  // The square lattice P_m x P_m, whose lambda2 = 2 - 2 cos(pi / m) is double (the modes along
+  // either side), a swarm-like graph that the iteration's basis of 10 must still resolve.
+  constexpr int m = 60;
+  std::vector<std::pair<int, int>> lattice;
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) {
+      if (i + 1 < m) lattice.emplace_back(i * m + j, (i + 1) * m + j);
+      if (j + 1 < m) lattice.emplace_back(i * m + j, i * m + j + 1);
+    }
+  }
+  const double lattice_exact = 2.0 * (1.0 - std::cos(std::numbers::pi / m));
+  EXPECT_NEAR(algebraic_connectivity_sparse(graph_of(m * m, lattice)), lattice_exact,
+              1e-9 * lattice_exact);
   EXPECT_EQ(algebraic_connectivity_sparse(graph_of(1, {})), 0.0);
 }
 
