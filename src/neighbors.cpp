@@ -122,8 +122,10 @@ void size_for(std::vector<std::int32_t>& v, std::size_t entries) {
 /// one empty cell on every side, and the UAVs sorted by (cell key, index) into grid.order.
 class Cells {
  public:
+  /// Builds the cells of q.
   Cells(std::span<const Vec3> q, double r, NeighborGrid& grid) : grid_(grid) {
     const std::size_t n = q.size();
+    grid.geometry.valid = false;
     // With |dx| <= r the two cell indices differ by at most 1 even after the rounding of
     // (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
     h_ = r * (1.0 + 1e-9);
@@ -164,7 +166,13 @@ class Cells {
     } else {
       sort_keys();
     }
+    grid.geometry = {true, n, r, h_, lo_, dims_, in_order_, dense_};
   }
+
+  /// The cells of the grid's last build.
+  explicit Cells(NeighborGrid& grid)
+      : grid_(grid), h_(grid.geometry.h), lo_(grid.geometry.lo), dims_(grid.geometry.dims),
+        in_order_(grid.geometry.in_order), dense_(grid.geometry.dense) {}
 
   [[nodiscard]] std::uint64_t coord(const Vec3& p, std::size_t k) const {
     // (p - lo) / h >= 0, whose truncation is its floor; + 1 leaves room for the cell below.
@@ -179,6 +187,22 @@ class Cells {
   }
   [[nodiscard]] bool in_order() const { return in_order_; }
   [[nodiscard]] std::uint64_t height() const { return dims_[2]; }  ///< cells along z, margins included
+
+  /// The key of the cell of the UAV at place k of grid.order.
+  [[nodiscard]] std::uint64_t cell_at(std::size_t k) const {
+    if (!dense_) return grid_.sorted_cell[k];
+    // The last cell that starts at k or before: the one that holds k (those after it start
+    // past k, empty ones included).
+    const auto& start = grid_.cell_start;
+    return static_cast<std::uint64_t>(
+        std::upper_bound(start.begin(), start.end(), static_cast<std::int64_t>(k)) - start.begin() - 1);
+  }
+  /// The same, given the key `before` of the cell of a place before k: a walk along the table.
+  [[nodiscard]] std::uint64_t cell_at(std::size_t k, std::uint64_t before) const {
+    if (!dense_) return grid_.sorted_cell[k];
+    while (grid_.cell_start[before + 1] <= static_cast<std::int64_t>(k)) ++before;
+    return before;
+  }
 
   /// The stretch [first, last) of grid.order whose cells have keys in [from, to].
   [[nodiscard]] std::pair<std::size_t, std::size_t> range(std::uint64_t from, std::uint64_t to) const {
@@ -285,11 +309,24 @@ class Cells {
 
 bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid) {
   grid.order.clear();
-  return q.empty() || Cells(q, r, grid).in_order();
+  if (q.empty()) {
+    grid.geometry = {true, 0, r};
+    return true;
+  }
+  return Cells(q, r, grid).in_order();
+}
+
+void adopt_cell_order(NeighborGrid& grid) {
+  if (!grid.geometry.valid || grid.order.size() != grid.geometry.n) {
+    throw std::logic_error("adopt_cell_order: the grid holds no cells of these UAVs");
+  }
+  // The table's places and the sorted keys are those of the new order already.
+  detail::parallel_for(grid.order.size(), [&](std::size_t k) { grid.order[k] = static_cast<std::int32_t>(k); });
+  grid.geometry.in_order = true;
 }
 
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
-                         NeighborGrid& grid) {
+                         NeighborGrid& grid, bool same_positions) {
   const std::size_t n = q.size();
   const double r2 = r * r;
   // Every entry of both arrays is written below: only their size is set here (a resize
@@ -300,7 +337,9 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     graph.indices.clear();
     return;
   }
-  const Cells cells(q, r, grid);
+  const bool built = same_positions && grid.geometry.valid && grid.geometry.n == n &&
+                     grid.geometry.r == r;
+  const Cells cells = built ? Cells(grid) : Cells(q, r, grid);
 
   // Positions in cell order (exact copies), so a cell's candidates lie next to each other.
   const Vec3* sorted_q = q.data();
@@ -318,13 +357,13 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   const bool flat = cells.height() <= 4;
   const std::int32_t* order = grid.order.data();
   // Appends the neighbours found to row[0 .. filled), `row` a buffer that only grows. The
-  // cells around come from the UAV's own key by the keys' strides (the margins keep every one
-  // of them inside the grid).
+  // cells around come from the key `own` of the UAV's cell by the keys' strides (the margins
+  // keep every one of them inside the grid).
   const std::uint64_t x_stride = cells.key(1, 0, 0), y_stride = cells.key(0, 1, 0);
-  const auto visit = [&cells, &grid, flat, order, sorted_q, r2, x_stride, y_stride](
-                         std::size_t self, std::vector<std::int32_t>& row, std::size_t& filled) {
+  const auto visit = [&cells, flat, order, sorted_q, r2, x_stride, y_stride](
+                         std::size_t self, std::uint64_t own, std::vector<std::int32_t>& row,
+                         std::size_t& filled) {
     const Vec3 qi = sorted_q[self];
-    const std::uint64_t own = grid.cell[static_cast<std::size_t>(order[self])];
     const auto scan = [&](std::uint64_t from, std::uint64_t to) {
       const auto [first, last] = cells.range(from, to);
       if (row.size() < filled + (last - first)) row.resize(2 * (filled + (last - first)));
@@ -352,9 +391,11 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   detail::parallel_for(chunks, [&](std::size_t c) {
     std::vector<std::int32_t>& rows = grid.rows[c];
     std::size_t filled = 0;
+    std::uint64_t own = cells.cell_at(c * chunk);  // the cell of place k, below
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
       const std::size_t start = filled;
-      visit(k, rows, filled);
+      own = cells.cell_at(k, own);
+      visit(k, own, rows, filled);
       if (!cells.in_order()) {
         std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start),
                   rows.begin() + static_cast<std::ptrdiff_t>(filled));

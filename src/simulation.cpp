@@ -119,8 +119,10 @@ void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
 
   // Gather into the workspace's next-state arrays (scratch until the step fills them), then
   // swap. UAVs move a fraction of a cell per step, so after the first sort the gather reads
-  // memory almost in sequence. The order array turns into the new ids in place: it is the
-  // grid's scratch, rebuilt by the next search.
+  // memory almost in sequence. The order array turns into the new ids in place; the ids'
+  // array then becomes the grid's order, which adopt_cell_order makes the identity. The
+  // positions are gathered too: the grid's cells, and ws.q, then hold for the new slots, and
+  // the step's search takes the cells as they are.
   std::vector<std::int32_t>& order = ws.grid.order;
   ws.next.resize(n);
   ws.nu_next.resize(n);
@@ -128,11 +130,13 @@ void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
     const auto from = static_cast<std::size_t>(order[k]);
     ws.next[k] = state.uav[from];
     ws.nu_next[k] = state.nu[from];
+    ws.q[k] = ws.next[k].position();
     order[k] = state.id[from];
   });
   state.uav.swap(ws.next);
   state.nu.swap(ws.nu_next);
   state.id.swap(order);
+  adopt_cell_order(ws.grid);
 }
 
 void sort_by_id(SwarmState& state) {
@@ -156,11 +160,31 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
   // with the decisions). Every per-UAV loop below is parallel: each UAV writes only its own
   // entries and reads the snapshot, so the result is the same bit for bit for any number of
   // threads.
-  detail::parallel_for(n, [&](std::size_t i) {
+  ws.q.resize(n);
+  const auto sense = [&](std::size_t i) {
     ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();
     ws.p[i] = ws.heading[i].velocity(state.uav[i]);
-  });
+  };
+  // For the grid search: whether every position is the one ws.q held, bit for bit (compared
+  // as values: -0 and +0 fall into the same cell). Then the grid's cells, built on ws.q, hold
+  // for the snapshot, as sort_by_cell leaves them.
+  bool same_positions = false;
+  if (n < grid_min_uav) {
+    for (std::size_t i = 0; i < n; ++i) sense(i);
+  } else {
+    const auto unchanged = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
+      bool same = true;
+      for (std::size_t i = begin; i < end; ++i) {
+        const Vec3& before = ws.q[i];
+        const VehicleState& v = state.uav[i];
+        same &= (v.x == before.x()) & (v.y == before.y()) & (v.h == before.z());
+        sense(i);
+      }
+      return static_cast<char>(same);
+    });
+    same_positions = std::all_of(unchanged.begin(), unchanged.end(), [](char c) { return c != 0; });
+  }
   ws.leader = sample_leader(scenario.leader, state.t);
 
   // Decide: flocking terms plus the obstacle term (eq. 8 or eq. 18 + 21). Every UAV reads
@@ -187,7 +211,7 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
     }
   } else {
     // Both searches give the same graph bit for bit; the grid is linear in the swarm.
-    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid);
+    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, same_positions);
     detail::parallel_for(n, [&](std::size_t i) {
       ws.u[i] = flocking_acceleration(scenario.control, kin, ws.graph, ws.leader, i) + avoidance(i);
     });

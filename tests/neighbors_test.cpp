@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <stdexcept>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -45,7 +46,8 @@ TEST(Neighbors, GraphIsSymmetricAndSorted) {
 }
 
 /// The grid's graph must equal brute force's exactly: offsets and indices, element for element;
-/// for the swarm as given and stored in cell order (the search's other path: no sort, no copy).
+/// for the swarm as given and stored in cell order (the search's other path: no sort, no copy),
+/// with the cells built for the search and taken from an earlier build.
 void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
   NeighborGraph brute, grid;
   NeighborGrid scratch;
@@ -53,10 +55,19 @@ void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
   find_neighbors_grid(q, r, grid, scratch);
   EXPECT_EQ(grid.offsets, brute.offsets) << what;
   EXPECT_EQ(grid.indices, brute.indices) << what;
+  find_neighbors_grid(q, r, grid, scratch, true);  // the cells of the search before
+  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", cells reused";
+  EXPECT_EQ(grid.indices, brute.indices) << what << ", cells reused";
 
   (void)cell_order(q, r, scratch);
   std::vector<Vec3> arranged;
   for (const std::int32_t i : scratch.order) arranged.push_back(q[static_cast<std::size_t>(i)]);
+  // The cells of the sort, adopted for the positions in their new order.
+  adopt_cell_order(scratch);
+  find_neighbors_brute_force(arranged, r, brute);
+  find_neighbors_grid(arranged, r, grid, scratch, true);
+  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", cells of the sort adopted";
+  EXPECT_EQ(grid.indices, brute.indices) << what << ", cells of the sort adopted";
   EXPECT_TRUE(cell_order(arranged, r, scratch)) << what;
   find_neighbors_brute_force(arranged, r, brute);
   find_neighbors_grid(arranged, r, grid, scratch);
@@ -232,6 +243,26 @@ TEST(NeighborsGrid, DenseAndSparseTablesAgree) {
   NeighborGrid scratch;
   find_neighbors_grid(compact, 25.0, g, scratch);
   EXPECT_FALSE(scratch.cell_start.empty());
+}
+
+TEST(NeighborsGrid, CellsAreReusedOnlyForTheSameCountAndRadius) {
+  std::mt19937_64 gen(8);
+  std::uniform_real_distribution<double> uni(-100.0, 100.0);
+  std::vector<Vec3> q;
+  for (int k = 0; k < 600; ++k) q.emplace_back(uni(gen), uni(gen), 0.1 * uni(gen));
+  NeighborGrid scratch;
+  NeighborGraph grid, brute;
+  EXPECT_THROW(adopt_cell_order(scratch), std::logic_error);  // no cells yet
+  find_neighbors_grid(q, 25.0, grid, scratch);
+  // Another radius, then fewer UAVs: the cells are built anew, whatever the caller says.
+  find_neighbors_grid(q, 12.0, grid, scratch, true);
+  find_neighbors_brute_force(q, 12.0, brute);
+  EXPECT_EQ(grid.indices, brute.indices);
+  q.resize(300);
+  find_neighbors_grid(q, 12.0, grid, scratch, true);
+  find_neighbors_brute_force(q, 12.0, brute);
+  EXPECT_EQ(grid.offsets, brute.offsets);
+  EXPECT_EQ(grid.indices, brute.indices);
 }
 
 TEST(NeighborsGrid, EveryoneInOneCellAndEdgeCases) {

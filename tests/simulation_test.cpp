@@ -241,6 +241,27 @@ TEST(CellOrder, SortedStepsAgreeWithUnsortedOnesUpToRoundOff) {
   EXPECT_LT(worst, 1e-9);
 }
 
+TEST(CellOrder, TheStepsSearchTakesTheSortsCellsOnlyForTheSamePositions) {
+  // sort_by_cell leaves the grid's cells for the sorted slots; the step's search takes them
+  // when the snapshot's positions are the ones sorted, and builds them anew when not. Either
+  // way the graph is brute force's.
+  const Scenario sc = large_swarm();
+  SwarmState s = initial_state(sc, 5);
+  Workspace ws = make_workspace(sc);
+  NeighborGraph brute;
+  for (int k = 0; k < 12; ++k) {
+    sort_by_cell(sc, s, ws);
+    if (k % 3 == 2) {  // a UAV moved after the sort, into a cell of its own
+      s.uav[static_cast<std::size_t>(k) * 101].x += 3.0 * sc.control.r;
+      s.uav[static_cast<std::size_t>(k) * 101].h -= 0.5 * sc.control.r;
+    }
+    step(sc, s, ws);
+    find_neighbors_brute_force(ws.q, sc.control.r, brute);
+    ASSERT_EQ(ws.graph.offsets, brute.offsets) << "step " << k;
+    ASSERT_EQ(ws.graph.indices, brute.indices) << "step " << k;
+  }
+}
+
 TEST(CellOrder, LargeRunsAreTheSameForOneTwoAndFourThreads) {
   Scenario sc = large_swarm();
   sc.simulation.duration = 0.25;  // 10 steps, each re-sorted

@@ -3,6 +3,7 @@
 
 #include "wingflock/math.hpp"
 
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <span>
@@ -67,6 +68,18 @@ void graph_from_bits(const BitGraph& bits, NeighborGraph& graph);
 /// The bit matrix of a graph's rows.
 [[nodiscard]] BitGraph bit_graph_of(const NeighborGraph& graph);
 
+/// The cells of a grid search's last build, for a later search on the same positions.
+struct CellGeometry {
+  bool valid = false;          ///< false until a build completes
+  std::size_t n = 0;           ///< UAVs
+  double r = 0.0;              ///< the radius they were built for
+  double h = 0.0;              ///< cell width, a hair more than r
+  Vec3 lo = Vec3::Zero();      ///< the lowest corner of the UAVs' bounding box
+  std::array<std::uint64_t, 3> dims{1, 1, 1};  ///< cells along x, y, z, margins included
+  bool in_order = false;       ///< the UAVs were in cell order: grid.order is the identity
+  bool dense = false;          ///< cells by a table (cell_start), else by sorted keys (sorted_cell)
+};
+
 /// Scratch storage of the grid search, reused from step to step.
 struct NeighborGrid {
   std::vector<std::uint64_t> cell;        ///< (n_uav) cell key of each UAV
@@ -75,19 +88,31 @@ struct NeighborGrid {
   std::vector<std::int64_t> cell_start;   ///< (cells + 1) start of each cell in order (dense grids)
   std::vector<Vec3> sorted_q;             ///< (n_uav) positions in that order, unless already in it
   std::vector<std::vector<std::int32_t>> rows;  ///< buffers of the rows found per chunk of `order`, before they move into the graph
+  CellGeometry geometry;                  ///< the cells of the last build
 };
 
 /// Sorts the UAVs by the cells of the grid search below: afterwards grid.order lists the
 /// indices by (cell, index), cells in (x, y, z) order. UAVs stored in that order lie near the
-/// UAVs they meet, and the search then needs no sort and no copy of positions.
+/// UAVs they meet, and the search then needs no sort and no copy of positions. Returns
+/// whether they are in that order already. The grid keeps the cells for a search on q.
 [[nodiscard]] bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid);
+
+/// Tells the grid that the positions cell_order sorted now lie in grid.order's order (the
+/// caller moved position grid.order[k] to place k, for every k): its cells then hold for
+/// them, and grid.order becomes the identity.
+void adopt_cell_order(NeighborGrid& grid);
 
 /// The same graph as find_neighbors_brute_force, bit for bit (same test, same order), by a
 /// uniform grid of cubic cells a little larger than r: a UAV's neighbours lie in its own cell
 /// and the 26 around it. When the swarm's bounding box has at most a few cells per UAV, the
 /// UAVs are counting-sorted into a dense cell table (O(n)); otherwise cell keys are sorted and
 /// searched (O(n log n)). Parallel over UAVs.
+///
+/// same_positions: q holds, bit for bit, the positions of the grid's last build (by
+/// cell_order, adopt_cell_order or a search with the same radius), so the cells are reused
+/// instead of built again. The caller vouches for it; the grid only checks the count and the
+/// radius (with another count or radius it builds the cells anew).
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
-                         NeighborGrid& grid);
+                         NeighborGrid& grid, bool same_positions = false);
 
 }  // namespace wingflock

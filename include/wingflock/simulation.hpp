@@ -32,7 +32,7 @@ struct SwarmState {
 /// Scratch storage of one step, reused from step to step. After compute_commands it holds
 /// the snapshot's sensing and decisions; after step, also the new states' clamp record.
 struct Workspace {
-  std::vector<Vec3> q;              ///< (n_uav) positions [x, y, h] [m] at t_k
+  std::vector<Vec3> q;              ///< (n_uav) positions [x, y, h] [m] at t_k; ws.grid's cells hold for them
   std::vector<Vec3> p;              ///< (n_uav) velocities [m/s] at t_k
   std::vector<Heading> heading;     ///< (n_uav) cos psi, sin psi at t_k (for p, the commands and the first rate)
   NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
@@ -92,7 +92,9 @@ constexpr std::size_t cell_order_min_uav = 4096;
 /// Moves the UAVs of a swarm of at least cell_order_min_uav into the order of the neighbour
 /// grid's cells (cell_order), so that UAVs near in space are near in memory and every stage of
 /// the step reads its neighbours from cache. No UAV's state changes, only its slot; smaller
-/// swarms are left as they are. simulate() calls it before every step.
+/// swarms are left as they are. simulate() calls it before every step. It leaves the sorted
+/// positions in ws.q and their cells in ws.grid, which the step's search then takes instead of
+/// building them again (compute_commands checks that the positions are still the same).
 void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
 /// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...).
@@ -100,7 +102,8 @@ void sort_by_id(SwarmState& state);
 
 /// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph (and, for
 /// small swarms, ws.graph_bits; see Workspace::graph_rows), ws.leader, ws.u, ws.command,
-/// ws.nu_next and the speed-command clamp bits. Reads `state` only.
+/// ws.nu_next and the speed-command clamp bits. Reads `state` only. When every position equals
+/// the one ws.q held, the grid search takes the cells ws.grid holds for ws.q (sort_by_cell's).
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
 /// One step from t_k to t_k+1: compute_commands, then advance every UAV under its held command,
