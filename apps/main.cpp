@@ -96,9 +96,14 @@ void print_metrics(const Scenario& sc, const RunResult& r) {
              m.clamps.climb_rate);
   // The rate at the neighbours per UAV it was reached with.
   fmt::print("  {:.3g} agent-steps/s in the steps, metrics and outputs at {:.2f} mean neighbours "
-             "(setup {:.3f} s and lambda2 samples {:.3f} s apart)\n",
+             "(setup {:.3f} s and {:.3f} s of lambda2 samples apart)\n",
              r.agent_steps_per_s(sc.swarm.n_uav, sc.simulation.steps()), m.mean_neighbors,
-             r.setup_wall_s, r.lambda2_sample_wall_s);
+             r.setup_wall_s, r.lambda2_window_wall_s);
+  if (r.steps_beside_lambda2 > 0) {
+    fmt::print("  lambda2 samples: {:.3f} s on a thread of their own, beside {} steps that ran "
+               "on one thread fewer (apart above too)\n",
+               r.lambda2_sample_wall_s, r.steps_beside_lambda2);
+  }
   const double n = static_cast<double>(std::max<std::int64_t>(sc.swarm.n_uav, 1));
   fmt::print("  memory per UAV: state {:.0f} B, workspace {:.0f} B, neighbour graph {:.0f} B\n",
              static_cast<double>(r.memory.state) / n, static_cast<double>(r.memory.workspace) / n,

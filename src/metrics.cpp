@@ -656,6 +656,14 @@ double sparse_lambda2(const BitGraph& graph) {
   return algebraic_connectivity_sparse(rows);
 }
 
+/// A graph's rows: the graph itself, or those of its bit matrix.
+NeighborGraph rows_of(const NeighborGraph& graph) { return graph; }
+NeighborGraph rows_of(const BitGraph& graph) {
+  NeighborGraph rows;
+  graph_from_bits(graph, rows);
+  return rows;
+}
+
 /// The memo's key: a graph's bit matrix.
 const BitGraph& bits_for_memo(const BitGraph& graph) { return graph; }
 BitGraph bits_for_memo(const NeighborGraph& graph) { return bit_graph_of(graph); }
@@ -666,7 +674,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
                                std::span<const VehicleState> now, const Graph& graph,
                                const LeaderSample& leader, std::span<const VehicleState> next,
                                std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                               Lambda2Memo* memo, ComponentSearch* search) {
+                               Lambda2Memo* memo, ComponentSearch* search, Lambda2Sample* defer) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   const std::size_t n = now.size();
   StepMetrics m;
@@ -740,6 +748,15 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   const std::int64_t k = std::llround(t / scenario.simulation.dt);
   if (!dense && (mp.lambda2_sparse_every == 0 || k % mp.lambda2_sparse_every != 0)) {
     m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
+  } else if (!dense && defer) {
+    using Clock = std::chrono::steady_clock;
+    const Clock::time_point began = Clock::now();
+    defer->taken = true;
+    defer->connected = m.connected;
+    defer->dense_max_n = mp.lambda2_max_n;
+    defer->graph = m.connected ? rows_of(graph) : rows_of(largest_of(graph, components));
+    m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
+    defer->extract_wall_s = std::chrono::duration<double>(Clock::now() - began).count();
   } else {
     using Clock = std::chrono::steady_clock;
     const Clock::time_point began = dense ? Clock::time_point{} : Clock::now();
@@ -782,16 +799,32 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
                          const NeighborGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
                          std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo, ComponentSearch* components) {
-  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components);
+                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer) {
+  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components,
+                            defer);
 }
 
 StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
                          const BitGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
                          std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo, ComponentSearch* components) {
-  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components);
+                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer) {
+  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components,
+                            defer);
+}
+
+void solve_sample(const Lambda2Sample& sample, StepMetrics& m) {
+  const auto began = std::chrono::steady_clock::now();
+  // The solver measure_step would have chosen for this graph (a small largest component is
+  // solved densely, as in line).
+  const double value = static_cast<std::int64_t>(sample.graph.size()) > sample.dense_max_n
+                           ? algebraic_connectivity_sparse(sample.graph)
+                           : algebraic_connectivity(bit_graph_of(sample.graph));  // as the memo's
+  m.lambda2_largest = value;
+  m.lambda2 = sample.connected ? value : 0.0;
+  m.lambda2_sample_wall_s =
+      sample.extract_wall_s +
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
 }
 
 void RunMetricsAccumulator::add(const StepMetrics& m,

@@ -27,6 +27,16 @@ inline int max_threads() {
 #endif
 }
 
+/// Sets the threads this thread's next parallel loops may use (OpenMP's limit for the calling
+/// thread); without OpenMP, nothing.
+inline void set_threads(int threads) {
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+}
+
 /// Calls f(i) for i in [0, n). Large loops are split statically over the OpenMP threads; f must
 /// write only its own item's outputs, so the result is the same for any number of threads.
 /// Small loops run here, without entering the OpenMP runtime at all.

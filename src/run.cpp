@@ -6,10 +6,12 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <exception>
 #include <optional>
 #include <thread>
 #include <tuple>
+#include <utility>
 
 namespace wingflock {
 
@@ -66,23 +68,49 @@ class alignas(cache_line) StepMeasurer {
     if (hooks.keep_series) result.series.reserve(static_cast<std::size_t>(scenario.simulation.steps()));
   }
 
+  StepMeasurer(const StepMeasurer&) = delete;
+  StepMeasurer& operator=(const StepMeasurer&) = delete;
+  /// Waits for a sample still being solved (after a failed step: its result is dropped).
+  ~StepMeasurer() {
+    if (solver_.joinable()) {
+      solver_.join();
+      detail::set_threads(threads_before_);
+    }
+  }
+
+  /// From now on, solves each sparse lambda2 sample on a thread of its own while the next
+  /// steps go on, on one OpenMP thread fewer (the sample is serial: in line, one core idles
+  /// through it). The steps measured meanwhile are held, then folded and reported in step
+  /// order once the sample's value is in: the metrics, the series and the on_step calls are
+  /// those of samples solved in line. A sample waits for the one before.
+  void sample_beside() { sample_beside_ = true; }
+
   /// Measures the step from now[k] to next[k] (both by slot) on graph (rows or bits).
   template <class Slots, class Graph>
   void measure(double t, std::span<const VehicleState> now, std::span<const VehicleState> next,
                const Slots& slots, const Graph& graph, const LeaderSample& leader,
                const ClampCounts& clamps) {
     collisions_.clear();
-    const StepMetrics m =
-        measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_, &components_);
+    taken_.taken = false;
+    StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_,
+                                 &components_, sample_beside_ ? &taken_ : nullptr);
     for (auto& [i, j] : collisions_) {  // slots to UAVs, the smaller first
       const auto a = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(i)));
       const auto b = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(j)));
       std::tie(i, j) = std::minmax(a, b);
     }
-    accumulator_.add(m, collisions_, clamps);
-    lambda2_sample_wall_s_ += m.lambda2_sample_wall_s;
-    if (hooks_.on_step) hooks_.on_step(m);
-    if (hooks_.keep_series) result_.series.push_back(m);
+    if (taken_.taken) {
+      finish_sample();
+      held_.push_back({m, collisions_, clamps});
+      start_sample();
+    } else if (!held_.empty()) {
+      held_.push_back({m, collisions_, clamps});
+      ++steps_beside_;
+      if (solved_flag_.load(std::memory_order_acquire)) finish_sample();
+    } else {
+      lambda2_window_wall_s_ += m.lambda2_sample_wall_s;  // a sample solved in line, if any
+      report(m, collisions_, clamps);
+    }
   }
   /// Measures the step of r, from the states `now` at t_k.
   void measure(const StepRecord& r, std::span<const VehicleState> now) {
@@ -93,10 +121,72 @@ class alignas(cache_line) StepMeasurer {
     }
   }
 
+  /// Waits for the sample being solved, if any, and reports the steps held for it; rethrows
+  /// what its solver threw.
+  void finish_sample() {
+    if (!solver_.joinable()) return;
+    solver_.join();
+    detail::set_threads(threads_before_);
+    lambda2_window_wall_s_ +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - window_start_).count();
+    if (solver_error_) {
+      held_.clear();
+      std::rethrow_exception(std::exchange(solver_error_, nullptr));
+    }
+    StepMetrics& sampled = held_.front().m;
+    sampled.lambda2 = solved_.lambda2;
+    sampled.lambda2_largest = solved_.lambda2_largest;
+    sampled.lambda2_sample_wall_s = solved_.lambda2_sample_wall_s;
+    for (const Held& h : held_) report(h.m, h.collisions, h.clamps);
+    held_.clear();
+  }
+
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
   [[nodiscard]] double lambda2_sample_wall_s() const { return lambda2_sample_wall_s_; }
+  /// Wall time while a sparse sample ran: in line, the samples; beside the steps, from each
+  /// sample's start to its value [s].
+  [[nodiscard]] double lambda2_window_wall_s() const { return lambda2_window_wall_s_; }
+  /// Steps measured while a sample ran beside them.
+  [[nodiscard]] std::int64_t steps_beside_lambda2() const { return steps_beside_; }
 
  private:
+  /// A step measured while a sample is being solved, held until its value is in.
+  struct Held {
+    StepMetrics m;
+    std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+    ClampCounts clamps;
+  };
+
+  /// Folds and reports one step's metrics.
+  void report(const StepMetrics& m, std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
+              const ClampCounts& clamps) {
+    accumulator_.add(m, collisions, clamps);
+    lambda2_sample_wall_s_ += m.lambda2_sample_wall_s;
+    if (hooks_.on_step) hooks_.on_step(m);
+    if (hooks_.keep_series) result_.series.push_back(m);
+  }
+
+  /// Solves the sample just taken on a thread of its own; the steps meanwhile run on one
+  /// OpenMP thread fewer, the solver on one.
+  void start_sample() {
+    window_start_ = std::chrono::steady_clock::now() -
+                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                        std::chrono::duration<double>(taken_.extract_wall_s));
+    std::swap(solving_, taken_);
+    solved_flag_.store(false, std::memory_order_relaxed);
+    threads_before_ = detail::max_threads();
+    detail::set_threads(std::max(1, threads_before_ - 1));
+    solver_ = std::thread([this] {
+      detail::set_threads(1);
+      try {
+        solve_sample(solving_, solved_);
+      } catch (...) {
+        solver_error_ = std::current_exception();
+      }
+      solved_flag_.store(true, std::memory_order_release);
+    });
+  }
+
   const Scenario& scenario_;
   const RunHooks& hooks_;
   RunResult& result_;
@@ -105,6 +195,20 @@ class alignas(cache_line) StepMeasurer {
   ComponentSearch components_;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions_;
   double lambda2_sample_wall_s_ = 0.0;
+  double lambda2_window_wall_s_ = 0.0;
+  // Samples beside the steps: the one measure_step just took, the one being solved (the
+  // solver's alone until it is joined) and its value, the steps held for it.
+  bool sample_beside_ = false;
+  Lambda2Sample taken_;
+  Lambda2Sample solving_;
+  StepMetrics solved_;
+  std::exception_ptr solver_error_;
+  std::atomic<bool> solved_flag_{false};
+  std::deque<Held> held_;
+  std::int64_t steps_beside_ = 0;
+  int threads_before_ = 1;
+  std::chrono::steady_clock::time_point window_start_;
+  std::thread solver_;  ///< last: joined before the rest is destroyed
 };
 
 /// Waits, briefly spinning, then yielding the core, until ready() holds. A step of a small
@@ -235,36 +339,52 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   if (hooks.measure_beside && n < detail::parallel_min_items && detail::max_threads() >= 2) {
     beside.emplace(measurer, state.uav);
   }
+  // A swarm measured in line solves its sparse lambda2 samples beside the steps.
+  const MetricsParams& mp = scenario.metrics;
+  if (hooks.measure_beside && !beside && detail::max_threads() >= 2 &&
+      static_cast<std::int64_t>(n) > mp.lambda2_max_n && mp.lambda2_sparse_every > 0) {
+    measurer.sample_beside();
+  }
   ws.graph_rows = static_cast<bool>(on_snapshot);  // the metrics take the bits of a small swarm
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
-  for (std::int64_t k = 0; k < steps && !(beside && beside->failed()); ++k) {
-    sort_by_cell(scenario, state, ws);  // large swarms: neighbours near in memory
-    const double t_k = state.t;
-    if (on_snapshot) before = state;  // reuses its storage after the first step
-    step(scenario, state, ws);
-    // The sink sees snapshot k with the commands that were applied from it.
-    if (on_snapshot) on_snapshot(before, ws);
-    // The step left snapshot k's states in ws.next, in the slots of the new ones.
-    if (beside) {
-      StepRecord& r = beside->next_record();
-      r.t = t_k;
-      r.next = state.uav;
-      if (!ws.graph_bits.empty()) {
-        r.bits = ws.graph_bits;
+  try {
+    for (std::int64_t k = 0; k < steps && !(beside && beside->failed()); ++k) {
+      sort_by_cell(scenario, state, ws);  // large swarms: neighbours near in memory
+      const double t_k = state.t;
+      if (on_snapshot) before = state;  // reuses its storage after the first step
+      step(scenario, state, ws);
+      // The sink sees snapshot k with the commands that were applied from it.
+      if (on_snapshot) on_snapshot(before, ws);
+      // The step left snapshot k's states in ws.next, in the slots of the new ones.
+      if (beside) {
+        StepRecord& r = beside->next_record();
+        r.t = t_k;
+        r.next = state.uav;
+        if (!ws.graph_bits.empty()) {
+          r.bits = ws.graph_bits;
+        } else {
+          r.graph.offsets = ws.graph.offsets;
+          r.graph.indices = ws.graph.indices;
+        }
+        r.leader = ws.leader;
+        r.clamps = ws.clamps;
+        beside->hand_over();
+      } else if (!ws.graph_bits.empty()) {
+        measurer.measure(t_k, ws.next, state.uav, state, ws.graph_bits, ws.leader, ws.clamps);
       } else {
-        r.graph.offsets = ws.graph.offsets;
-        r.graph.indices = ws.graph.indices;
+        measurer.measure(t_k, ws.next, state.uav, state, ws.graph, ws.leader, ws.clamps);
       }
-      r.leader = ws.leader;
-      r.clamps = ws.clamps;
-      beside->hand_over();
-    } else if (!ws.graph_bits.empty()) {
-      measurer.measure(t_k, ws.next, state.uav, state, ws.graph_bits, ws.leader, ws.clamps);
-    } else {
-      measurer.measure(t_k, ws.next, state.uav, state, ws.graph, ws.leader, ws.clamps);
+      if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
     }
-    if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
+    measurer.finish_sample();
+  } catch (...) {
+    // The steps held for a sample are still reported: their sinks keep what was measured.
+    try {
+      measurer.finish_sample();
+    } catch (...) {  // the sample failed too: the step's failure is the one to report
+    }
+    throw;
   }
   if (beside) beside->finish();
   if (on_snapshot) {
@@ -275,6 +395,8 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
 
   result.metrics = measurer.result();
   result.lambda2_sample_wall_s = measurer.lambda2_sample_wall_s();
+  result.lambda2_window_wall_s = measurer.lambda2_window_wall_s();
+  result.steps_beside_lambda2 = measurer.steps_beside_lambda2();
   result.memory = memory_use(state, ws);
   sort_by_id(state);
   result.state_hash = hash_state(state);

@@ -124,6 +124,8 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
       {"wall_time_s", result.wall_time_s},
       {"setup_wall_s", result.setup_wall_s},
       {"lambda2_sample_wall_s", result.lambda2_sample_wall_s},
+      {"lambda2_window_wall_s", result.lambda2_window_wall_s},
+      {"steps_beside_lambda2", result.steps_beside_lambda2},
       {"agent_steps_per_s",
        result.agent_steps_per_s(scenario.swarm.n_uav, scenario.simulation.steps())}};
   return j.dump(2) + "\n";

@@ -86,6 +86,19 @@ TEST(Run, SameScenarioAndSeedGiveTheSameRun) {
   EXPECT_NE(a.state_hash, simulate(paper("case1", "altitude-consensus", "lm-apf", 6)).state_hash);
 }
 
+/// Runs with the metrics measured in line and on a thread of their own (two OpenMP threads,
+/// so even a one-core machine takes the second path).
+template <class Check>
+void in_line_and_beside(Check&& check) {
+#ifdef _OPENMP
+  omp_set_num_threads(2);
+#endif
+  for (const bool beside : {false, true}) check(beside);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
 TEST(Run, ReportsItsTimesMemoryAndRate) {
   // A swarm above lambda2_max_n, sampled every 5th step: 4 samples in 20 steps.
   Scenario sc = load_scenario_file(test::source_dir() / "scenarios" / "scale" / "case1.yaml",
@@ -93,19 +106,35 @@ TEST(Run, ReportsItsTimesMemoryAndRate) {
                                     {"simulation.duration", "0.5"},
                                     {"metrics.lambda2_max_n", "100"},
                                     {"metrics.lambda2_sparse_every", "5"}});
+  in_line_and_beside([&](bool beside) {
+    RunHooks hooks;
+    hooks.measure_beside = beside;
+    const RunResult r = simulate(sc, hooks);
+    ASSERT_EQ(r.metrics.lambda2_samples, 4);
+    EXPECT_GT(r.setup_wall_s, 0.0);
+    EXPECT_GT(r.lambda2_sample_wall_s, 0.0);
+    EXPECT_LT(r.setup_wall_s + r.lambda2_window_wall_s, r.wall_time_s);
+    double sampled = 0.0;
+    for (const StepMetrics& m : r.series) {
+      EXPECT_EQ(m.lambda2_sample_wall_s > 0.0, !std::isnan(m.lambda2)) << m.t;
+      sampled += m.lambda2_sample_wall_s;
+    }
+    EXPECT_EQ(sampled, r.lambda2_sample_wall_s);
+    // In line the spans are the samples; beside, each runs from a sample's start until its
+    // value is in, and holds at least the step after it (each sample is followed by steps).
+    if (beside) {
+      EXPECT_GE(r.steps_beside_lambda2, 4);
+      EXPECT_LE(r.steps_beside_lambda2, 16);
+      EXPECT_GE(r.lambda2_window_wall_s, r.lambda2_sample_wall_s * 0.999);
+    } else {
+      EXPECT_EQ(r.steps_beside_lambda2, 0);
+      EXPECT_EQ(r.lambda2_window_wall_s, r.lambda2_sample_wall_s);
+    }
+    const double stepping = r.wall_time_s - r.setup_wall_s - r.lambda2_window_wall_s;
+    EXPECT_DOUBLE_EQ(r.agent_steps_per_s(2000, 20),
+                     2000.0 * static_cast<double>(20 - r.steps_beside_lambda2) / stepping);
+  });
   const RunResult r = simulate(sc);
-  ASSERT_EQ(r.metrics.lambda2_samples, 4);
-  EXPECT_GT(r.setup_wall_s, 0.0);
-  EXPECT_GT(r.lambda2_sample_wall_s, 0.0);
-  EXPECT_LT(r.setup_wall_s + r.lambda2_sample_wall_s, r.wall_time_s);
-  double sampled = 0.0;
-  for (const StepMetrics& m : r.series) {
-    EXPECT_EQ(m.lambda2_sample_wall_s > 0.0, !std::isnan(m.lambda2)) << m.t;
-    sampled += m.lambda2_sample_wall_s;
-  }
-  EXPECT_EQ(sampled, r.lambda2_sample_wall_s);
-  const double stepping = r.wall_time_s - r.setup_wall_s - r.lambda2_sample_wall_s;
-  EXPECT_DOUBLE_EQ(r.agent_steps_per_s(2000, 20), 2000.0 * 20.0 / stepping);
   // The state: six doubles, the damping and the id per UAV (the vectors hold just those).
   EXPECT_GE(r.memory.state, 2000u * 60u);
   EXPECT_LT(r.memory.state, 2000u * 60u + 1024u);
@@ -135,19 +164,6 @@ std::vector<std::uint64_t> bits_of(const RunMetrics& m) {
     bits.push_back(static_cast<std::uint64_t>(x));
   }
   return bits;
-}
-
-/// Runs with the metrics measured in line and on a thread of their own (two OpenMP threads,
-/// so even a one-core machine takes the second path).
-template <class Check>
-void in_line_and_beside(Check&& check) {
-#ifdef _OPENMP
-  omp_set_num_threads(2);
-#endif
-  for (const bool beside : {false, true}) check(beside);
-#ifdef _OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
 }
 
 TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
@@ -184,6 +200,43 @@ TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
     EXPECT_EQ(sunk[1], series[0]) << method;
     EXPECT_EQ(metrics[1], metrics[0]) << method;
     EXPECT_EQ(hash[1], hash[0]) << method;
+  }
+}
+
+TEST(Run, LambdaTwoSamplesSolvedBesideTheStepsGiveTheSameBits) {
+  // Sparse samples every 3rd step of 5000 UAVs linked far (connected, solved sparse) and near
+  // (components: the largest one solved), on their own thread or in line: the same series,
+  // on_step calls in order, metrics and state.
+  for (const auto& [r, d] : {std::pair{"40", "20"}, std::pair{"12", "10"}}) {
+    const Scenario sc = load_scenario_file(
+        test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+        {{"swarm.n_uav", "5000"}, {"simulation.duration", "0.5"}, {"control.r", r},
+         {"control.d", d}, {"metrics.lambda2_max_n", "4000"},
+         {"metrics.lambda2_sparse_every", "3"}});
+    std::vector<std::vector<std::uint64_t>> series[2], sunk[2];
+    std::vector<std::uint64_t> metrics[2];
+    std::uint64_t hash[2] = {};
+    std::int64_t held[2] = {};
+    in_line_and_beside([&](bool beside) {
+      RunHooks hooks;
+      hooks.measure_beside = beside;
+      hooks.on_step = [&](const StepMetrics& m) { sunk[beside].push_back(test::bits_of(m)); };
+      const RunResult run = simulate(sc, hooks);
+      for (const StepMetrics& m : run.series) series[beside].push_back(test::bits_of(m));
+      metrics[beside] = bits_of(run.metrics);
+      hash[beside] = run.state_hash;
+      held[beside] = run.steps_beside_lambda2;
+      EXPECT_EQ(run.metrics.lambda2_samples, 7) << r;
+      EXPECT_EQ(run.metrics.max_components > 1, r == std::string("12")) << r;
+    });
+    EXPECT_EQ(held[0], 0) << r;
+    EXPECT_GE(held[1], 6) << r;  // every sample but the last has steps after it
+    EXPECT_EQ(series[0].size(), 20u) << r;
+    EXPECT_EQ(series[1], series[0]) << r;
+    EXPECT_EQ(sunk[0], series[0]) << r;
+    EXPECT_EQ(sunk[1], series[0]) << r;
+    EXPECT_EQ(metrics[1], metrics[0]) << r;
+    EXPECT_EQ(hash[1], hash[0]) << r;
   }
 }
 

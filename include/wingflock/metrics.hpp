@@ -129,22 +129,38 @@ class Lambda2Memo {
   std::int64_t solves_ = 0;
 };
 
+/// A sparse lambda2 sample that measure_step left to its caller, to be solved later (beside
+/// the next steps, on a thread of its own): the graph to solve, and how its value enters the
+/// step's metrics.
+struct Lambda2Sample {
+  bool taken = false;      ///< measure_step left a sample here; its lambda2 fields are NaN until solve_sample
+  bool connected = false;  ///< the step's graph is connected: lambda2 is the graph's; else 0, and the value is the largest component's
+  std::int64_t dense_max_n = 0;  ///< the scenario's lambda2_max_n: a graph this small is solved densely
+  NeighborGraph graph;     ///< the step's graph, or its largest component (renumbered)
+  double extract_wall_s = 0.0;   ///< wall time measure_step took to take the sample [s]
+};
+
+/// Solves a sample measure_step left: writes lambda2, lambda2_largest and lambda2_sample_wall_s
+/// (the extraction's and the solve's) into m, the same values as solved in line.
+void solve_sample(const Lambda2Sample& sample, StepMetrics& m);
+
 /// Measures the snapshot `now` at t_k, with its neighbour graph and leader sample, and the
 /// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
 /// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of a graph (or of a
 /// disconnected graph's largest component) seen lately is reused instead of solved again (the
 /// result is the same). With `components`, the component search works in its arrays and leaves
 /// the graph's components there. The graph as rows or as a bit matrix gives the same metrics.
+/// With `defer`, a sparse lambda2 sample is not solved but left there (Lambda2Sample).
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
     std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
-    ComponentSearch* components = nullptr);
+    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr);
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const BitGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
     std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
-    ComponentSearch* components = nullptr);
+    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr);
 
 /// Run-level metrics (Table 3 and beyond), accumulated step by step.
 struct RunMetrics {

@@ -31,8 +31,10 @@ struct RunHooks {
   bool keep_series = true;   ///< keep every step's metrics in RunResult::series (memory O(steps))
   /// A swarm too small to step on several threads (under 256 UAVs) is measured on a thread of
   /// its own, a few steps behind, when OpenMP allows more than one thread; the results are the
-  /// same, and on_step is then called from that thread, in step order. Off where runs already
-  /// share the cores (run_batch).
+  /// same, and on_step is then called from that thread, in step order. A larger swarm's sparse
+  /// lambda2 samples are solved on a thread of their own, beside the next steps (on one OpenMP
+  /// thread fewer meanwhile); the steps measured meanwhile are reported, in step order, once
+  /// the sample's value is in. Off where runs already share the cores (run_batch).
   bool measure_beside = true;
 };
 
@@ -43,16 +45,25 @@ struct RunResult {
   std::uint64_t state_hash = 0;     ///< FNV-1a hash of the final state's bytes
   double wall_time_s = 0.0;         ///< wall time of the run: the setup, the steps, the metrics [s]
   double setup_wall_s = 0.0;        ///< of which the initial draw and the workspace [s]
-  /// Of which the sparse lambda2 samples [s] (0 under the dense solver, part of every step).
+  /// The sparse lambda2 samples' own wall time [s] (0 under the dense solver, part of every
+  /// step), on the run's thread or on their own.
   double lambda2_sample_wall_s = 0.0;
+  /// Of the run's wall time, the spans while a sparse sample ran [s]: the samples themselves
+  /// when solved in line; beside the steps (RunHooks::measure_beside), from each sample's start
+  /// until its value was in, the steps taken meanwhile included.
+  double lambda2_window_wall_s = 0.0;
+  std::int64_t steps_beside_lambda2 = 0;  ///< steps taken while a sample ran beside them
   MemoryUse memory;  ///< the state's and workspace's memory at the end of the step loop
 
   /// UAV-steps per second of wall time in the steps and their per-step metrics, the setup and
-  /// the sparse lambda2 samples apart; 0 when no time was measured.
+  /// the spans of the sparse lambda2 samples apart (with the steps taken in them: those ran on
+  /// one thread fewer); 0 when no time was measured.
   [[nodiscard]] double agent_steps_per_s(std::int64_t n_uav, std::int64_t steps) const {
-    const double stepping_s = wall_time_s - setup_wall_s - lambda2_sample_wall_s;
-    return stepping_s > 0.0 ? static_cast<double>(n_uav) * static_cast<double>(steps) / stepping_s
-                            : 0.0;
+    const double stepping_s = wall_time_s - setup_wall_s - lambda2_window_wall_s;
+    const auto stepped = static_cast<double>(steps - steps_beside_lambda2);
+    return stepping_s > 0.0 && stepped > 0.0
+               ? static_cast<double>(n_uav) * stepped / stepping_s
+               : 0.0;
   }
 };
 
