@@ -127,6 +127,7 @@ class alignas(cache_line) StepMeasurer {
     if (!solver_.joinable()) return;
     solver_.join();
     detail::set_threads(threads_before_);
+    solving_ = {};  // its graph's memory back before the next sample
     lambda2_window_wall_s_ +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - window_start_).count();
     if (solver_error_) {

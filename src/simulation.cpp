@@ -178,7 +178,7 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
       for (std::size_t i = begin; i < end; ++i) {
         const Vec3& before = ws.q[i];
         const VehicleState& v = state.uav[i];
-        same &= (v.x == before.x()) & (v.y == before.y()) & (v.h == before.z());
+        same = same && v.x == before.x() && v.y == before.y() && v.h == before.z();
         sense(i);
       }
       return static_cast<char>(same);
