@@ -280,25 +280,33 @@ TEST(Run, AStepSinkThatThrowsStopsTheRun) {
 }
 
 TEST(Run, ANumericalFailureComesAfterTheMetricsOfEveryStepBeforeIt) {
-  // The swarm starts within 250 m of the origin and follows the leader out of it.
-  const Scenario sc = load_scenario_file(test::paper_scenario("case1"),
-                                         {{"simulation.max_distance", "250"}});
-  std::int64_t failed_at[2] = {-1, -1}, measured[2] = {};
-  in_line_and_beside([&](bool beside) {
-    RunHooks hooks;
-    hooks.measure_beside = beside;
-    hooks.on_step = [&](const StepMetrics&) { ++measured[beside]; };
-    try {
-      (void)simulate(sc, hooks);
-      FAIL() << "no NumericalError";
-    } catch (const NumericalError& e) {
-      failed_at[beside] = e.step;
-    }
-  });
-  EXPECT_GT(failed_at[0], 10);
-  EXPECT_EQ(failed_at[1], failed_at[0]);
-  EXPECT_EQ(measured[0], failed_at[0]);  // steps 0 .. k - 1, measured before the throw
-  EXPECT_EQ(measured[1], failed_at[0]);
+  // The swarm starts within 250 m of the origin and follows the leader out of it. A swarm of
+  // 5000 starts within 632.5 m and leaves 633 m at step 3, while its sample of step 2 (samples
+  // every 2nd step, solved beside the steps) is being solved: step 2 is still reported.
+  const Scenario paper_size = load_scenario_file(test::paper_scenario("case1"),
+                                                 {{"simulation.max_distance", "250"}});
+  const Scenario large = load_scenario_file(
+      test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+      {{"swarm.n_uav", "5000"}, {"simulation.duration", "1"}, {"simulation.max_distance", "633"},
+       {"metrics.lambda2_max_n", "4000"}, {"metrics.lambda2_sparse_every", "2"}});
+  for (const Scenario* sc : {&paper_size, &large}) {
+    std::int64_t failed_at[2] = {-1, -1}, measured[2] = {};
+    in_line_and_beside([&](bool beside) {
+      RunHooks hooks;
+      hooks.measure_beside = beside;
+      hooks.on_step = [&](const StepMetrics&) { ++measured[beside]; };
+      try {
+        (void)simulate(*sc, hooks);
+        FAIL() << "no NumericalError";
+      } catch (const NumericalError& e) {
+        failed_at[beside] = e.step;
+      }
+    });
+    EXPECT_GT(failed_at[0], 2) << sc->swarm.n_uav;
+    EXPECT_EQ(failed_at[1], failed_at[0]) << sc->swarm.n_uav;
+    EXPECT_EQ(measured[0], failed_at[0]) << sc->swarm.n_uav;  // steps 0 .. k - 1, before the throw
+    EXPECT_EQ(measured[1], failed_at[0]) << sc->swarm.n_uav;
+  }
 }
 
 TEST(Run, GoldenStateHash) {
