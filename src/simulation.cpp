@@ -166,9 +166,10 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
     ws.q[i] = state.uav[i].position();
     ws.p[i] = ws.heading[i].velocity(state.uav[i]);
   };
-  // For the grid search: whether every position is the one ws.q held, bit for bit (compared
-  // as values: -0 and +0 fall into the same cell). Then the grid's cells, built on ws.q, hold
-  // for the snapshot, as sort_by_cell leaves them.
+  // For the grid search: whether every position equals the one ws.q held (as values, so -0
+  // and +0 agree: they fall into the same cell, and the distance test reads the positions
+  // written here). Then the grid's cells, built on ws.q, hold for the snapshot, as
+  // sort_by_cell leaves them.
   bool same_positions = false;
   if (n < grid_min_uav) {
     for (std::size_t i = 0; i < n; ++i) sense(i);

@@ -108,7 +108,7 @@ void adopt_cell_order(NeighborGrid& grid);
 /// UAVs are counting-sorted into a dense cell table (O(n)); otherwise cell keys are sorted and
 /// searched (O(n log n)). Parallel over UAVs.
 ///
-/// same_positions: q holds, bit for bit, the positions of the grid's last build (by
+/// same_positions: q holds the positions of the grid's last build, equal as values (by
 /// cell_order, adopt_cell_order or a search with the same radius), so the cells are reused
 /// instead of built again. The caller vouches for it; the grid only checks the count and the
 /// radius (with another count or radius it builds the cells anew).
