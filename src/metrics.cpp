@@ -648,14 +648,6 @@ void Lambda2Memo::remember(std::uint64_t hash, const BitGraph& graph, double val
 
 namespace {
 
-/// algebraic_connectivity_sparse of a graph as bits: it needs the rows.
-double sparse_lambda2(const NeighborGraph& graph) { return algebraic_connectivity_sparse(graph); }
-double sparse_lambda2(const BitGraph& graph) {
-  NeighborGraph rows;
-  graph_from_bits(graph, rows);
-  return algebraic_connectivity_sparse(rows);
-}
-
 /// A graph's rows: the graph itself, or those of its bit matrix.
 NeighborGraph rows_of(const NeighborGraph& graph) { return graph; }
 NeighborGraph rows_of(const BitGraph& graph) {
@@ -663,6 +655,10 @@ NeighborGraph rows_of(const BitGraph& graph) {
   graph_from_bits(graph, rows);
   return rows;
 }
+
+/// algebraic_connectivity_sparse of a graph as rows, or as bits (it needs the rows).
+double sparse_lambda2(const NeighborGraph& graph) { return algebraic_connectivity_sparse(graph); }
+double sparse_lambda2(const BitGraph& graph) { return algebraic_connectivity_sparse(rows_of(graph)); }
 
 /// The memo's key: a graph's bit matrix.
 const BitGraph& bits_for_memo(const BitGraph& graph) { return graph; }
