@@ -256,6 +256,25 @@ void BM_ScaleNeighbours(benchmark::State& state) {
   x.report(state);
 }
 
+/// The step's search alone: the cells its sort built, the distance test `lanes` candidates at
+/// a time (2: SSE2; 8: AVX-512, skipped where the CPU has none).
+void BM_ScaleNeighboursLanes(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(2)));
+  x.run_step();  // ws.q: the positions the sort's cells were built for
+  if (state.range(1) > grid_lanes()) {
+    state.SkipWithError("no AVX-512 on this CPU");
+    return;
+  }
+  x.ws.grid.lanes = static_cast<int>(state.range(1));
+  for (auto _ : state) find_neighbors_grid(x.ws.q, x.sc.control.r, x.ws.graph, x.ws.grid, true);
+  x.report(state);
+}
+BENCHMARK(BM_ScaleNeighboursLanes)
+    ->ArgsProduct({{100000, 1000000}, {2, 8}, {1, 2}})
+    ->ArgNames({"N", "lanes", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 /// The per-step metrics with connectivity and components, lambda2 excluded.
 void BM_ScaleMetrics(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));

@@ -1,6 +1,7 @@
 #include "wingflock/neighbors.hpp"
 
 #include "parallel.hpp"
+#include "simd.hpp"
 
 #include <algorithm>
 #include <array>
@@ -8,7 +9,13 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 #include <utility>
+
+#ifdef WINGFLOCK_AVX512_LANES
+#include <immintrin.h>
+#endif
 
 namespace wingflock {
 
@@ -103,6 +110,92 @@ std::size_t append_within(const Vec3& qi, double r2, const Vec3* sorted_q,
   }
   return filled;
 }
+
+/// The stretches [first, last) of grid.order that hold one UAV's candidates, ascending: one
+/// per column of cells in a flat grid (3), else one per column and row (9).
+struct Stretches {
+  std::size_t first[9];  // left uninitialised: written before read, a UAV at a time
+  std::size_t last[9];
+  std::size_t count = 0;
+  std::size_t candidates = 0;  ///< their UAVs in all
+
+  void add(std::pair<std::size_t, std::size_t> stretch) {
+    first[count] = stretch.first;
+    last[count++] = stretch.second;
+    candidates += stretch.second - stretch.first;
+  }
+};
+
+#ifdef WINGFLOCK_AVX512_LANES
+/// For m = 0 .. 8 candidates, the lanes that hold their 3 m coordinates in the three registers
+/// of eight candidates' (bits 0 .. 7 of entries 0, 1, 2), and their own lanes (entry 3).
+constexpr auto lane_masks = [] {
+  std::array<std::array<std::uint8_t, 4>, 9> mask{};
+  const auto lowest = [](std::size_t count) {
+    return static_cast<std::uint8_t>((1u << std::min<std::size_t>(count, 8)) - 1);
+  };
+  for (std::size_t m = 0; m <= 8; ++m) {
+    const std::size_t doubles = 3 * m;
+    mask[m] = {lowest(doubles), lowest(doubles > 8 ? doubles - 8 : 0),
+               lowest(doubles > 16 ? doubles - 16 : 0), lowest(m)};
+  }
+  return mask;
+}();
+
+/// append_within eight candidates at a time, in AVX-512's lanes: three masked loads take the
+/// candidates' 24 coordinates (or the 3 m of a stretch's last m < 8), two permutations each
+/// sort them into x, y and z lanes, each lane takes squared_distance's operations in its
+/// order (the same bits: the build never contracts them into FMAs), and the comparison's mask
+/// compresses the candidates kept into the row. No branch on the distance test, and a stretch
+/// of up to eight candidates, the most common (about six in the scale family), in one pass.
+/// Writes 8 entries from out[filled] on, of which it keeps those that pass.
+[[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline std::size_t append_within_by_8(
+    const Vec3& qi, double r2, const Vec3* sorted_q, const std::int32_t* order,
+    std::size_t first, std::size_t last, std::size_t self, std::int32_t* out,
+    std::size_t filled) {
+  const __m512d xi = _mm512_set1_pd(qi.x()), yi = _mm512_set1_pd(qi.y()),
+                zi = _mm512_set1_pd(qi.z()), within = _mm512_set1_pd(r2);
+  // Of the three registers [a | b | c] of 8 candidates' x, y, z, x, ...: the first five or six
+  // of a coordinate from a and b, then the rest from c.
+  const __m512i x_ab = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0);
+  const __m512i x_c = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13);
+  const __m512i y_ab = _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0);
+  const __m512i y_c = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
+  const __m512i z_ab = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0);
+  const __m512i z_c = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
+  for (std::size_t k = first; k < last; k += 8) {
+    const std::array<std::uint8_t, 4>& mask = lane_masks[std::min<std::size_t>(8, last - k)];
+    const double* const at = sorted_q[k].data();
+    const __m512d a = _mm512_maskz_loadu_pd(mask[0], at);
+    const __m512d b = _mm512_maskz_loadu_pd(mask[1], at + 8);
+    const __m512d c = _mm512_maskz_loadu_pd(mask[2], at + 16);
+    const __m512d dx = _mm512_sub_pd(_mm512_permutex2var_pd(_mm512_permutex2var_pd(a, x_ab, b), x_c, c), xi);
+    const __m512d dy = _mm512_sub_pd(_mm512_permutex2var_pd(_mm512_permutex2var_pd(a, y_ab, b), y_c, c), yi);
+    const __m512d dz = _mm512_sub_pd(_mm512_permutex2var_pd(_mm512_permutex2var_pd(a, z_ab, b), z_c, c), zi);
+    const __m512d s = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                                    _mm512_mul_pd(dz, dz));
+    unsigned kept = _mm512_mask_cmp_pd_mask(mask[3], s, within, _CMP_LE_OQ);
+    if (self - k < 8) kept &= ~(1u << (self - k));
+    const __m256i candidates = _mm256_maskz_loadu_epi32(mask[3], order + k);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + filled),
+                        _mm256_maskz_compress_epi32(static_cast<__mmask8>(kept), candidates));
+    filled += static_cast<std::size_t>(std::popcount(kept));
+  }
+  return filled;
+}
+
+/// append_within_by_8 over one UAV's stretches. The search, compiled for any x86-64, cannot
+/// inline AVX-512 code: one call per UAV.
+[[gnu::target("avx512f,avx512vl")]] std::size_t append_stretches_by_8(
+    const Vec3& qi, double r2, const Vec3* sorted_q, const std::int32_t* order,
+    const Stretches& stretches, std::size_t self, std::int32_t* out, std::size_t filled) {
+  for (std::size_t s = 0; s < stretches.count; ++s) {
+    filled = append_within_by_8(qi, r2, sorted_q, order, stretches.first[s], stretches.last[s],
+                                self, out, filled);
+  }
+  return filled;
+}
+#endif
 
 /// Sizes v to hold `entries`, each of which the caller writes, keeping its capacity within
 /// [entries, 1.25 entries]: a vector outside that band is reallocated with an eighth to
@@ -307,6 +400,8 @@ class Cells {
 
 }  // namespace
 
+int grid_lanes() { return detail::has_avx512_lanes() ? 8 : 2; }
+
 bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid) {
   grid.order.clear();
   if (q.empty()) {
@@ -327,6 +422,12 @@ void adopt_cell_order(NeighborGrid& grid) {
 
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
                          NeighborGrid& grid, bool same_positions) {
+  const int lanes = grid.lanes == 0 ? grid_lanes() : grid.lanes;
+  if (lanes != 2 && !(lanes == 8 && grid_lanes() == 8)) {
+    throw std::invalid_argument("find_neighbors_grid: no distance test of " +
+                                std::to_string(lanes) + " lanes: 2, or 8 with AVX-512; at most " +
+                                std::to_string(grid_lanes()) + " on this CPU");
+  }
   const std::size_t n = q.size();
   const double r2 = r * r;
   // Every entry of both arrays is written below: only their size is set here (a resize
@@ -360,23 +461,33 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   // cells around come from the key `own` of the UAV's cell by the keys' strides (the margins
   // keep every one of them inside the grid).
   const std::uint64_t x_stride = cells.key(1, 0, 0), y_stride = cells.key(0, 1, 0);
-  const auto visit = [&cells, flat, order, sorted_q, r2, x_stride, y_stride](
+  const auto visit = [&cells, flat, order, sorted_q, r2, x_stride, y_stride, lanes](
                          std::size_t self, std::uint64_t own, std::vector<std::int32_t>& row,
                          std::size_t& filled) {
-    const Vec3 qi = sorted_q[self];
-    const auto scan = [&](std::uint64_t from, std::uint64_t to) {
-      const auto [first, last] = cells.range(from, to);
-      if (row.size() < filled + (last - first)) row.resize(2 * (filled + (last - first)));
-      filled = append_within(qi, r2, sorted_q, order, first, last, self, row.data(), filled);
-    };
+    Stretches stretches;
     for (std::uint64_t column = own - x_stride; column <= own + x_stride; column += x_stride) {
       if (flat) {
-        scan(column - y_stride - 1, column + y_stride + 1);
+        stretches.add(cells.range(column - y_stride - 1, column + y_stride + 1));
         continue;
       }
       for (std::uint64_t y = column - y_stride; y <= column + y_stride; y += y_stride) {
-        scan(y - 1, y + 1);
+        stretches.add(cells.range(y - 1, y + 1));
       }
+    }
+    // Room to write every candidate, and 8 more for the wide test's last store.
+    if (row.size() < filled + stretches.candidates + 8) {
+      row.resize(2 * (filled + stretches.candidates + 8));
+    }
+    const Vec3 qi = sorted_q[self];
+    if (lanes == 8) {  // only where the build has the wide test (checked above)
+#ifdef WINGFLOCK_AVX512_LANES
+      filled = append_stretches_by_8(qi, r2, sorted_q, order, stretches, self, row.data(), filled);
+#endif
+      return;
+    }
+    for (std::size_t s = 0; s < stretches.count; ++s) {
+      filled = append_within(qi, r2, sorted_q, order, stretches.first[s], stretches.last[s],
+                             self, row.data(), filled);
     }
   };
 

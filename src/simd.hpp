@@ -10,6 +10,7 @@
 // FMA (-ffp-contract=off), so every width gives the same bits.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define WINGFLOCK_AVX2_LANES 1
+#define WINGFLOCK_AVX512_LANES 1
 #endif
 
 namespace wingflock::detail {
@@ -18,6 +19,16 @@ namespace wingflock::detail {
 inline bool has_avx2_lanes() {
 #ifdef WINGFLOCK_AVX2_LANES
   static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+#else
+  return false;
+#endif
+}
+
+/// Whether this CPU runs the AVX-512 code (F and VL; false where the build has none).
+inline bool has_avx512_lanes() {
+#ifdef WINGFLOCK_AVX512_LANES
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl");
   return has;
 #else
   return false;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -45,19 +46,28 @@ TEST(Neighbors, GraphIsSymmetricAndSorted) {
   }
 }
 
+/// The distance tests this CPU runs: 2 lanes everywhere, 8 with AVX-512.
+std::vector<int> lane_widths() {
+  if (grid_lanes() == 8) return {2, 8};
+  std::cout << "[ NOTE     ] no AVX-512 on this CPU: the 8-lane distance test is not run\n";
+  return {2};
+}
+
 /// The grid's graph must equal brute force's exactly: offsets and indices, element for element;
 /// for the swarm as given and stored in cell order (the search's other path: no sort, no copy),
-/// with the cells built for the search and taken from an earlier build.
-void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
+/// with the cells built for the search and taken from an earlier build; with every distance
+/// test this CPU runs.
+void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what, int lanes) {
   NeighborGraph brute, grid;
   NeighborGrid scratch;
+  scratch.lanes = lanes;
   find_neighbors_brute_force(q, r, brute);
   find_neighbors_grid(q, r, grid, scratch);
-  EXPECT_EQ(grid.offsets, brute.offsets) << what;
-  EXPECT_EQ(grid.indices, brute.indices) << what;
+  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", " << lanes << " lanes";
+  EXPECT_EQ(grid.indices, brute.indices) << what << ", " << lanes << " lanes";
   find_neighbors_grid(q, r, grid, scratch, true);  // the cells of the search before
-  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", cells reused";
-  EXPECT_EQ(grid.indices, brute.indices) << what << ", cells reused";
+  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", cells reused, " << lanes << " lanes";
+  EXPECT_EQ(grid.indices, brute.indices) << what << ", cells reused, " << lanes << " lanes";
 
   (void)cell_order(q, r, scratch);
   std::vector<Vec3> arranged;
@@ -66,13 +76,17 @@ void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
   adopt_cell_order(scratch);
   find_neighbors_brute_force(arranged, r, brute);
   find_neighbors_grid(arranged, r, grid, scratch, true);
-  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", cells of the sort adopted";
-  EXPECT_EQ(grid.indices, brute.indices) << what << ", cells of the sort adopted";
+  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", cells of the sort adopted, " << lanes << " lanes";
+  EXPECT_EQ(grid.indices, brute.indices) << what << ", cells of the sort adopted, " << lanes << " lanes";
   EXPECT_TRUE(cell_order(arranged, r, scratch)) << what;
   find_neighbors_brute_force(arranged, r, brute);
   find_neighbors_grid(arranged, r, grid, scratch);
-  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", in cell order";
-  EXPECT_EQ(grid.indices, brute.indices) << what << ", in cell order";
+  EXPECT_EQ(grid.offsets, brute.offsets) << what << ", in cell order, " << lanes << " lanes";
+  EXPECT_EQ(grid.indices, brute.indices) << what << ", in cell order, " << lanes << " lanes";
+}
+
+void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what) {
+  for (const int lanes : lane_widths()) expect_same_graph(q, r, what, lanes);
 }
 
 TEST(NeighborsGrid, CellOrderSortsByCellAndIndex) {
@@ -272,6 +286,41 @@ TEST(NeighborsGrid, EveryoneInOneCellAndEdgeCases) {
   expect_same_graph({}, 25.0, "empty");
   expect_same_graph({{1, 2, 3}}, 25.0, "one UAV");
   expect_same_graph({{1, 2, 3}, {1, 2, 3}}, 25.0, "coincident");
+}
+
+TEST(NeighborsGrid, EveryDistanceTestFindsTheSameGraphOnStretchesOfEveryLength) {
+  // Columns of 0 to 20 UAVs a cell apart in x (so a UAV's three stretches differ in length,
+  // across the 8-lane test's full registers, its partial last one and none), each a random
+  // cluster inside its cell, some pairs at r exactly, the UAV itself at every lane.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> in_cell(0.0, 24.0);
+  std::vector<Vec3> q;
+  for (int column = 0; column <= 20; ++column) {
+    for (int k = 0; k < column; ++k) {
+      q.emplace_back(25.0 * column + in_cell(rng), in_cell(rng), 100.0 + in_cell(rng) / 4.0);
+    }
+    if (column % 3 == 0) q.emplace_back(25.0 * column, 0.0, 100.0);  // at r from the next one
+  }
+  for (const double r : {25.0, 12.5, 40.0}) expect_same_graph(q, r, "columns of 0 to 20");
+}
+
+TEST(NeighborsGrid, RefusesADistanceTestThisCpuCannotRun) {
+  const std::vector<Vec3> q{{0, 0, 0}, {1, 0, 0}};
+  NeighborGraph g;
+  NeighborGrid grid;
+  for (const int lanes : {1, 3, 4, 16, -2}) {
+    grid.lanes = lanes;
+    EXPECT_THROW(find_neighbors_grid(q, 25.0, g, grid), std::invalid_argument) << lanes;
+  }
+  grid.lanes = 8;
+  if (grid_lanes() == 8) {
+    EXPECT_NO_THROW(find_neighbors_grid(q, 25.0, g, grid));
+  } else {
+    EXPECT_THROW(find_neighbors_grid(q, 25.0, g, grid), std::invalid_argument);
+  }
+  grid.lanes = 0;
+  find_neighbors_grid(q, 25.0, g, grid);
+  EXPECT_EQ(g.edge_count(), 1u);
 }
 
 }  // namespace

@@ -89,7 +89,14 @@ struct NeighborGrid {
   std::vector<Vec3> sorted_q;             ///< (n_uav) positions in that order, unless already in it
   std::vector<std::vector<std::int32_t>> rows;  ///< buffers of the rows found per chunk of `order`, before they move into the graph
   CellGeometry geometry;                  ///< the cells of the last build
+  /// Candidates the distance test takes at a time: 2 (SSE2), 8 (AVX-512, where grid_lanes()
+  /// is 8), or 0 for grid_lanes(). Every width finds the same graph; tests and benchmarks set it.
+  int lanes = 0;
 };
+
+/// The widest distance test the grid search runs on this CPU: 8 candidates at a time with
+/// AVX-512 (F and VL, in GCC's x86-64 builds), else 2.
+[[nodiscard]] int grid_lanes();
 
 /// Sorts the UAVs by the cells of the grid search below: afterwards grid.order lists the
 /// indices by (cell, index), cells in (x, y, z) order. UAVs stored in that order lie near the
@@ -111,7 +118,8 @@ void adopt_cell_order(NeighborGrid& grid);
 /// same_positions: q holds the positions of the grid's last build, equal as values (by
 /// cell_order, adopt_cell_order or a search with the same radius), so the cells are reused
 /// instead of built again. The caller vouches for it; the grid only checks the count and the
-/// radius (with another count or radius it builds the cells anew).
+/// radius (with another count or radius it builds the cells anew). Throws
+/// std::invalid_argument for a grid.lanes this CPU cannot run.
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
                          NeighborGrid& grid, bool same_positions = false);
 
