@@ -352,10 +352,13 @@ class MinRootForest {
     }
     return v;
   }
-  void unite(std::int32_t a, std::int32_t b) {
+  /// Joins the trees of a and b; returns whether they were two.
+  bool unite(std::int32_t a, std::int32_t b) {
     a = find(a);
     b = find(b);
-    if (a != b) parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    if (a == b) return false;
+    parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    return true;
   }
   /// The root of v, without changing the forest (safe beside other readers).
   [[nodiscard]] std::int32_t root(std::int32_t v) const {
@@ -409,24 +412,29 @@ void label_components(const BitGraph& graph, ComponentSearch& c) {
   }
 }
 
-/// Linear in the edges and parallel: blocks of vertices are united at the same time, each by
-/// a union-find over its inner edges whose roots are the smallest vertices (each edge once,
-/// from its later end: the rows are ascending); then the edges between blocks, found on the
-/// way, unite the parts in block order. The partition, and with the smallest vertex as each
-/// tree's root the numbering, is the same whatever the order of the unions, so the result is
-/// the same for any number of threads. (A depth-first search per block took a third longer at
-/// 10^6 vertices: each step waits on the vertex just pushed, where the unions of consecutive
-/// edges overlap.)
-void label_components(const NeighborGraph& graph, ComponentSearch& c) {
+/// The components of the graph as c.parent's forest, each tree's root its smallest vertex;
+/// returns their number (the roots). Linear in the edges and parallel: blocks of vertices are
+/// united at the same time, each by a union-find over its inner edges (each edge once, from
+/// its later end: the rows are ascending); then the edges between blocks, found on the way,
+/// unite the parts in block order. The partition, and with the smallest vertex as each tree's
+/// root the numbering, is the same whatever the blocks and the order of the unions, so the
+/// result is the same for any number of threads, and the blocks are as many as the threads or
+/// a multiple of them. (A depth-first search per block took a third longer at 10^6 vertices:
+/// each step waits on the vertex just pushed, where the unions of consecutive edges overlap.)
+std::size_t unite_components(const NeighborGraph& graph, ComponentSearch& c) {
   const std::size_t n = graph.size();
-  constexpr std::size_t block = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
-  const std::size_t blocks = (n + block - 1) / block;
+  constexpr std::size_t most = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
+  const auto threads = static_cast<std::size_t>(std::max(1, detail::max_threads()));
+  std::size_t blocks = (n + most - 1) / most;
+  if (blocks > 0 && n >= detail::parallel_min_items) blocks = (blocks + threads - 1) / threads * threads;
+  const std::size_t block = blocks == 0 ? 0 : (n + blocks - 1) / blocks;
   std::vector<std::int32_t>& parent = c.parent;
   parent.resize(n);  // every entry is written below
   auto& crossing = c.crossing;
   crossing.resize(blocks);
-  for (auto& edges : crossing) edges.clear();
+  std::vector<std::size_t> roots(blocks, 0);  // of each block's own forest
   detail::parallel_for(blocks, [&](std::size_t b) {
+    crossing[b].clear();
     const std::size_t first = b * block, last = std::min(n, first + block);
     // A block's unions read and write its own vertices only (every parent is a smaller vertex
     // of the same block), beside the other blocks'.
@@ -447,17 +455,29 @@ void label_components(const NeighborGraph& graph, ComponentSearch& c) {
       }
     }
     // Every vertex straight to its root: ascending, a parent is done before its children.
-    for (std::size_t v = first; v < last; ++v) part[v] = part[static_cast<std::size_t>(part[v])];
+    for (std::size_t v = first; v < last; ++v) {
+      part[v] = part[static_cast<std::size_t>(part[v])];
+      roots[b] += static_cast<std::size_t>(part[v] == static_cast<std::int32_t>(v));
+    }
   }, detail::parallel_min_chunks);
+  std::size_t components = 0;
+  for (const std::size_t r : roots) components += r;
   MinRootForest forest(parent);
   for (const auto& edges : crossing) {
-    for (const auto& [v, w] : edges) forest.unite(v, w);
+    for (const auto& [v, w] : edges) components -= static_cast<std::size_t>(forest.unite(v, w));
   }
+  return components;
+}
 
+/// c.label and c.size from the forest unite_components left in c.parent.
+void label_united(ComponentSearch& c) {
+  const std::size_t n = c.parent.size();
+  constexpr std::size_t block = std::size_t{1} << 16;
+  const MinRootForest forest(c.parent);
   // Roots are the components' smallest vertices: number them in vertex order.
   c.label.resize(n);
   detail::parallel_for(n, [&](std::size_t v) { c.label[v] = forest.root(static_cast<std::int32_t>(v)); }, block);
-  std::vector<std::int32_t>& number = parent;  // the forest is done with: a root's number
+  std::vector<std::int32_t>& number = c.parent;  // the forest is done with: a root's number
   std::int32_t components = 0;
   for (std::size_t v = 0; v < n; ++v) {
     if (c.label[v] == static_cast<std::int32_t>(v)) number[v] = components++;
@@ -466,6 +486,24 @@ void label_components(const NeighborGraph& graph, ComponentSearch& c) {
   c.size.assign(static_cast<std::size_t>(components), 0);
   for (const std::int32_t l : c.label) ++c.size[static_cast<std::size_t>(l)];
 }
+
+void label_components(const NeighborGraph& graph, ComponentSearch& c) {
+  unite_components(graph, c);
+  label_united(c);
+}
+
+/// The number of components, and what label_components leaves once labelled() is called: the
+/// labels of a bit matrix's search at once (a small swarm's), a graph's rows' only on demand
+/// (most steps of a large swarm need the number alone).
+std::size_t count_components(const BitGraph& graph, ComponentSearch& c) {
+  label_components(graph, c);
+  return c.size.size();
+}
+std::size_t count_components(const NeighborGraph& graph, ComponentSearch& c) {
+  return unite_components(graph, c);
+}
+void labelled(const BitGraph&, ComponentSearch&) {}
+void labelled(const NeighborGraph&, ComponentSearch& c) { label_united(c); }
 
 /// The subgraph induced by the largest component (the first among equals), its vertices
 /// renumbered in ascending order, so rows stay sorted.
@@ -524,8 +562,7 @@ Graph largest_component_of(const Graph& graph) {
 template <class Graph>
 std::size_t components_of(const Graph& graph) {
   ComponentSearch c;
-  label_components(graph, c);
-  return c.size.size();
+  return count_components(graph, c);
 }
 
 }  // namespace
@@ -727,8 +764,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   // Graph: algebraic connectivity and exact connectivity by search.
   ComponentSearch own;
   ComponentSearch& components = search ? *search : own;
-  label_components(graph, components);
-  m.components = static_cast<std::int64_t>(components.size.size());
+  m.components = static_cast<std::int64_t>(count_components(graph, components));
   m.connected = m.components == 1;
   // lambda2 = 0 exactly when the graph is disconnected; only a connected graph needs a solver:
   // the dense one up to lambda2_max_n UAVs (memory N^2, time N^3) at every step, above it the
@@ -750,7 +786,12 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
     defer->taken = true;
     defer->connected = m.connected;
     defer->dense_max_n = mp.lambda2_max_n;
-    defer->graph = m.connected ? rows_of(graph) : rows_of(largest_of(graph, components));
+    if (m.connected) {
+      defer->graph = rows_of(graph);
+    } else {
+      labelled(graph, components);
+      defer->graph = rows_of(largest_of(graph, components));
+    }
     m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
     defer->extract_wall_s = std::chrono::duration<double>(Clock::now() - began).count();
   } else {
@@ -758,6 +799,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
     const Clock::time_point began = dense ? Clock::time_point{} : Clock::now();
     if (!m.connected) {
       m.lambda2 = 0.0;
+      labelled(graph, components);
       m.lambda2_largest = solve(largest_of(graph, components));
     } else {
       m.lambda2 = m.lambda2_largest = solve(graph);

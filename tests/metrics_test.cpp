@@ -303,7 +303,8 @@ TEST(AlgebraicConnectivity, SparseSolverAgreesWithTheDenseOne) {
 }
 
 TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
-  // 200 000 vertices (four blocks of the parallel union-find): a geometric graph near
+  // 200 000 vertices (four blocks of the parallel union-find, six on three threads; the count
+  // from the forest, the largest component from its labels): a geometric graph near
   // percolation (many components, some spanning blocks), in random order (most edges cross
   // blocks) and as the grid orders it; against a plain breadth-first search.
   Rng rng(11);
@@ -340,7 +341,7 @@ TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
     ASSERT_GT(size[static_cast<std::size_t>(best)], 1000u);
     std::size_t first_of_best = 0;
     while (label[first_of_best] != best) ++first_of_best;
-    for (const int threads : {1, 2, 4}) {
+    for (const int threads : {1, 2, 3, 4}) {
 #ifdef _OPENMP
       omp_set_num_threads(threads);
 #endif

@@ -34,11 +34,11 @@ namespace wingflock {
 [[nodiscard]] NeighborGraph largest_component(const NeighborGraph& graph);
 [[nodiscard]] BitGraph largest_component(const BitGraph& graph);
 
-/// The connected components of the graph searched last: each vertex's component (numbered in
-/// the order of their smallest vertices) and each component's size, with the search's working
-/// arrays. Kept from graph to graph, as a run's metrics keep it from step to step, it takes
-/// no fresh memory once grown: at 10^6 UAVs, fresh arrays each step were 2000 pages faulted in,
-/// 25-30 ms of the metrics' 65 ms.
+/// The working arrays of a component search, and what it found: each vertex's component
+/// (numbered in the order of their smallest vertices) and each component's size. Kept from
+/// graph to graph, as a run's metrics keep it from step to step, it takes no fresh memory once
+/// grown: at 10^6 UAVs, fresh arrays each step were 2000 pages faulted in, 25-30 ms of the
+/// metrics' 65 ms.
 struct ComponentSearch {
   std::vector<std::int32_t> label;   ///< (vertices) component of each vertex
   std::vector<std::size_t> size;     ///< (components) vertices in each
@@ -148,8 +148,9 @@ void solve_sample(const Lambda2Sample& sample, StepMetrics& m);
 /// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
 /// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of a graph (or of a
 /// disconnected graph's largest component) seen lately is reused instead of solved again (the
-/// result is the same). With `components`, the component search works in its arrays and leaves
-/// the graph's components there. The graph as rows or as a bit matrix gives the same metrics.
+/// result is the same). With `components`, the component search works in its arrays (their
+/// contents afterwards are scratch: a graph as rows is labelled only on the steps that need
+/// its largest component). The graph as rows or as a bit matrix gives the same metrics.
 /// With `defer`, a sparse lambda2 sample is not solved but left there (Lambda2Sample).
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
