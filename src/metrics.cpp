@@ -352,6 +352,12 @@ class MinRootForest {
     }
     return v;
   }
+  /// Joins the trees of the roots a and b; returns the root of the joined tree.
+  std::int32_t link(std::int32_t a, std::int32_t b) {
+    if (a == b) return a;
+    parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    return std::min(a, b);
+  }
   /// Joins the trees of a and b; returns whether they were two.
   bool unite(std::int32_t a, std::int32_t b) {
     a = find(a);
@@ -445,12 +451,15 @@ std::size_t unite_components(const NeighborGraph& graph, ComponentSearch& c) {
     MinRootForest forest(parent);
     for (std::size_t v = first; v < last; ++v) {
       const auto self = static_cast<std::int32_t>(v);
+      // v's root, found once: v itself until its first union (the vertices before it united
+      // only with smaller ones), then the smaller root of each union.
+      std::int32_t root = self;
       const std::int32_t* const row_end = indices + offsets[v + 1];
       for (const std::int32_t* w = indices + offsets[v]; w != row_end && *w < self; ++w) {
         if (static_cast<std::size_t>(*w) < first) {
           crossing[b].emplace_back(self, *w);  // each once, from the later block
         } else {
-          forest.unite(self, *w);
+          root = forest.link(root, forest.find(*w));
         }
       }
     }
