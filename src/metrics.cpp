@@ -501,9 +501,9 @@ void label_components(const NeighborGraph& graph, ComponentSearch& c) {
   label_united(c);
 }
 
-/// The number of components, and what label_components leaves once labelled() is called: the
-/// labels of a bit matrix's search at once (a small swarm's), a graph's rows' only on demand
-/// (most steps of a large swarm need the number alone).
+/// The number of components; finish_labels(graph, c) then leaves in c what label_components
+/// does. A bit matrix (a small swarm's) is labelled at once; a graph's rows leave the forest,
+/// labelled only when asked: most steps of a large swarm need the number alone.
 std::size_t count_components(const BitGraph& graph, ComponentSearch& c) {
   label_components(graph, c);
   return c.size.size();
@@ -511,8 +511,8 @@ std::size_t count_components(const BitGraph& graph, ComponentSearch& c) {
 std::size_t count_components(const NeighborGraph& graph, ComponentSearch& c) {
   return unite_components(graph, c);
 }
-void labelled(const BitGraph&, ComponentSearch&) {}
-void labelled(const NeighborGraph&, ComponentSearch& c) { label_united(c); }
+void finish_labels(const BitGraph&, ComponentSearch&) {}
+void finish_labels(const NeighborGraph&, ComponentSearch& c) { label_united(c); }
 
 /// The subgraph induced by the largest component (the first among equals), its vertices
 /// renumbered in ascending order, so rows stay sorted.
@@ -798,7 +798,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
     if (m.connected) {
       defer->graph = rows_of(graph);
     } else {
-      labelled(graph, components);
+      finish_labels(graph, components);
       defer->graph = rows_of(largest_of(graph, components));
     }
     m.lambda2 = m.lambda2_largest = std::numeric_limits<double>::quiet_NaN();
@@ -808,7 +808,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
     const Clock::time_point began = dense ? Clock::time_point{} : Clock::now();
     if (!m.connected) {
       m.lambda2 = 0.0;
-      labelled(graph, components);
+      finish_labels(graph, components);
       m.lambda2_largest = solve(largest_of(graph, components));
     } else {
       m.lambda2 = m.lambda2_largest = solve(graph);

@@ -184,14 +184,18 @@ constexpr auto lane_masks = [] {
   return filled;
 }
 
-/// append_within_by_8 over one UAV's stretches. The search, compiled for any x86-64, cannot
-/// inline AVX-512 code: one call per UAV.
-[[gnu::target("avx512f,avx512vl")]] std::size_t append_stretches_by_8(
-    const Vec3& qi, double r2, const Vec3* sorted_q, const std::int32_t* order,
-    const Stretches& stretches, std::size_t self, std::int32_t* out, std::size_t filled) {
-  for (std::size_t s = 0; s < stretches.count; ++s) {
-    filled = append_within_by_8(qi, r2, sorted_q, order, stretches.first[s], stretches.last[s],
-                                self, out, filled);
+/// append_within_by_8 over the stretches of the UAVs at places [self, end), which share a cell
+/// and so the stretches; ends[u] is where the row of UAV self + u ends. The search, compiled
+/// for any x86-64, cannot inline AVX-512 code: one call per cell.
+[[gnu::target("avx512f,avx512vl")]] std::size_t append_cell_by_8(
+    double r2, const Vec3* sorted_q, const std::int32_t* order, const Stretches& stretches,
+    std::size_t self, std::size_t end, std::int32_t* out, std::size_t filled, std::size_t* ends) {
+  for (std::size_t k = self; k < end; ++k) {
+    for (std::size_t s = 0; s < stretches.count; ++s) {
+      filled = append_within_by_8(sorted_q[k], r2, sorted_q, order, stretches.first[s],
+                                  stretches.last[s], k, out, filled);
+    }
+    ends[k - self] = filled;
   }
   return filled;
 }
@@ -295,6 +299,14 @@ class Cells {
     if (!dense_) return grid_.sorted_cell[k];
     while (grid_.cell_start[before + 1] <= static_cast<std::int64_t>(k)) ++before;
     return before;
+  }
+
+  /// The end of the places of grid.order in the cell `own`, which holds place k.
+  [[nodiscard]] std::size_t cell_end(std::uint64_t own, std::size_t k) const {
+    if (dense_) return static_cast<std::size_t>(grid_.cell_start[own + 1]);
+    std::size_t end = k + 1;
+    while (end < grid_.sorted_cell.size() && grid_.sorted_cell[end] == own) ++end;
+    return end;
   }
 
   /// The stretch [first, last) of grid.order whose cells have keys in [from, to].
@@ -457,13 +469,14 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   // the three stretches are one.
   const bool flat = cells.height() <= 4;
   const std::int32_t* order = grid.order.data();
-  // Appends the neighbours found to row[0 .. filled), `row` a buffer that only grows. The
-  // cells around come from the key `own` of the UAV's cell by the keys' strides (the margins
-  // keep every one of them inside the grid).
+  // Appends the rows of the UAVs at places [self, end), all in the cell `own`, to row[0 ..
+  // filled), `row` a buffer that only grows; ends[u] is where the row of UAV self + u ends.
+  // The cells around come from the key `own` by the keys' strides (the margins keep every one
+  // of them inside the grid).
   const std::uint64_t x_stride = cells.key(1, 0, 0), y_stride = cells.key(0, 1, 0);
   const auto visit = [&cells, flat, order, sorted_q, r2, x_stride, y_stride, lanes](
-                         std::size_t self, std::uint64_t own, std::vector<std::int32_t>& row,
-                         std::size_t& filled) {
+                         std::size_t self, std::size_t end, std::uint64_t own,
+                         std::vector<std::int32_t>& row, std::size_t& filled, std::size_t* ends) {
     Stretches stretches;
     for (std::uint64_t column = own - x_stride; column <= own + x_stride; column += x_stride) {
       if (flat) {
@@ -474,44 +487,54 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
         stretches.add(cells.range(y - 1, y + 1));
       }
     }
-    // Room to write every candidate, and 8 more for the wide test's last store.
-    if (row.size() < filled + stretches.candidates + 8) {
-      row.resize(2 * (filled + stretches.candidates + 8));
-    }
-    const Vec3 qi = sorted_q[self];
+    // Room to write every candidate of every UAV, and 8 more for the wide test's last store.
+    const std::size_t room = filled + (end - self) * stretches.candidates + 8;
+    if (row.size() < room) row.resize(2 * room);
     if (lanes == 8) {  // only where the build has the wide test (checked above)
 #ifdef WINGFLOCK_AVX512_LANES
-      filled = append_stretches_by_8(qi, r2, sorted_q, order, stretches, self, row.data(), filled);
+      filled = append_cell_by_8(r2, sorted_q, order, stretches, self, end, row.data(), filled, ends);
 #endif
       return;
     }
-    for (std::size_t s = 0; s < stretches.count; ++s) {
-      filled = append_within(qi, r2, sorted_q, order, stretches.first[s], stretches.last[s],
-                             self, row.data(), filled);
+    for (std::size_t k = self; k < end; ++k) {
+      for (std::size_t s = 0; s < stretches.count; ++s) {
+        filled = append_within(sorted_q[k], r2, sorted_q, order, stretches.first[s],
+                               stretches.last[s], k, row.data(), filled);
+      }
+      ends[k - self] = filled;
     }
   };
 
-  // One search per UAV, in cell order (consecutive queries scan the same cells), in fixed
-  // chunks of `order` whatever the thread count: each chunk collects its rows, ascending as
-  // brute force leaves them (UAVs stored in cell order are found in ascending order, others
-  // are sorted); then the offsets; then the rows move into place.
-  constexpr std::size_t chunk = 512;
+  // One search per cell and its UAVs, in cell order (consecutive cells scan overlapping
+  // cells), in fixed chunks of `order` whatever the thread count: each chunk collects its
+  // rows, ascending as brute force leaves them (UAVs stored in cell order are found in
+  // ascending order, others are sorted); then the offsets; then the rows move into place.
+  // A visit takes at most `per_visit` UAVs of a cell, so a crowded cell's room for every
+  // candidate of every UAV stays a few rows' worth.
+  constexpr std::size_t chunk = 512, per_visit = 16;
   const std::size_t chunks = (n + chunk - 1) / chunk;
   if (grid.rows.size() < chunks) grid.rows.resize(chunks);
   const auto chunk_end = [&](std::size_t c) { return std::min(n, (c + 1) * chunk); };
   detail::parallel_for(chunks, [&](std::size_t c) {
     std::vector<std::int32_t>& rows = grid.rows[c];
+    std::array<std::size_t, per_visit> ends;
     std::size_t filled = 0;
     std::uint64_t own = cells.cell_at(c * chunk);  // the cell of place k, below
-    for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
-      const std::size_t start = filled;
+    for (std::size_t k = c * chunk; k < chunk_end(c);) {
       own = cells.cell_at(k, own);
-      visit(k, own, rows, filled);
-      if (!cells.in_order()) {
-        std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start),
-                  rows.begin() + static_cast<std::ptrdiff_t>(filled));
+      const std::size_t end = std::min({chunk_end(c), cells.cell_end(own, k), k + per_visit});
+      const std::size_t first = k;
+      std::size_t start = filled;  // of the row of place k
+      visit(first, end, own, rows, filled, ends.data());
+      for (; k < end; ++k) {
+        const std::size_t row_end = ends[k - first];
+        if (!cells.in_order()) {
+          std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start),
+                    rows.begin() + static_cast<std::ptrdiff_t>(row_end));
+        }
+        graph.offsets[static_cast<std::size_t>(order[k]) + 1] = static_cast<std::int64_t>(row_end - start);
+        start = row_end;
       }
-      graph.offsets[static_cast<std::size_t>(order[k]) + 1] = static_cast<std::int64_t>(filled - start);
     }
   }, detail::parallel_min_chunks);
   for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
