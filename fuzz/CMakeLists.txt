@@ -1,5 +1,5 @@
 # libFuzzer targets (clang only): cmake --preset fuzz && cmake --build --preset fuzz
-foreach(target scenario override)
+foreach(target scenario override neighbors)
   add_executable(wingflock_${target}_fuzz ${target}_fuzz.cpp)
   target_link_libraries(wingflock_${target}_fuzz PRIVATE wingflock::wingflock)
   target_compile_options(wingflock_${target}_fuzz PRIVATE -fsanitize=fuzzer)

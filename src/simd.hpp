@@ -10,6 +10,12 @@
 // FMA (-ffp-contract=off), so every width gives the same bits.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define WINGFLOCK_AVX2_LANES 1
+#endif
+
+// AVX-512's intrinsics (the grid's distance test, neighbors.cpp) in functions marked
+// [[gnu::target("avx512f,avx512vl")]], called where the CPU has AVX-512 F and VL: in GCC's and
+// clang's x86-64 builds (the fuzzing build is clang's).
+#if defined(__x86_64__) && defined(__GNUC__)
 #define WINGFLOCK_AVX512_LANES 1
 #endif
 
