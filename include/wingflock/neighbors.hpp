@@ -95,7 +95,7 @@ struct NeighborGrid {
 };
 
 /// The widest distance test the grid search runs on this CPU: 8 candidates at a time with
-/// AVX-512 (F and VL, in GCC's x86-64 builds), else 2.
+/// AVX-512 (F and VL, in GCC's and clang's x86-64 builds), else 2.
 [[nodiscard]] int grid_lanes();
 
 /// Sorts the UAVs by the cells of the grid search below: afterwards grid.order lists the
