@@ -291,7 +291,8 @@ TEST(NeighborsGrid, EveryoneInOneCellAndEdgeCases) {
 TEST(NeighborsGrid, EveryDistanceTestFindsTheSameGraphOnStretchesOfEveryLength) {
   // Columns of 0 to 20 UAVs a cell apart in x (so a UAV's three stretches differ in length,
   // across the 8-lane test's full registers, its partial last one and none), each a random
-  // cluster inside its cell, some pairs at r exactly, the UAV itself at every lane.
+  // cluster inside its cell, with a UAV at the lower corner of every third column's cell, and
+  // the UAV itself at every lane; at three radii.
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> in_cell(0.0, 24.0);
   std::vector<Vec3> q;
@@ -299,7 +300,7 @@ TEST(NeighborsGrid, EveryDistanceTestFindsTheSameGraphOnStretchesOfEveryLength) 
     for (int k = 0; k < column; ++k) {
       q.emplace_back(25.0 * column + in_cell(rng), in_cell(rng), 100.0 + in_cell(rng) / 4.0);
     }
-    if (column % 3 == 0) q.emplace_back(25.0 * column, 0.0, 100.0);  // at r from the next one
+    if (column % 3 == 0) q.emplace_back(25.0 * column, 0.0, 100.0);
   }
   for (const double r : {25.0, 12.5, 40.0}) expect_same_graph(q, r, "columns of 0 to 20");
 }
