@@ -53,17 +53,19 @@ void parallel_for(std::size_t n, F&& f, std::size_t min_items = parallel_min_ite
 /// Items per chunk of parallel_chunks: a fixed partition, whatever the thread count.
 constexpr std::size_t reduction_chunk = 4096;
 
-/// Splits [0, n) into chunks of reduction_chunk items and returns f(begin, end) of each, in
-/// chunk order, computed in parallel. Folding the results in that order gives the same bits
-/// for any number of threads; with a single chunk, the same bits as a serial loop.
-template <class T, class F>
+/// Splits [0, n) into chunks of `chunk` items and returns f(begin, end) of each, in chunk
+/// order, computed in parallel. Folding the results in that order gives the same bits for any
+/// number of threads; with a single chunk, the same bits as a serial loop. A fold whose bits
+/// depend on where the chunks end (a floating-point sum) keeps the default size, so that it
+/// stays the same whatever the caller.
+template <class T, std::size_t chunk = reduction_chunk, class F>
 std::vector<T> parallel_chunks(std::size_t n, F&& f) {
-  const std::size_t chunks = (n + reduction_chunk - 1) / reduction_chunk;
+  const std::size_t chunks = (n + chunk - 1) / chunk;
   std::vector<T> out(chunks);
   parallel_for(
       chunks,
       [&](std::size_t c) {
-        out[c] = f(c * reduction_chunk, std::min(n, (c + 1) * reduction_chunk));
+        out[c] = f(c * chunk, std::min(n, (c + 1) * chunk));
       },
       parallel_min_chunks);
   return out;

@@ -23,7 +23,7 @@ std::size_t bytes(const std::vector<T>& v) {
 MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
   MemoryUse m;
   m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu) + bytes(state.id);
-  m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.heading) + bytes(ws.u) +
+  m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.heading) +
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
                 bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
@@ -78,7 +78,6 @@ Workspace make_workspace(const Scenario& scenario) {
   ws.q.resize(n);
   ws.p.resize(n);
   ws.heading.resize(n);
-  ws.u.resize(n);
   ws.command.resize(n);
   ws.nu_next.resize(n);
   ws.clamp_bits.resize(n);
@@ -153,52 +152,27 @@ void sort_by_id(SwarmState& state) {
   std::iota(state.id.begin(), state.id.end(), 0);
 }
 
-void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
-  const std::size_t n = state.uav.size();
+namespace {
 
-  // Sense: the double-integrator view of the snapshot, the leader, the neighbour graph (below,
-  // with the decisions). Every per-UAV loop below is parallel: each UAV writes only its own
-  // entries and reads the snapshot, so the result is the same bit for bit for any number of
-  // threads.
+/// Sense: the double-integrator view of the snapshot, the leader and the neighbour graph (for
+/// small swarms, with every UAV's neighbour sums). Every per-UAV loop is parallel: each UAV
+/// writes only its own entries and reads the snapshot, so the result is the same bit for bit
+/// for any number of threads.
+void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
+  const std::size_t n = state.uav.size();
   ws.q.resize(n);
-  const auto sense = [&](std::size_t i) {
+  const auto sense_uav = [&](std::size_t i) {
     ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();
     ws.p[i] = ws.heading[i].velocity(state.uav[i]);
   };
-  // For the grid search: whether every position equals the one ws.q held (as values, so -0
-  // and +0 agree: they fall into the same cell, and the distance test reads the positions
-  // written here). Then the grid's cells, built on ws.q, hold for the snapshot, as
-  // sort_by_cell leaves them.
-  bool same_positions = false;
-  if (n < grid_min_uav) {
-    for (std::size_t i = 0; i < n; ++i) sense(i);
-  } else {
-    const auto unchanged = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
-      bool same = true;
-      for (std::size_t i = begin; i < end; ++i) {
-        const Vec3& before = ws.q[i];
-        const VehicleState& v = state.uav[i];
-        same = same && v.x == before.x() && v.y == before.y() && v.h == before.z();
-        sense(i);
-      }
-      return static_cast<char>(same);
-    });
-    same_positions = std::all_of(unchanged.begin(), unchanged.end(), [](char c) { return c != 0; });
-  }
   ws.leader = sample_leader(scenario.leader, state.t);
-
-  // Decide: flocking terms plus the obstacle term (eq. 8 or eq. 18 + 21). Every UAV reads
-  // the same snapshot; its damping nu goes to separate storage.
   const Kinematics kin{ws.q, ws.p};
-  const auto avoidance = [&](std::size_t i) {
-    ws.nu_next[i] = state.nu[i];
-    return avoidance_acceleration(scenario.control, scenario.obstacles, ws.q[i], ws.nu_next[i]);
-  };
   if (n < grid_min_uav) {
     // A small swarm on one thread: one pass over the pairs finds the graph and every UAV's
     // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
     // for bit).
+    for (std::size_t i = 0; i < n; ++i) sense_uav(i);
     ws.sums.resize(n);
     neighbours_and_sums(scenario.control, kin, ws.sums, ws.graph_bits);
     if (ws.graph_rows) {
@@ -207,23 +181,62 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
       ws.graph.offsets.clear();
       ws.graph.indices.clear();
     }
-    for (std::size_t i = 0; i < n; ++i) {
-      ws.u[i] = flocking_acceleration(scenario.control, kin, ws.sums[i], ws.leader, i) + avoidance(i);
+    return;
+  }
+  // For the grid search: whether every position equals the one ws.q held (as values, so -0
+  // and +0 agree: they fall into the same cell, and the distance test reads the positions
+  // written here). Then the grid's cells, built on ws.q, hold for the snapshot, as
+  // sort_by_cell leaves them.
+  const auto unchanged = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
+    bool same = true;
+    for (std::size_t i = begin; i < end; ++i) {
+      const Vec3& before = ws.q[i];
+      const VehicleState& v = state.uav[i];
+      same = same && v.x == before.x() && v.y == before.y() && v.h == before.z();
+      sense_uav(i);
     }
-  } else {
-    // Both searches give the same graph bit for bit; the grid is linear in the swarm.
-    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, same_positions);
-    detail::parallel_for(n, [&](std::size_t i) {
-      ws.u[i] = flocking_acceleration(scenario.control, kin, ws.graph, ws.leader, i) + avoidance(i);
-    });
+    return static_cast<char>(same);
+  });
+  const bool same_positions =
+      std::all_of(unchanged.begin(), unchanged.end(), [](char c) { return c != 0; });
+  // Both searches give the same graph bit for bit; the grid is linear in the swarm.
+  find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, same_positions);
+}
+
+/// Decide and command, a UAV at a time, on the sensed snapshot: UAV i's flocking terms plus
+/// the obstacle term (eq. 8 or eq. 18 + 21), its damping nu after Algorithm 1 to ws.nu_next,
+/// and the autopilot commands for that acceleration (eq. 14-16, the speed command clamped) to
+/// ws.command and ws.clamp_bits. Each UAV reads the snapshot and writes its own entries only.
+class Commander {
+ public:
+  Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
+      : scenario_(scenario), state_(state), ws_(ws), kin_{ws.q, ws.p},
+        small_(state.uav.size() < grid_min_uav) {}
+
+  void operator()(std::size_t i) const {
+    const ControlParams& cp = scenario_.control;
+    const Vec3 flocking = small_ ? flocking_acceleration(cp, kin_, ws_.sums[i], ws_.leader, i)
+                                 : flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i);
+    ws_.nu_next[i] = state_.nu[i];
+    const Vec3 u = flocking + avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
+    ws_.clamp_bits[i] = 0;
+    ws_.command[i] = command_from_acceleration(scenario_.vehicle, state_.uav[i], ws_.heading[i], u,
+                                               ws_.clamp_bits[i]);
   }
 
-  // Command: acceleration to autopilot commands (eq. 14-16), speed command clamped.
-  detail::parallel_for(n, [&](std::size_t i) {
-    ws.clamp_bits[i] = 0;
-    ws.command[i] = command_from_acceleration(scenario.vehicle, state.uav[i], ws.heading[i],
-                                              ws.u[i], ws.clamp_bits[i]);
-  });
+ private:
+  const Scenario& scenario_;
+  const SwarmState& state_;
+  Workspace& ws_;
+  Kinematics kin_;
+  bool small_;  ///< the sums of the pass over pairs, not the rows of the grid's graph
+};
+
+}  // namespace
+
+void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
+  sense(scenario, state, ws);
+  detail::parallel_for(state.uav.size(), Commander(scenario, state, ws));
 }
 
 namespace {
@@ -263,53 +276,56 @@ const char* non_finite_field(const VehicleState& v) {
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   const std::size_t n = state.uav.size();
   const double dt = scenario.simulation.dt;
-  compute_commands(scenario, state, ws);
+  sense(scenario, state, ws);
 
-  // Advance: every UAV under its held command (zero-order hold), into separate storage. RK4
-  // takes blocks of UAVs, several at a time in the lanes of SIMD registers (the same bits as
-  // one at a time, on any CPU).
-  if (scenario.simulation.integrator == Integrator::rk4) {
-    constexpr std::size_t block = 64;
-    detail::parallel_for((n + block - 1) / block, [&](std::size_t b) {
-      const std::size_t from = b * block;
-      const std::size_t count = std::min(block, n - from);
-      advance_rk4(scenario.vehicle, std::span(state.uav).subspan(from, count),
-                  std::span(ws.heading).subspan(from, count),
-                  std::span(ws.command).subspan(from, count), dt,
-                  std::span(ws.next).subspan(from, count),
-                  std::span(ws.clamp_bits).subspan(from, count));
-    }, detail::parallel_min_items / block);
-  } else {
-    detail::parallel_for(n, [&](std::size_t i) {
-      ws.next[i] = advance(scenario.vehicle, Integrator::euler, state.uav[i], ws.heading[i],
-                           ws.command[i], dt, ws.clamp_bits[i]);
-    });
-  }
-
-  // Check, by chunks in parallel: the only throw of the loop is a numerical-health failure
-  // (non-finite, or beyond the envelope, where a run means nothing), reported for the first
-  // failing slot whatever the thread count; clamps are counted.
+  // Decide, command, advance and check in one pass over blocks of UAVs, so that a block's
+  // commands are still in cache when it advances. Advance: every UAV under its held command
+  // (zero-order hold), into separate storage; RK4 takes the block several UAVs at a time in
+  // the lanes of SIMD registers (the same bits as one at a time, on any CPU). Check: the only
+  // throw of the step is a numerical-health failure (non-finite, or beyond the envelope, where
+  // a run means nothing), reported for the first failing slot whatever the thread count;
+  // clamps are counted. Both folds are exact, so the chunks' size changes no bit.
+  const Commander command(scenario, state, ws);
   const double reach = scenario.simulation.max_distance;
   const auto healthy = [&](std::size_t i) {
     const VehicleState& v = ws.next[i];
     return !non_finite_field(v) && std::isfinite(ws.nu_next[i]) && std::abs(v.x) <= reach &&
            std::abs(v.y) <= reach && std::abs(v.h) <= reach;
   };
+  constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
   struct ChunkCheck {
-    std::size_t first_failure = std::numeric_limits<std::size_t>::max();
+    std::size_t first_failure = none;
     ClampCounts clamps;
   };
-  const auto checks = detail::parallel_chunks<ChunkCheck>(n, [&](std::size_t begin, std::size_t end) {
+  constexpr std::size_t block = 64, chunk = 8 * block;
+  const auto checks = detail::parallel_chunks<ChunkCheck, chunk>(n, [&](std::size_t begin, std::size_t end) {
     ChunkCheck c;
-    for (std::size_t i = begin; i < end; ++i) {
-      if (c.first_failure == std::numeric_limits<std::size_t>::max() && !healthy(i)) c.first_failure = i;
-      c.clamps.add(ws.clamp_bits[i]);
+    for (std::size_t from = begin; from < end; from += block) {
+      const std::size_t to = std::min(end, from + block);
+      for (std::size_t i = from; i < to; ++i) command(i);
+      if (scenario.simulation.integrator == Integrator::rk4) {
+        const std::size_t count = to - from;
+        advance_rk4(scenario.vehicle, std::span(state.uav).subspan(from, count),
+                    std::span(ws.heading).subspan(from, count),
+                    std::span(ws.command).subspan(from, count), dt,
+                    std::span(ws.next).subspan(from, count),
+                    std::span(ws.clamp_bits).subspan(from, count));
+      } else {
+        for (std::size_t i = from; i < to; ++i) {
+          ws.next[i] = advance(scenario.vehicle, Integrator::euler, state.uav[i], ws.heading[i],
+                               ws.command[i], dt, ws.clamp_bits[i]);
+        }
+      }
+      for (std::size_t i = from; i < to; ++i) {
+        if (c.first_failure == none && !healthy(i)) c.first_failure = i;
+        c.clamps.add(ws.clamp_bits[i]);
+      }
     }
     return c;
   });
   ws.clamps = {};
   for (const ChunkCheck& c : checks) {
-    if (c.first_failure != std::numeric_limits<std::size_t>::max()) {
+    if (c.first_failure != none) {
       throw_failure(state, ws.next[c.first_failure], ws.nu_next[c.first_failure], c.first_failure, reach);
     }
     ws.clamps += c.clamps;

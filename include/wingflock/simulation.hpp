@@ -46,7 +46,6 @@ struct Workspace {
   /// no rows, nor do the metrics: simulate() clears it unless a snapshot sink looks on.
   bool graph_rows = true;
   LeaderSample leader;              ///< leader at t_k
-  std::vector<Vec3> u;              ///< (n_uav) commanded acceleration [m/s^2] (eq. 8 / 18, 21)
   std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
   std::vector<double> nu_next;      ///< (n_uav) damping after Algorithm 1 [1/s^2]
   std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of the step
@@ -101,7 +100,7 @@ void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 void sort_by_id(SwarmState& state);
 
 /// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph (and, for
-/// small swarms, ws.graph_bits; see Workspace::graph_rows), ws.leader, ws.u, ws.command,
+/// small swarms, ws.graph_bits; see Workspace::graph_rows), ws.leader, ws.command,
 /// ws.nu_next and the speed-command clamp bits. Reads `state` only. When every position equals
 /// the one ws.q held, the grid search takes the cells ws.grid holds for ws.q (sort_by_cell's).
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
