@@ -145,6 +145,22 @@ void for_each_later_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
   graph.for_each_neighbour(i, f, i + 1);
 }
 
+/// The metrics' walk over the edges: f(j) for the neighbours j of vertex i it takes, and the
+/// ends of each edge it takes over all vertices. Rows give every neighbour, each edge from both
+/// ends: at the scale family's six neighbours, walking the whole row costs less than the
+/// binary search for the later ones, whose branches mispredict. Bits give the later ones, each
+/// edge from its smaller end: for the paper's dense rows that halves the walk.
+template <class F>
+void walk_edges(const NeighborGraph& graph, std::size_t i, F&& f) {
+  for_each_neighbour(graph, i, f);
+}
+template <class F>
+void walk_edges(const BitGraph& graph, std::size_t i, F&& f) {
+  for_each_later_neighbour(graph, i, f);
+}
+constexpr std::int64_t ends_walked(const NeighborGraph&) { return 2; }
+constexpr std::int64_t ends_walked(const BitGraph&) { return 1; }
+
 /// Swarms up to this size keep their Laplacian in fixed storage and tridiagonalise it here.
 constexpr std::size_t small_swarm = 32;
 
@@ -603,7 +619,7 @@ struct ChunkMetrics {
   Vec3 position_sum = Vec3::Zero();
   double kappa_sum = 0.0;
   double min2 = std::numeric_limits<double>::infinity();  ///< smallest squared edge length
-  std::int64_t edges = 0;
+  std::int64_t ends = 0;  ///< of the edges walked (walk_edges)
   double min_clearance = std::numeric_limits<double>::infinity();
   std::int64_t inside = 0;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
@@ -736,11 +752,13 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
       const Vec3 q = now[i].position();
       c.position_sum += q;
       c.kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
-      for_each_later_neighbour(graph, i, [&](std::int32_t j) {
+      walk_edges(graph, i, [&](std::int32_t j) {
         const double d2 = (q - now[static_cast<std::size_t>(j)].position()).squaredNorm();
         c.min2 = std::min(c.min2, d2);
-        if (d2 < collide2) c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
-        ++c.edges;
+        if (d2 < collide2 && j > static_cast<std::int32_t>(i)) {
+          c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
+        }
+        ++c.ends;
       });
       clearance.add(q);
     }
@@ -751,18 +769,18 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   Vec3 mean = Vec3::Zero();
   double kappa_sum = 0.0;
   double min2 = inf;
-  std::int64_t edges = 0;
+  std::int64_t ends = 0;
   m.min_clearance = inf;
   for (const ChunkMetrics& c : chunks) {
     mean += c.position_sum;
     kappa_sum += c.kappa_sum;
     min2 = std::min(min2, c.min2);
-    edges += c.edges;
+    ends += c.ends;
     m.min_clearance = std::min(m.min_clearance, c.min_clearance);
     m.inside += c.inside;
     collisions.insert(collisions.end(), c.collisions.begin(), c.collisions.end());
   }
-  m.degree_sum = 2 * edges;
+  m.degree_sum = ends * 2 / ends_walked(graph);
 
   // Tracking errors of the swarm mean (SPEC 6).
   mean /= static_cast<double>(n);
@@ -820,7 +838,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
 
   // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an
   // edge whenever there is one (found above, with the collisions).
-  if (edges == 0 && n >= 2) {
+  if (ends == 0 && n >= 2) {
     // No pair within r: find the closest by the grid at radius 2r, 4r, ... The first radius
     // that links some pair holds the closest pair among its edges (exact), in O(n) per try.
     std::vector<Vec3> q(n);
