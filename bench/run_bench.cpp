@@ -145,7 +145,7 @@ struct ScaleSetup {
   std::int64_t measure(double t) {
     collisions.clear();
     return measure_step(sc, t, ws.next, ws.graph, ws.leader, s.uav, collisions, nullptr,
-                        &components)
+                        &components, nullptr, ws.nearest2)
         .components;
   }
   /// Leaves lambda2 out of the metrics (it has its own benchmarks).

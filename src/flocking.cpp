@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 
 namespace wingflock {
 
@@ -48,6 +49,7 @@ template <FlockingMethod method>
                                                        const NeighborGraph& graph, std::size_t i) {
   // Local sums, not the returned object's: those the compiler keeps in registers.
   Vec3 q = Vec3::Zero(), p = Vec3::Zero(), potential = Vec3::Zero();
+  double nearest2 = std::numeric_limits<double>::infinity();
   const Vec3 qi = kin.q[i];
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
@@ -55,10 +57,11 @@ template <FlockingMethod method>
     p += kin.p[j];
     const Vec3 delta = qi - kin.q[j];
     const double horizontal2 = delta.x() * delta.x() + delta.y() * delta.y();
-    potential += potential_gradient<method>(cp.d, cp.s_min, delta, horizontal2,
-                                            horizontal2 + delta.z() * delta.z());
+    const double s2 = horizontal2 + delta.z() * delta.z();  // squared_distance(qi, q[j])
+    nearest2 = std::min(nearest2, s2);
+    potential += potential_gradient<method>(cp.d, cp.s_min, delta, horizontal2, s2);
   }
-  return {q, p, potential, static_cast<double>(graph.degree(i))};
+  return {q, p, potential, static_cast<double>(graph.degree(i)), nearest2};
 }
 
 template <FlockingMethod method>
@@ -102,8 +105,10 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<N
         }
         si.p += p[j];
         si.potential += gradient;
+        si.nearest2 = std::min(si.nearest2, s2);
         sj.p += pi;
         sj.potential -= gradient;
+        sj.nearest2 = std::min(sj.nearest2, s2);
       }
       bit[i * words + w] |= word;
     }
@@ -188,15 +193,19 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
 
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighborGraph& graph, const LeaderSample& leader,
-                           std::size_t i) {
+                           std::size_t i, double* nearest2) {
   // The sums and the law in one place, for the compiler to inline both.
   switch (params.flocking) {
-    case FlockingMethod::normal:
-      return normal_flocking(params, kin, sums_of_row<FlockingMethod::normal>(params, kin, graph, i),
-                             leader, i);
-    case FlockingMethod::altitude_consensus:
-      return altitude_consensus(
-          params, kin, sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i), leader, i);
+    case FlockingMethod::normal: {
+      const NeighbourSums sums = sums_of_row<FlockingMethod::normal>(params, kin, graph, i);
+      if (nearest2) *nearest2 = sums.nearest2;
+      return normal_flocking(params, kin, sums, leader, i);
+    }
+    case FlockingMethod::altitude_consensus: {
+      const NeighbourSums sums = sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
+      if (nearest2) *nearest2 = sums.nearest2;
+      return altitude_consensus(params, kin, sums, leader, i);
+    }
   }
   return Vec3::Zero();
 }

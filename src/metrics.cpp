@@ -145,11 +145,11 @@ void for_each_later_neighbour(const BitGraph& graph, std::size_t i, F&& f) {
   graph.for_each_neighbour(i, f, i + 1);
 }
 
-/// The metrics' walk over the edges: f(j) for the neighbours j of vertex i it takes, and the
-/// ends of each edge it takes over all vertices. Rows give every neighbour, each edge from both
-/// ends: at the scale family's six neighbours, walking the whole row costs less than the
-/// binary search for the later ones, whose branches mispredict. Bits give the later ones, each
-/// edge from its smaller end: for the paper's dense rows that halves the walk.
+/// The metrics' walk over the edges: f(j) for the neighbours j of vertex i it takes. Rows give
+/// every neighbour, each edge from both ends: at the scale family's six neighbours, walking
+/// the whole row costs less than the binary search for the later ones, whose branches
+/// mispredict. Bits give the later ones, each edge from its smaller end: for the paper's dense
+/// rows that halves the walk.
 template <class F>
 void walk_edges(const NeighborGraph& graph, std::size_t i, F&& f) {
   for_each_neighbour(graph, i, f);
@@ -158,8 +158,16 @@ template <class F>
 void walk_edges(const BitGraph& graph, std::size_t i, F&& f) {
   for_each_later_neighbour(graph, i, f);
 }
-constexpr std::int64_t ends_walked(const NeighborGraph&) { return 2; }
-constexpr std::int64_t ends_walked(const BitGraph&) { return 1; }
+
+/// The sum of the degrees, 2 |E|.
+std::int64_t degree_sum(const NeighborGraph& graph) {
+  return static_cast<std::int64_t>(graph.indices.size());
+}
+std::int64_t degree_sum(const BitGraph& graph) {
+  std::int64_t ends = 0;
+  for (const std::uint64_t word : graph.bits) ends += std::popcount(word);
+  return ends;
+}
 
 /// Swarms up to this size keep their Laplacian in fixed storage and tridiagonalise it here.
 constexpr std::size_t small_swarm = 32;
@@ -619,7 +627,6 @@ struct ChunkMetrics {
   Vec3 position_sum = Vec3::Zero();
   double kappa_sum = 0.0;
   double min2 = std::numeric_limits<double>::infinity();  ///< smallest squared edge length
-  std::int64_t ends = 0;  ///< of the edges walked (walk_edges)
   double min_clearance = std::numeric_limits<double>::infinity();
   std::int64_t inside = 0;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
@@ -732,7 +739,8 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
                                std::span<const VehicleState> now, const Graph& graph,
                                const LeaderSample& leader, std::span<const VehicleState> next,
                                std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                               Lambda2Memo* memo, ComponentSearch* search, Lambda2Sample* defer) {
+                               Lambda2Memo* memo, ComponentSearch* search, Lambda2Sample* defer,
+                               std::span<const double> nearest2) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   const std::size_t n = now.size();
   StepMetrics m;
@@ -748,20 +756,34 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   const auto chunks = detail::parallel_chunks<ChunkMetrics>(n, [&](std::size_t begin, std::size_t end) {
     ChunkMetrics c;
     ClearanceFold clearance(scenario.obstacles);
+    // The folds in locals, which stay in registers: c's fields would be stored and loaded
+    // again at every edge, since the collision list's growth might write them.
+    const double within2 = collide2;
+    Vec3 position_sum = Vec3::Zero();
+    double kappa_sum = 0.0, min2 = inf;
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3 q = now[i].position();
-      c.position_sum += q;
-      c.kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
-      walk_edges(graph, i, [&](std::int32_t j) {
-        const double d2 = (q - now[static_cast<std::size_t>(j)].position()).squaredNorm();
-        c.min2 = std::min(c.min2, d2);
-        if (d2 < collide2 && j > static_cast<std::int32_t>(i)) {
-          c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
-        }
-        ++c.ends;
-      });
+      position_sum += q;
+      kappa_sum += kappa_term(kappa_scale, now[i], next[i]);
+      // The shortest edge from the step's nearest neighbours where it gave them; the rows of
+      // those UAVs alone are walked for collisions then, since a pair closer than the
+      // collision radius has both UAVs' nearest neighbour that close.
+      const bool walk = nearest2.empty() || nearest2[i] < within2;
+      if (!nearest2.empty()) min2 = std::min(min2, nearest2[i]);
+      if (walk) {
+        walk_edges(graph, i, [&](std::int32_t j) {
+          const double d2 = squared_distance(q, now[static_cast<std::size_t>(j)].position());
+          min2 = std::min(min2, d2);
+          if (d2 < within2 && j > static_cast<std::int32_t>(i)) [[unlikely]] {
+            c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
+          }
+        });
+      }
       clearance.add(q);
     }
+    c.position_sum = position_sum;
+    c.kappa_sum = kappa_sum;
+    c.min2 = min2;
     c.min_clearance = clearance.min();
     c.inside = clearance.inside();
     return c;
@@ -769,18 +791,16 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   Vec3 mean = Vec3::Zero();
   double kappa_sum = 0.0;
   double min2 = inf;
-  std::int64_t ends = 0;
   m.min_clearance = inf;
   for (const ChunkMetrics& c : chunks) {
     mean += c.position_sum;
     kappa_sum += c.kappa_sum;
     min2 = std::min(min2, c.min2);
-    ends += c.ends;
     m.min_clearance = std::min(m.min_clearance, c.min_clearance);
     m.inside += c.inside;
     collisions.insert(collisions.end(), c.collisions.begin(), c.collisions.end());
   }
-  m.degree_sum = ends * 2 / ends_walked(graph);
+  m.degree_sum = degree_sum(graph);
 
   // Tracking errors of the swarm mean (SPEC 6).
   mean /= static_cast<double>(n);
@@ -838,7 +858,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
 
   // Separation. Every pair closer than r is an edge of the graph, so the closest pair is an
   // edge whenever there is one (found above, with the collisions).
-  if (ends == 0 && n >= 2) {
+  if (m.degree_sum == 0 && n >= 2) {
     // No pair within r: find the closest by the grid at radius 2r, 4r, ... The first radius
     // that links some pair holds the closest pair among its edges (exact), in O(n) per try.
     std::vector<Vec3> q(n);
@@ -864,18 +884,20 @@ StepMetrics measure_step(const Scenario& scenario, double t, std::span<const Veh
                          const NeighborGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
                          std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer) {
+                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer,
+                         std::span<const double> nearest2) {
   return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components,
-                            defer);
+                            defer, nearest2);
 }
 
 StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
                          const BitGraph& graph, const LeaderSample& leader,
                          std::span<const VehicleState> next,
                          std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer) {
+                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer,
+                         std::span<const double> nearest2) {
   return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components,
-                            defer);
+                            defer, nearest2);
 }
 
 void solve_sample(const Lambda2Sample& sample, StepMetrics& m) {

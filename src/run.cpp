@@ -85,15 +85,16 @@ class alignas(cache_line) StepMeasurer {
   /// those of samples solved in line. A sample waits for the one before.
   void sample_beside() { sample_beside_ = true; }
 
-  /// Measures the step from now[k] to next[k] (both by slot) on graph (rows or bits).
+  /// Measures the step from now[k] to next[k] (both by slot) on graph (rows or bits), with
+  /// the nearest neighbours the step found where given (measure_step).
   template <class Slots, class Graph>
   void measure(double t, std::span<const VehicleState> now, std::span<const VehicleState> next,
                const Slots& slots, const Graph& graph, const LeaderSample& leader,
-               const ClampCounts& clamps) {
+               const ClampCounts& clamps, std::span<const double> nearest2 = {}) {
     collisions_.clear();
     taken_.taken = false;
     StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_,
-                                 &components_, sample_beside_ ? &taken_ : nullptr);
+                                 &components_, sample_beside_ ? &taken_ : nullptr, nearest2);
     for (auto& [i, j] : collisions_) {  // slots to UAVs, the smaller first
       const auto a = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(i)));
       const auto b = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(j)));
@@ -372,9 +373,11 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
         r.clamps = ws.clamps;
         beside->hand_over();
       } else if (!ws.graph_bits.empty()) {
-        measurer.measure(t_k, ws.next, state.uav, state, ws.graph_bits, ws.leader, ws.clamps);
+        measurer.measure(t_k, ws.next, state.uav, state, ws.graph_bits, ws.leader, ws.clamps,
+                         ws.nearest2);
       } else {
-        measurer.measure(t_k, ws.next, state.uav, state, ws.graph, ws.leader, ws.clamps);
+        measurer.measure(t_k, ws.next, state.uav, state, ws.graph, ws.leader, ws.clamps,
+                         ws.nearest2);
       }
       if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
     }

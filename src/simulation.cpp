@@ -24,8 +24,8 @@ MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
   MemoryUse m;
   m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu) + bytes(state.id);
   m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.heading) +
-                bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.clamp_bits) + bytes(ws.next) +
-                bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
+                bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.nearest2) + bytes(ws.clamp_bits) +
+                bytes(ws.next) + bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
                 bytes(ws.graph_bits.bits);
   for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
@@ -80,6 +80,7 @@ Workspace make_workspace(const Scenario& scenario) {
   ws.heading.resize(n);
   ws.command.resize(n);
   ws.nu_next.resize(n);
+  ws.nearest2.resize(n);
   ws.clamp_bits.resize(n);
   ws.next.resize(n);
   ws.graph.offsets.assign(n + 1, 0);
@@ -215,8 +216,13 @@ class Commander {
 
   void operator()(std::size_t i) const {
     const ControlParams& cp = scenario_.control;
-    const Vec3 flocking = small_ ? flocking_acceleration(cp, kin_, ws_.sums[i], ws_.leader, i)
-                                 : flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i);
+    Vec3 flocking;
+    if (small_) {
+      flocking = flocking_acceleration(cp, kin_, ws_.sums[i], ws_.leader, i);
+      ws_.nearest2[i] = ws_.sums[i].nearest2;
+    } else {
+      flocking = flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i, &ws_.nearest2[i]);
+    }
     ws_.nu_next[i] = state_.nu[i];
     const Vec3 u = flocking + avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
     ws_.clamp_bits[i] = 0;

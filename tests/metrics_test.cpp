@@ -438,6 +438,22 @@ TEST(MeasureStep, ChunkedMetricsAreTheSameForAnyThreadCountAndMatchSerialSums) {
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
+  // Each UAV's nearest neighbour handed in, as a step leaves them: the same bits, the same
+  // collisions, with only the close UAVs' rows walked.
+  std::vector<double> nearest2(q.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    for (const std::int32_t j : g.of(i)) {
+      nearest2[i] = std::min(nearest2[i], squared_distance(q[i], q[static_cast<std::size_t>(j)]));
+    }
+  }
+  const LeaderSample leader{{0, 0, 100}, Vec3::Zero()};
+  std::vector<std::pair<std::int32_t, std::int32_t>> c_walked, c_handed;
+  const StepMetrics walked = measure_step(sc, 0, now, g, leader, next, c_walked);
+  const StepMetrics handed = measure_step(sc, 0, now, g, leader, next, c_handed, nullptr, nullptr,
+                                          nullptr, nearest2);
+  EXPECT_EQ(test::bits_of(handed), test::bits_of(walked));
+  EXPECT_EQ(c_handed, c_walked);
+  EXPECT_EQ(c_handed, c1);
   EXPECT_EQ(one.e_q, two.e_q);
   EXPECT_EQ(one.kappa, two.kappa);
   EXPECT_EQ(one.min_separation, two.min_separation);

@@ -165,6 +165,38 @@ Scenario large_swarm(int n = 5000) {
                             {{"swarm.n_uav", std::to_string(n)}});
 }
 
+TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
+  // A small swarm (the pass over the pairs) and a large one (the grid), both flocking laws,
+  // a few steps in: ws.nearest2 is the smallest squared distance over the UAV's row of the
+  // step's graph, infinity for a UAV without neighbours.
+  for (const int n : {20, 5000}) {
+    for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+      Scenario sc = large_swarm(n);
+      sc.control.flocking = method;
+      SwarmState s = initial_state(sc, 3);
+      Workspace ws = make_workspace(sc);
+      s.uav[7].x += 1e4;  // alone, far from the swarm
+      for (int k = 0; k < 3; ++k) {
+        sort_by_cell(sc, s, ws);
+        step(sc, s, ws);
+      }
+      ASSERT_EQ(ws.nearest2.size(), s.uav.size());
+      NeighborGraph graph;
+      find_neighbors_brute_force(ws.q, sc.control.r, graph);
+      std::size_t alone = 0;
+      for (std::size_t i = 0; i < s.uav.size(); ++i) {
+        double nearest2 = std::numeric_limits<double>::infinity();
+        for (const std::int32_t j : graph.of(i)) {
+          nearest2 = std::min(nearest2, squared_distance(ws.q[i], ws.q[static_cast<std::size_t>(j)]));
+        }
+        ASSERT_EQ(ws.nearest2[i], nearest2) << "slot " << i << " of " << n << " " << to_string(method);
+        alone += static_cast<std::size_t>(graph.degree(i) == 0);
+      }
+      EXPECT_GE(alone, 1u) << n << " " << to_string(method);
+    }
+  }
+}
+
 TEST(CellOrder, SortingMovesUavsBetweenSlotsAndBack) {
   const Scenario sc = large_swarm();
   const SwarmState start = initial_state(sc, 2);

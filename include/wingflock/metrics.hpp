@@ -151,17 +151,23 @@ void solve_sample(const Lambda2Sample& sample, StepMetrics& m);
 /// result is the same). With `components`, the component search works in its arrays (their
 /// contents afterwards are scratch: a graph as rows is labelled only on the steps that need
 /// its largest component). The graph as rows or as a bit matrix gives the same metrics.
-/// With `defer`, a sparse lambda2 sample is not solved but left there (Lambda2Sample).
+/// With `defer`, a sparse lambda2 sample is not solved but left there (Lambda2Sample). With
+/// `nearest2`, each UAV's squared distance to its nearest neighbour in `graph` as the step
+/// found it (Workspace::nearest2), the shortest edge is taken from it and only the rows of UAVs
+/// with a neighbour closer than the collision radius are walked; empty, every edge is walked.
+/// Either gives the same metrics.
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
     std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
-    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr);
+    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr,
+    std::span<const double> nearest2 = {});
 [[nodiscard]] StepMetrics measure_step(
     const Scenario& scenario, double t, std::span<const VehicleState> now,
     const BitGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
     std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
-    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr);
+    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr,
+    std::span<const double> nearest2 = {});
 
 /// Run-level metrics (Table 3 and beyond), accumulated step by step.
 struct RunMetrics {
