@@ -1,12 +1,14 @@
 // libFuzzer target: any bytes as a swarm's positions. The grid search must find the graph of
-// brute force, bit for bit, at every width of its distance test this CPU runs, with the UAVs as
-// given and in cell order; anything else traps.
+// brute force, bit for bit, and each UAV's nearest neighbour's squared distance, at every width
+// of its distance test this CPU runs, with the UAVs as given and in cell order; anything else
+// traps.
 
 #include "wingflock/neighbors.hpp"
 
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <vector>
 
 namespace {
@@ -19,21 +21,37 @@ void expect(bool holds) {
   if (!holds) __builtin_trap();
 }
 
-/// The grid's graph of q against brute force's, `lanes` candidates at a time.
+/// Each UAV's smallest squared distance to a neighbour in the graph, infinity for none.
+std::vector<double> nearest_of(const std::vector<Vec3>& q, const NeighborGraph& graph) {
+  std::vector<double> nearest2(q.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    for (const std::int32_t j : graph.of(i)) {
+      const double d2 = wingflock::squared_distance(q[i], q[static_cast<std::size_t>(j)]);
+      nearest2[i] = d2 < nearest2[i] ? d2 : nearest2[i];
+    }
+  }
+  return nearest2;
+}
+
+/// The grid's graph and nearest neighbours of q against brute force's, `lanes` candidates at
+/// a time.
 void check(const std::vector<Vec3>& q, double r, int lanes) {
   NeighborGraph brute, grid;
   NeighborGrid scratch;
   scratch.lanes = lanes;
+  std::vector<double> nearest2(q.size());
   wingflock::find_neighbors_brute_force(q, r, brute);
-  wingflock::find_neighbors_grid(q, r, grid, scratch);
+  wingflock::find_neighbors_grid(q, r, grid, scratch, false, nearest2);
   expect(grid.offsets == brute.offsets && grid.indices == brute.indices);
+  expect(nearest2 == nearest_of(q, brute));
   (void)wingflock::cell_order(q, r, scratch);
   std::vector<Vec3> arranged;
   for (const std::int32_t i : scratch.order) arranged.push_back(q[static_cast<std::size_t>(i)]);
   wingflock::adopt_cell_order(scratch);
   wingflock::find_neighbors_brute_force(arranged, r, brute);
-  wingflock::find_neighbors_grid(arranged, r, grid, scratch, true);
+  wingflock::find_neighbors_grid(arranged, r, grid, scratch, true, nearest2);
   expect(grid.offsets == brute.offsets && grid.indices == brute.indices);
+  expect(nearest2 == nearest_of(arranged, brute));
 }
 
 }  // namespace

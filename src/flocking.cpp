@@ -42,9 +42,10 @@ template <FlockingMethod method>
   }
 }
 
-/// UAV i's sums from its row. The sums and the laws are inlined into their callers (once per
-/// UAV and step), so the sums pass to the law in registers.
-template <FlockingMethod method>
+/// UAV i's sums from its row, with `nearest2` only if asked (the step's search finds it: the
+/// fold here cost the flocking loop a quarter more). The sums and the laws are inlined into
+/// their callers (once per UAV and step), so the sums pass to the law in registers.
+template <FlockingMethod method, bool with_nearest = false>
 [[gnu::always_inline]] inline NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin,
                                                        const NeighborGraph& graph, std::size_t i) {
   // Local sums, not the returned object's: those the compiler keeps in registers.
@@ -58,7 +59,7 @@ template <FlockingMethod method>
     const Vec3 delta = qi - kin.q[j];
     const double horizontal2 = delta.x() * delta.x() + delta.y() * delta.y();
     const double s2 = horizontal2 + delta.z() * delta.z();  // squared_distance(qi, q[j])
-    nearest2 = std::min(nearest2, s2);
+    if constexpr (with_nearest) nearest2 = std::min(nearest2, s2);
     potential += potential_gradient<method>(cp.d, cp.s_min, delta, horizontal2, s2);
   }
   return {q, p, potential, static_cast<double>(graph.degree(i)), nearest2};
@@ -163,9 +164,9 @@ NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
                              const NeighborGraph& graph, std::size_t i) {
   switch (params.flocking) {
     case FlockingMethod::normal:
-      return sums_of_row<FlockingMethod::normal>(params, kin, graph, i);
+      return sums_of_row<FlockingMethod::normal, true>(params, kin, graph, i);
     case FlockingMethod::altitude_consensus:
-      return sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
+      return sums_of_row<FlockingMethod::altitude_consensus, true>(params, kin, graph, i);
   }
   return {};
 }
@@ -193,19 +194,15 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
 
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighborGraph& graph, const LeaderSample& leader,
-                           std::size_t i, double* nearest2) {
+                           std::size_t i) {
   // The sums and the law in one place, for the compiler to inline both.
   switch (params.flocking) {
-    case FlockingMethod::normal: {
-      const NeighbourSums sums = sums_of_row<FlockingMethod::normal>(params, kin, graph, i);
-      if (nearest2) *nearest2 = sums.nearest2;
-      return normal_flocking(params, kin, sums, leader, i);
-    }
-    case FlockingMethod::altitude_consensus: {
-      const NeighbourSums sums = sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
-      if (nearest2) *nearest2 = sums.nearest2;
-      return altitude_consensus(params, kin, sums, leader, i);
-    }
+    case FlockingMethod::normal:
+      return normal_flocking(params, kin, sums_of_row<FlockingMethod::normal>(params, kin, graph, i),
+                             leader, i);
+    case FlockingMethod::altitude_consensus:
+      return altitude_consensus(
+          params, kin, sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i), leader, i);
   }
   return Vec3::Zero();
 }

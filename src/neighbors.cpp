@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -74,13 +75,16 @@ using PairMask = std::int64_t __attribute__((vector_size(16)));
 
 /// Writes order[k] for each candidate k of [first, last) to out[filled ..] and keeps those
 /// within sqrt(r2) of qi (squared_distance, the test of brute force): returns the new
-/// `filled`. Every candidate is written and kept only if it passes: no branch on the distance
-/// test, which a branch predictor could not guess. Two candidates at a time, one per lane:
-/// their six coordinates are three registers, [x0, y0], [z0, x1], [y1, z1], and each lane
-/// takes squared_distance's operations in its order, so the same bits.
+/// `filled`; `nearest` falls to the smallest squared distance kept. Every candidate is
+/// written and kept only if it passes: no branch on the distance test, which a branch
+/// predictor could not guess. Two candidates at a time, one per lane: their six coordinates
+/// are three registers, [x0, y0], [z0, x1], [y1, z1], and each lane takes squared_distance's
+/// operations in its order, so the same bits.
 std::size_t append_within(const Vec3& qi, double r2, const Vec3* sorted_q,
                           const std::int32_t* order, std::size_t first, std::size_t last,
-                          std::size_t self, std::int32_t* out, std::size_t filled) {
+                          std::size_t self, std::int32_t* out, std::size_t filled,
+                          double& nearest) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
   static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3s lie in memory as x, y, z, x, ...");
   const Pair xy{qi.x(), qi.y()}, zx{qi.z(), qi.x()}, yz{qi.y(), qi.z()}, within{r2, r2};
   std::size_t k = first;
@@ -99,14 +103,19 @@ std::size_t append_within(const Vec3& qi, double r2, const Vec3* sorted_q,
     const Pair s = (__builtin_shufflevector(a, b, 0, 3) + __builtin_shufflevector(a, c, 1, 2)) +
                    __builtin_shufflevector(b, c, 0, 3);
     const PairMask near = s <= within;  // -1 (kept) or 0 per lane
+    const bool keep0 = near[0] != 0 && k != self, keep1 = near[1] != 0 && k + 1 != self;
     out[filled] = order[k];
-    filled += static_cast<std::size_t>(-near[0]) & static_cast<std::size_t>(k != self);
+    filled += static_cast<std::size_t>(keep0);
     out[filled] = order[k + 1];
-    filled += static_cast<std::size_t>(-near[1]) & static_cast<std::size_t>(k + 1 != self);
+    filled += static_cast<std::size_t>(keep1);
+    nearest = std::min(nearest, std::min(keep0 ? s[0] : inf, keep1 ? s[1] : inf));
   }
   if (k < last) {
+    const double s = squared_distance(qi, sorted_q[k]);
+    const bool keep = k != self && s <= r2;
     out[filled] = order[k];
-    filled += static_cast<std::size_t>((k != self) & (squared_distance(qi, sorted_q[k]) <= r2));
+    filled += static_cast<std::size_t>(keep);
+    nearest = std::min(nearest, keep ? s : inf);
   }
   return filled;
 }
@@ -148,11 +157,12 @@ constexpr auto lane_masks = [] {
 /// order (the same bits: the build never contracts them into FMAs), and the comparison's mask
 /// compresses the candidates kept into the row. No branch on the distance test, and a stretch
 /// of up to eight candidates, the most common (about six in the scale family), in one pass.
-/// Writes 8 entries from out[filled] on, of which it keeps those that pass.
+/// Writes 8 entries from out[filled] on, of which it keeps those that pass; the lanes of
+/// `nearest` fall to the squared distances kept in them.
 [[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline std::size_t append_within_by_8(
     const Vec3& qi, double r2, const Vec3* sorted_q, const std::int32_t* order,
     std::size_t first, std::size_t last, std::size_t self, std::int32_t* out,
-    std::size_t filled) {
+    std::size_t filled, __m512d& nearest) {
   const __m512d xi = _mm512_set1_pd(qi.x()), yi = _mm512_set1_pd(qi.y()),
                 zi = _mm512_set1_pd(qi.z()), within = _mm512_set1_pd(r2);
   // Of the three registers [a | b | c] of 8 candidates' x, y, z, x, ...: the first five or six
@@ -176,6 +186,7 @@ constexpr auto lane_masks = [] {
                                     _mm512_mul_pd(dz, dz));
     unsigned kept = _mm512_mask_cmp_pd_mask(mask[3], s, within, _CMP_LE_OQ);
     if (self - k < 8) kept &= ~(1u << (self - k));
+    nearest = _mm512_mask_min_pd(nearest, static_cast<__mmask8>(kept), s, nearest);
     const __m256i candidates = _mm256_maskz_loadu_epi32(mask[3], order + k);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + filled),
                         _mm256_maskz_compress_epi32(static_cast<__mmask8>(kept), candidates));
@@ -185,17 +196,24 @@ constexpr auto lane_masks = [] {
 }
 
 /// append_within_by_8 over the stretches of the UAVs at places [self, end), which share a cell
-/// and so the stretches; ends[u] is where the row of UAV self + u ends. The search, compiled
-/// for any x86-64, cannot inline AVX-512 code: one call per cell.
+/// and so the stretches; ends[u] is where the row of UAV self + u ends, nearest[u] its
+/// smallest squared distance kept (a minimum, exact in any order). The search, compiled for
+/// any x86-64, cannot inline AVX-512 code: one call per cell.
 [[gnu::target("avx512f,avx512vl")]] std::size_t append_cell_by_8(
     double r2, const Vec3* sorted_q, const std::int32_t* order, const Stretches& stretches,
-    std::size_t self, std::size_t end, std::int32_t* out, std::size_t filled, std::size_t* ends) {
+    std::size_t self, std::size_t end, std::int32_t* out, std::size_t filled, std::size_t* ends,
+    double* nearest) {
   for (std::size_t k = self; k < end; ++k) {
+    __m512d lanes = _mm512_set1_pd(std::numeric_limits<double>::infinity());
     for (std::size_t s = 0; s < stretches.count; ++s) {
       filled = append_within_by_8(sorted_q[k], r2, sorted_q, order, stretches.first[s],
-                                  stretches.last[s], k, out, filled);
+                                  stretches.last[s], k, out, filled, lanes);
     }
     ends[k - self] = filled;
+    const __m256d half = _mm256_min_pd(_mm512_maskz_extractf64x4_pd(0xf, lanes, 0),
+                                       _mm512_maskz_extractf64x4_pd(0xf, lanes, 1));
+    const __m128d quarter = _mm_min_pd(_mm256_castpd256_pd128(half), _mm256_extractf128_pd(half, 1));
+    nearest[k - self] = _mm_cvtsd_f64(_mm_min_sd(quarter, _mm_unpackhi_pd(quarter, quarter)));
   }
   return filled;
 }
@@ -433,7 +451,7 @@ void adopt_cell_order(NeighborGrid& grid) {
 }
 
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
-                         NeighborGrid& grid, bool same_positions) {
+                         NeighborGrid& grid, bool same_positions, std::span<double> nearest2) {
   const int lanes = grid.lanes == 0 ? grid_lanes() : grid.lanes;
   if (lanes != 2 && !(lanes == 8 && grid_lanes() == 8)) {
     throw std::invalid_argument("find_neighbors_grid: no distance test of " +
@@ -441,6 +459,10 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
                                 std::to_string(grid_lanes()) + " on this CPU");
   }
   const std::size_t n = q.size();
+  if (!nearest2.empty() && nearest2.size() != n) {
+    throw std::invalid_argument("find_neighbors_grid: " + std::to_string(nearest2.size()) +
+                                " nearest distances for " + std::to_string(n) + " UAVs");
+  }
   const double r2 = r * r;
   // Every entry of both arrays is written below: only their size is set here (a resize
   // zero-fills only what it adds; at 10^6 UAVs a fill of both was 30 MB of stores per step).
@@ -476,7 +498,8 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   const std::uint64_t x_stride = cells.key(1, 0, 0), y_stride = cells.key(0, 1, 0);
   const auto visit = [&cells, flat, order, sorted_q, r2, x_stride, y_stride, lanes](
                          std::size_t self, std::size_t end, std::uint64_t own,
-                         std::vector<std::int32_t>& row, std::size_t& filled, std::size_t* ends) {
+                         std::vector<std::int32_t>& row, std::size_t& filled, std::size_t* ends,
+                         double* nearest) {
     Stretches stretches;
     for (std::uint64_t column = own - x_stride; column <= own + x_stride; column += x_stride) {
       if (flat) {
@@ -492,14 +515,16 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     if (row.size() < room) row.resize(2 * room);
     if (lanes == 8) {  // only where the build has the wide test (checked above)
 #ifdef WINGFLOCK_AVX512_LANES
-      filled = append_cell_by_8(r2, sorted_q, order, stretches, self, end, row.data(), filled, ends);
+      filled = append_cell_by_8(r2, sorted_q, order, stretches, self, end, row.data(), filled, ends,
+                                nearest);
 #endif
       return;
     }
     for (std::size_t k = self; k < end; ++k) {
+      nearest[k - self] = std::numeric_limits<double>::infinity();
       for (std::size_t s = 0; s < stretches.count; ++s) {
         filled = append_within(sorted_q[k], r2, sorted_q, order, stretches.first[s],
-                               stretches.last[s], k, row.data(), filled);
+                               stretches.last[s], k, row.data(), filled, nearest[k - self]);
       }
       ends[k - self] = filled;
     }
@@ -518,6 +543,7 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   detail::parallel_for(chunks, [&](std::size_t c) {
     std::vector<std::int32_t>& rows = grid.rows[c];
     std::array<std::size_t, per_visit> ends;
+    std::array<double, per_visit> nearest;
     std::size_t filled = 0;
     std::uint64_t own = cells.cell_at(c * chunk);  // the cell of place k, below
     for (std::size_t k = c * chunk; k < chunk_end(c);) {
@@ -525,9 +551,10 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
       const std::size_t end = std::min({chunk_end(c), cells.cell_end(own, k), k + per_visit});
       const std::size_t first = k;
       std::size_t start = filled;  // of the row of place k
-      visit(first, end, own, rows, filled, ends.data());
+      visit(first, end, own, rows, filled, ends.data(), nearest.data());
       for (; k < end; ++k) {
         const std::size_t row_end = ends[k - first];
+        if (!nearest2.empty()) nearest2[static_cast<std::size_t>(order[k])] = nearest[k - first];
         if (!cells.in_order()) {
           std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start),
                     rows.begin() + static_cast<std::ptrdiff_t>(row_end));

@@ -162,6 +162,7 @@ namespace {
 void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const std::size_t n = state.uav.size();
   ws.q.resize(n);
+  ws.nearest2.resize(n);
   const auto sense_uav = [&](std::size_t i) {
     ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();
@@ -201,7 +202,7 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const bool same_positions =
       std::all_of(unchanged.begin(), unchanged.end(), [](char c) { return c != 0; });
   // Both searches give the same graph bit for bit; the grid is linear in the swarm.
-  find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, same_positions);
+  find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, same_positions, ws.nearest2);
 }
 
 /// Decide and command, a UAV at a time, on the sensed snapshot: UAV i's flocking terms plus
@@ -219,9 +220,9 @@ class Commander {
     Vec3 flocking;
     if (small_) {
       flocking = flocking_acceleration(cp, kin_, ws_.sums[i], ws_.leader, i);
-      ws_.nearest2[i] = ws_.sums[i].nearest2;
+      ws_.nearest2[i] = ws_.sums[i].nearest2;  // the grid's search writes those of a large swarm
     } else {
-      flocking = flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i, &ws_.nearest2[i]);
+      flocking = flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i);
     }
     ws_.nu_next[i] = state_.nu[i];
     const Vec3 u = flocking + avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);

@@ -81,8 +81,9 @@ struct NeighbourSums {
   /// separation (third component zero) for altitude consensus.
   Vec3 potential = Vec3::Zero();
   double degree = 0.0;            ///< |N_i|
-  /// The smallest squared_distance(q_i, q_j) over N_i [m^2] (infinity: no neighbour): the
-  /// step hands it to the metrics (Workspace::nearest2), which need no walk over the edges.
+  /// The smallest squared_distance(q_i, q_j) over N_i [m^2] (infinity: no neighbour): a small
+  /// swarm's step hands it to the metrics (Workspace::nearest2), which then need no walk over
+  /// the edges; a large swarm's search finds it.
   double nearest2 = std::numeric_limits<double>::infinity();
 };
 
@@ -104,11 +105,10 @@ void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                                          const NeighbourSums& sums, const LeaderSample& leader,
                                          std::size_t i);
 
-/// The same, with the sums taken from the graph; where `nearest2` is given, the sums'
-/// nearest2 is written there.
+/// The same, with the sums taken from the graph.
 [[nodiscard]] Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                                          const NeighborGraph& graph, const LeaderSample& leader,
-                                         std::size_t i, double* nearest2 = nullptr);
+                                         std::size_t i);
 
 /// Obstacle-avoidance part f_o of the acceleration of a UAV at q [m/s^2], by the active APF.
 /// nu is the UAV's Levenberg-Marquardt damping (controller memory), updated in place.

@@ -120,7 +120,12 @@ void adopt_cell_order(NeighborGrid& grid);
 /// instead of built again. The caller vouches for it; the grid only checks the count and the
 /// radius (with another count or radius it builds the cells anew). Throws
 /// std::invalid_argument for a grid.lanes this CPU cannot run.
+///
+/// nearest2: where given (q.size() entries), each UAV's smallest squared_distance to a
+/// neighbour, infinity for none, as the distance test found them (the step hands them to the
+/// metrics).
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
-                         NeighborGrid& grid, bool same_positions = false);
+                         NeighborGrid& grid, bool same_positions = false,
+                         std::span<double> nearest2 = {});
 
 }  // namespace wingflock
