@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <limits>
 
 namespace wingflock {
 
@@ -42,15 +41,13 @@ template <FlockingMethod method>
   }
 }
 
-/// UAV i's sums from its row, with `nearest2` only if asked (the step's search finds it: the
-/// fold here cost the flocking loop a quarter more). The sums and the laws are inlined into
-/// their callers (once per UAV and step), so the sums pass to the law in registers.
-template <FlockingMethod method, bool with_nearest = false>
+/// UAV i's sums from its row. The sums and the laws are inlined into their callers (once per
+/// UAV and step), so the sums pass to the law in registers.
+template <FlockingMethod method>
 [[gnu::always_inline]] inline NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin,
                                                        const NeighborGraph& graph, std::size_t i) {
   // Local sums, not the returned object's: those the compiler keeps in registers.
   Vec3 q = Vec3::Zero(), p = Vec3::Zero(), potential = Vec3::Zero();
-  double nearest2 = std::numeric_limits<double>::infinity();
   const Vec3 qi = kin.q[i];
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
@@ -58,11 +55,10 @@ template <FlockingMethod method, bool with_nearest = false>
     p += kin.p[j];
     const Vec3 delta = qi - kin.q[j];
     const double horizontal2 = delta.x() * delta.x() + delta.y() * delta.y();
-    const double s2 = horizontal2 + delta.z() * delta.z();  // squared_distance(qi, q[j])
-    if constexpr (with_nearest) nearest2 = std::min(nearest2, s2);
-    potential += potential_gradient<method>(cp.d, cp.s_min, delta, horizontal2, s2);
+    potential += potential_gradient<method>(cp.d, cp.s_min, delta, horizontal2,
+                                            horizontal2 + delta.z() * delta.z());
   }
-  return {q, p, potential, static_cast<double>(graph.degree(i)), nearest2};
+  return {q, p, potential, static_cast<double>(graph.degree(i))};
 }
 
 template <FlockingMethod method>
@@ -106,10 +102,8 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<N
         }
         si.p += p[j];
         si.potential += gradient;
-        si.nearest2 = std::min(si.nearest2, s2);
         sj.p += pi;
         sj.potential -= gradient;
-        sj.nearest2 = std::min(sj.nearest2, s2);
       }
       bit[i * words + w] |= word;
     }
@@ -164,9 +158,9 @@ NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
                              const NeighborGraph& graph, std::size_t i) {
   switch (params.flocking) {
     case FlockingMethod::normal:
-      return sums_of_row<FlockingMethod::normal, true>(params, kin, graph, i);
+      return sums_of_row<FlockingMethod::normal>(params, kin, graph, i);
     case FlockingMethod::altitude_consensus:
-      return sums_of_row<FlockingMethod::altitude_consensus, true>(params, kin, graph, i);
+      return sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
   }
   return {};
 }

@@ -80,7 +80,6 @@ Workspace make_workspace(const Scenario& scenario) {
   ws.heading.resize(n);
   ws.command.resize(n);
   ws.nu_next.resize(n);
-  ws.nearest2.resize(n);
   ws.clamp_bits.resize(n);
   ws.next.resize(n);
   ws.graph.offsets.assign(n + 1, 0);
@@ -162,7 +161,6 @@ namespace {
 void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const std::size_t n = state.uav.size();
   ws.q.resize(n);
-  ws.nearest2.resize(n);
   const auto sense_uav = [&](std::size_t i) {
     ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();
@@ -175,6 +173,7 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
     // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
     // for bit).
     for (std::size_t i = 0; i < n; ++i) sense_uav(i);
+    ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
     ws.sums.resize(n);
     neighbours_and_sums(scenario.control, kin, ws.sums, ws.graph_bits);
     if (ws.graph_rows) {
@@ -201,7 +200,9 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   });
   const bool same_positions =
       std::all_of(unchanged.begin(), unchanged.end(), [](char c) { return c != 0; });
-  // Both searches give the same graph bit for bit; the grid is linear in the swarm.
+  // Both searches give the same graph bit for bit; the grid is linear in the swarm. Its
+  // distance test also finds each UAV's nearest neighbour, for the metrics.
+  ws.nearest2.resize(n);
   find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, same_positions, ws.nearest2);
 }
 
@@ -217,13 +218,8 @@ class Commander {
 
   void operator()(std::size_t i) const {
     const ControlParams& cp = scenario_.control;
-    Vec3 flocking;
-    if (small_) {
-      flocking = flocking_acceleration(cp, kin_, ws_.sums[i], ws_.leader, i);
-      ws_.nearest2[i] = ws_.sums[i].nearest2;  // the grid's search writes those of a large swarm
-    } else {
-      flocking = flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i);
-    }
+    const Vec3 flocking = small_ ? flocking_acceleration(cp, kin_, ws_.sums[i], ws_.leader, i)
+                                 : flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i);
     ws_.nu_next[i] = state_.nu[i];
     const Vec3 u = flocking + avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
     ws_.clamp_bits[i] = 0;

@@ -96,12 +96,6 @@ TEST(Flocking, ThePassOverPairsGivesTheGraphAndSumsOfTheRowsBitForBit) {
         EXPECT_EQ(bits_of(sums[i].p), bits_of(row.p)) << "UAV " << i << " of " << n;
         EXPECT_EQ(bits_of(sums[i].potential), bits_of(row.potential)) << "UAV " << i << " of " << n;
         EXPECT_EQ(sums[i].degree, static_cast<double>(brute.degree(i)));
-        double nearest2 = std::numeric_limits<double>::infinity();
-        for (const std::int32_t j : brute.of(i)) {
-          nearest2 = std::min(nearest2, squared_distance(s.q[i], s.q[static_cast<std::size_t>(j)]));
-        }
-        EXPECT_EQ(sums[i].nearest2, nearest2) << "UAV " << i << " of " << n;
-        EXPECT_EQ(row.nearest2, nearest2) << "UAV " << i << " of " << n;
         EXPECT_EQ(bits_of(flocking_acceleration(cp, kin, sums[i], s.leader, i)),
                   bits_of(flocking_acceleration(cp, kin, brute, s.leader, i)));
       }

@@ -166,11 +166,12 @@ Scenario large_swarm(int n = 5000) {
 }
 
 TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
-  // A small swarm (the pass over the pairs) and a large one (the grid), both flocking laws,
-  // a few steps in: ws.nearest2 is the smallest squared distance over the UAV's row of the
-  // step's graph, infinity for a UAV without neighbours.
-  for (const int n : {20, 5000}) {
-    for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+  // A large swarm (the grid's search), both flocking laws, a few steps in: ws.nearest2 is the
+  // smallest squared distance over the UAV's row of the step's graph, infinity for a UAV
+  // without neighbours. A small swarm's (the pass over the pairs) is empty: the metrics walk
+  // its bit matrix.
+  for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+    for (const int n : {20, 5000}) {
       Scenario sc = large_swarm(n);
       sc.control.flocking = method;
       SwarmState s = initial_state(sc, 3);
@@ -179,6 +180,10 @@ TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
       for (int k = 0; k < 3; ++k) {
         sort_by_cell(sc, s, ws);
         step(sc, s, ws);
+      }
+      if (n == 20) {
+        EXPECT_TRUE(ws.nearest2.empty()) << to_string(method);
+        continue;
       }
       ASSERT_EQ(ws.nearest2.size(), s.uav.size());
       NeighborGraph graph;
@@ -189,10 +194,10 @@ TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
         for (const std::int32_t j : graph.of(i)) {
           nearest2 = std::min(nearest2, squared_distance(ws.q[i], ws.q[static_cast<std::size_t>(j)]));
         }
-        ASSERT_EQ(ws.nearest2[i], nearest2) << "slot " << i << " of " << n << " " << to_string(method);
+        ASSERT_EQ(ws.nearest2[i], nearest2) << "slot " << i << ", " << to_string(method);
         alone += static_cast<std::size_t>(graph.degree(i) == 0);
       }
-      EXPECT_GE(alone, 1u) << n << " " << to_string(method);
+      EXPECT_GE(alone, 1u) << to_string(method);
     }
   }
 }

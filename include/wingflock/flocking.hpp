@@ -7,7 +7,6 @@
 #include "wingflock/neighbors.hpp"
 
 #include <cstdint>
-#include <limits>
 #include <span>
 #include <vector>
 
@@ -81,10 +80,6 @@ struct NeighbourSums {
   /// separation (third component zero) for altitude consensus.
   Vec3 potential = Vec3::Zero();
   double degree = 0.0;            ///< |N_i|
-  /// The smallest squared_distance(q_i, q_j) over N_i [m^2] (infinity: no neighbour): a small
-  /// swarm's step hands it to the metrics (Workspace::nearest2), which then need no walk over
-  /// the edges; a large swarm's search finds it.
-  double nearest2 = std::numeric_limits<double>::infinity();
 };
 
 /// UAV i's sums, from its row of the graph.

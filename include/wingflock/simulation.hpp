@@ -48,8 +48,9 @@ struct Workspace {
   LeaderSample leader;              ///< leader at t_k
   std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
   std::vector<double> nu_next;      ///< (n_uav) damping after Algorithm 1 [1/s^2]
-  /// (n_uav) squared distance from each UAV to its nearest neighbour at t_k [m^2] (infinity:
-  /// none; NeighbourSums::nearest2), for measure_step
+  /// (n_uav; empty for small swarms, whose bit matrix the metrics walk) squared distance from
+  /// each UAV to its nearest neighbour at t_k [m^2] (infinity: none), as the grid's search
+  /// found it (find_neighbors_grid), for measure_step
   std::vector<double> nearest2;
   std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of the step
   std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, the states of t_k they replaced
