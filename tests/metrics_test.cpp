@@ -440,12 +440,7 @@ TEST(MeasureStep, ChunkedMetricsAreTheSameForAnyThreadCountAndMatchSerialSums) {
 #endif
   // Each UAV's nearest neighbour handed in, as a step leaves them: the same bits, the same
   // collisions, with only the close UAVs' rows walked.
-  std::vector<double> nearest2(q.size(), std::numeric_limits<double>::infinity());
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    for (const std::int32_t j : g.of(i)) {
-      nearest2[i] = std::min(nearest2[i], squared_distance(q[i], q[static_cast<std::size_t>(j)]));
-    }
-  }
+  const std::vector<double> nearest2 = test::nearest_of(q, g);
   const LeaderSample leader{{0, 0, 100}, Vec3::Zero()};
   std::vector<std::pair<std::int32_t, std::int32_t>> c_walked, c_handed;
   const StepMetrics walked = measure_step(sc, 0, now, g, leader, next, c_walked);

@@ -58,17 +58,6 @@ std::vector<int> lane_widths() {
 /// for the swarm as given and stored in cell order (the search's other path: no sort, no copy),
 /// with the cells built for the search and taken from an earlier build; with every distance
 /// test this CPU runs.
-/// Each UAV's smallest squared distance to a neighbour in the graph, infinity for none.
-std::vector<double> nearest_of(const std::vector<Vec3>& q, const NeighborGraph& graph) {
-  std::vector<double> nearest2(q.size(), std::numeric_limits<double>::infinity());
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    for (const std::int32_t j : graph.of(i)) {
-      nearest2[i] = std::min(nearest2[i], squared_distance(q[i], q[static_cast<std::size_t>(j)]));
-    }
-  }
-  return nearest2;
-}
-
 /// The grid's graph and nearest neighbours are brute force's: with new cells, the cells of
 /// the search before, those of the sort adopted, and the UAVs in cell order.
 void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what, int lanes) {
@@ -79,7 +68,7 @@ void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what, i
   const auto expect_brute = [&](const std::vector<Vec3>& at, const char* cells) {
     EXPECT_EQ(grid.offsets, brute.offsets) << what << ", " << cells << lanes << " lanes";
     EXPECT_EQ(grid.indices, brute.indices) << what << ", " << cells << lanes << " lanes";
-    EXPECT_EQ(nearest2, nearest_of(at, brute)) << what << ", " << cells << lanes << " lanes";
+    EXPECT_EQ(nearest2, test::nearest_of(at, brute)) << what << ", " << cells << lanes << " lanes";
     std::fill(nearest2.begin(), nearest2.end(), -1.0);
   };
   find_neighbors_brute_force(q, r, brute);

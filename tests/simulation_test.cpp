@@ -188,15 +188,9 @@ TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
       ASSERT_EQ(ws.nearest2.size(), s.uav.size());
       NeighborGraph graph;
       find_neighbors_brute_force(ws.q, sc.control.r, graph);
+      EXPECT_EQ(ws.nearest2, test::nearest_of(ws.q, graph)) << to_string(method);
       std::size_t alone = 0;
-      for (std::size_t i = 0; i < s.uav.size(); ++i) {
-        double nearest2 = std::numeric_limits<double>::infinity();
-        for (const std::int32_t j : graph.of(i)) {
-          nearest2 = std::min(nearest2, squared_distance(ws.q[i], ws.q[static_cast<std::size_t>(j)]));
-        }
-        ASSERT_EQ(ws.nearest2[i], nearest2) << "slot " << i << ", " << to_string(method);
-        alone += static_cast<std::size_t>(graph.degree(i) == 0);
-      }
+      for (std::size_t i = 0; i < s.uav.size(); ++i) alone += static_cast<std::size_t>(graph.degree(i) == 0);
       EXPECT_GE(alone, 1u) << to_string(method);
     }
   }

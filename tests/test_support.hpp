@@ -3,18 +3,22 @@
 
 #include "wingflock/math.hpp"
 #include "wingflock/metrics.hpp"
+#include "wingflock/neighbors.hpp"
 #include "wingflock/scenario.hpp"
 #include "wingflock/vehicle.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <random>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -26,6 +30,18 @@ namespace wingflock::test {
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
 inline std::filesystem::path paper_scenario(const std::string& name) {
   return source_dir() / "scenarios" / "paper" / (name + ".yaml");
+}
+
+/// Each vertex's smallest squared_distance to a neighbour in the graph, infinity for none:
+/// the nearest neighbours the grid's search leaves, by brute force.
+inline std::vector<double> nearest_of(std::span<const Vec3> q, const NeighborGraph& graph) {
+  std::vector<double> nearest2(q.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    for (const std::int32_t j : graph.of(i)) {
+      nearest2[i] = std::min(nearest2[i], squared_distance(q[i], q[static_cast<std::size_t>(j)]));
+    }
+  }
+  return nearest2;
 }
 
 /// The bits of every number in a step's metrics, in order.

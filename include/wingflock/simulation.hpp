@@ -109,9 +109,10 @@ void sort_by_id(SwarmState& state);
 /// the one ws.q held, the grid search takes the cells ws.grid holds for ws.q (sort_by_cell's).
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
-/// One step from t_k to t_k+1: compute_commands, then advance every UAV under its held command,
-/// check that the new states are finite and within simulation.max_distance of the origin
-/// (throws NumericalError), and commit them with the new damping. Every stage works slot by
+/// One step from t_k to t_k+1: compute_commands' work, then advance every UAV under its held
+/// command (a block of UAVs decided, commanded and advanced in one pass), check that the new
+/// states are finite and within simulation.max_distance of the origin (throws
+/// NumericalError), and commit them with the new damping. Every stage works slot by
 /// slot and keeps the slots; the order of the slots changes only the round-off of sums over
 /// UAVs (neighbour sums follow slot order), so a run is reproducible bit for bit.
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws);
