@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
-#include <limits>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -54,12 +53,10 @@ std::vector<int> lane_widths() {
   return {2};
 }
 
-/// The grid's graph must equal brute force's exactly: offsets and indices, element for element;
-/// for the swarm as given and stored in cell order (the search's other path: no sort, no copy),
-/// with the cells built for the search and taken from an earlier build; with every distance
-/// test this CPU runs.
-/// The grid's graph and nearest neighbours are brute force's: with new cells, the cells of
-/// the search before, those of the sort adopted, and the UAVs in cell order.
+/// The grid's graph must equal brute force's exactly: offsets and indices, element for element,
+/// and each UAV's nearest neighbour; for the swarm as given and stored in cell order (the
+/// search's other path: no sort, no copy), with the cells built for the search, taken from an
+/// earlier build and adopted from the sort; with every distance test this CPU runs.
 void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what, int lanes) {
   NeighborGraph brute, grid;
   NeighborGrid scratch;
