@@ -2,7 +2,11 @@
 // Internal: the one place that runs per-UAV loops on OpenMP threads.
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <utility>
 #include <thread>
 #include <vector>
 
@@ -37,17 +41,83 @@ inline void set_threads(int threads) {
 #endif
 }
 
-/// Calls f(i) for i in [0, n). Large loops are split statically over the OpenMP threads; f must
-/// write only its own item's outputs, so the result is the same for any number of threads.
-/// Small loops run here, without entering the OpenMP runtime at all.
+/// One thread's share of a parallel_for: the grains [front, back) not yet taken, in one word
+/// that its owner takes from the front of and the other threads from the back of.
+class Share {
+ public:
+  void assign(std::uint32_t front, std::uint32_t back) {
+    left_.store(pack(front, back), std::memory_order_relaxed);
+  }
+  /// The first grain left, taken by the share's owner; none: `nothing`.
+  std::uint32_t take_front() {
+    return take([](std::uint32_t front, std::uint32_t back) {
+      return std::pair{pack(front + 1, back), front};
+    });
+  }
+  /// The last grain left, taken by another thread; none: `nothing`.
+  std::uint32_t take_back() {
+    return take([](std::uint32_t front, std::uint32_t back) {
+      return std::pair{pack(front, back - 1), back - 1};
+    });
+  }
+  static constexpr std::uint32_t nothing = std::numeric_limits<std::uint32_t>::max();
+
+ private:
+  static std::uint64_t pack(std::uint32_t front, std::uint32_t back) {
+    return std::uint64_t{back} << 32 | front;
+  }
+  template <class Take>
+  std::uint32_t take(Take next) {
+    std::uint64_t left = left_.load(std::memory_order_relaxed);
+    for (;;) {
+      const auto front = static_cast<std::uint32_t>(left), back = static_cast<std::uint32_t>(left >> 32);
+      if (front >= back) return nothing;
+      const auto [rest, grain] = next(front, back);
+      if (left_.compare_exchange_weak(left, rest, std::memory_order_relaxed)) return grain;
+    }
+  }
+  alignas(64) std::atomic<std::uint64_t> left_{0};  // a cache line each: the owners' takes do not collide
+};
+
+/// Calls f(i) for i in [0, n); f must write only its own item's outputs, so the result is the
+/// same for any number of threads and any order. Large loops run on the OpenMP threads: each
+/// takes its own contiguous share, in order, a grain of items at a time, and a thread done
+/// with its share takes the last grains left of the others'. Neighbouring items stay on one
+/// thread, in its cache, and a thread that runs slower (a virtual machine's CPUs often do, by
+/// a third and more for seconds at a time) holds the others up less than a static split. Small
+/// loops run here, without entering the OpenMP runtime at all.
 template <class F>
 void parallel_for(std::size_t n, F&& f, std::size_t min_items = parallel_min_items) {
   if (n < min_items) {
     for (std::size_t i = 0; i < n; ++i) f(i);
     return;
   }
-#pragma omp parallel for schedule(static)
+#ifdef _OPENMP
+  const auto threads = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+  // Some 64 grains a thread: few enough takes, small enough tails.
+  const std::size_t grain = std::max<std::size_t>(1, n / (64 * threads));
+  const std::size_t grains = (n + grain - 1) / grain;
+  std::vector<Share> shares(threads);
+#pragma omp parallel num_threads(static_cast<int>(threads))
+  {
+    const auto count = static_cast<std::size_t>(omp_get_num_threads());
+    const auto me = static_cast<std::size_t>(omp_get_thread_num());
+    const auto bound = [&](std::size_t t) { return static_cast<std::uint32_t>(grains * t / count); };
+    shares[me].assign(bound(me), bound(me + 1));
+#pragma omp barrier
+    const auto run = [&](std::uint32_t g) {
+      const std::size_t end = std::min(n, (g + 1) * grain);
+      for (std::size_t i = g * grain; i < end; ++i) f(i);
+    };
+    for (std::uint32_t g; (g = shares[me].take_front()) != Share::nothing;) run(g);
+    for (std::size_t k = 1; k < count; ++k) {
+      Share& other = shares[(me + k) % count];
+      for (std::uint32_t g; (g = other.take_back()) != Share::nothing;) run(g);
+    }
+  }
+#else
   for (std::size_t i = 0; i < n; ++i) f(i);
+#endif
 }
 
 /// Items per chunk of parallel_chunks: a fixed partition, whatever the thread count.

@@ -11,6 +11,7 @@ add_executable(wingflock_tests
   metrics_test.cpp
   neighbors_test.cpp
   obstacles_test.cpp
+  parallel_test.cpp
   plot_test.cpp
   potentials_test.cpp
   replay_test.cpp
