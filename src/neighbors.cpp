@@ -533,13 +533,15 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   // One search per cell and its UAVs, in cell order (consecutive cells scan overlapping
   // cells), in fixed chunks of `order` whatever the thread count: each chunk collects its
   // rows, ascending as brute force leaves them (UAVs stored in cell order are found in
-  // ascending order, others are sorted); then the offsets; then the rows move into place.
+  // ascending order, others are sorted), and their total length; then the offsets; then the
+  // rows move into place.
   // A visit takes at most `per_visit` UAVs of a cell, so a crowded cell's room for every
   // candidate of every UAV stays a few rows' worth.
   constexpr std::size_t chunk = 512, per_visit = 16;
   const std::size_t chunks = (n + chunk - 1) / chunk;
   if (grid.rows.size() < chunks) grid.rows.resize(chunks);
   const auto chunk_end = [&](std::size_t c) { return std::min(n, (c + 1) * chunk); };
+  std::vector<std::int64_t> chunk_start(chunks + 1, 0);  // in graph.indices, once summed
   detail::parallel_for(chunks, [&](std::size_t c) {
     std::vector<std::int32_t>& rows = grid.rows[c];
     std::array<std::size_t, per_visit> ends;
@@ -563,14 +565,21 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
         start = row_end;
       }
     }
+    chunk_start[c + 1] = static_cast<std::int64_t>(filled);
   }, detail::parallel_min_chunks);
-  for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
-  size_for(graph.indices, static_cast<std::size_t>(graph.offsets[n]));
+  for (std::size_t c = 0; c < chunks; ++c) chunk_start[c + 1] += chunk_start[c];
+  if (!cells.in_order()) {
+    for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
+  }
+  size_for(graph.indices, static_cast<std::size_t>(chunk_start[chunks]));
   detail::parallel_for(chunks, [&](std::size_t c) {
     const std::int32_t* from = grid.rows[c].data();
-    if (cells.in_order()) {  // the chunk's UAVs are consecutive, and so are their rows
-      const std::int64_t begin = graph.offsets[c * chunk], end = graph.offsets[chunk_end(c)];
-      std::copy(from, from + (end - begin), graph.indices.begin() + begin);
+    if (cells.in_order()) {
+      // The chunk's UAVs are consecutive, and so are their rows: its offsets run on from the
+      // rows of the chunks before it, and its rows move in one copy.
+      std::int64_t at = chunk_start[c];
+      for (std::size_t i = c * chunk; i < chunk_end(c); ++i) graph.offsets[i + 1] = at += graph.offsets[i + 1];
+      std::copy(from, from + (at - chunk_start[c]), graph.indices.begin() + chunk_start[c]);
       return;
     }
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {
