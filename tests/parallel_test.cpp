@@ -45,7 +45,8 @@ TEST(ParallelFor, HonoursTheSmallestCountWorthThreads) {
 
 #ifdef _OPENMP
 // A thread held up on the first item of its share: the other, done with its own, takes the
-// rest of that share from the back, and each thread runs one contiguous stretch.
+// rest of that share from the back, and each thread runs one contiguous stretch (the first
+// thread's may be empty: a thread that starts late can find its whole share taken).
 TEST(ParallelFor, AThreadDoneWithItsShareTakesTheRestOfAnothersFromTheBack) {
   const Threads use(2);
   constexpr std::size_t n = 4096;  // grains of 32 items, 64 a thread
@@ -63,7 +64,6 @@ TEST(ParallelFor, AThreadDoneWithItsShareTakesTheRestOfAnothersFromTheBack) {
   ASSERT_TRUE(taken) << "thread 1 never took an item of thread 0's share";
   std::size_t first_of_1 = 0;
   while (first_of_1 < n && ran_on[first_of_1] == 0) ++first_of_1;
-  EXPECT_GT(first_of_1, 0U);
   EXPECT_LT(first_of_1, n / 2);
   for (std::size_t i = first_of_1; i < n; ++i) ASSERT_EQ(ran_on[i], 1) << "item " << i;
 }
