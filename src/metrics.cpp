@@ -861,8 +861,13 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   if (m.degree_sum == 0 && n >= 2) {
     // No pair within r: find the closest by the grid at radius 2r, 4r, ... The first radius
     // that links some pair holds the closest pair among its edges (exact), in O(n) per try.
+    // A position that is not finite (no cell of a grid) makes the separation NaN.
     std::vector<Vec3> q(n);
     for (std::size_t i = 0; i < n; ++i) q[i] = now[i].position();
+    if (!std::all_of(q.begin(), q.end(), [](const Vec3& p) { return p.allFinite(); })) {
+      m.min_separation = std::numeric_limits<double>::quiet_NaN();
+      return m;
+    }
     NeighborGraph wide;
     NeighborGrid grid;
     for (double radius = 2.0 * scenario.control.r; wide.indices.empty(); radius *= 2.0) {

@@ -244,21 +244,29 @@ class Cells {
     // With |dx| <= r the two cell indices differ by at most 1 even after the rounding of
     // (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
     h_ = r * (1.0 + 1e-9);
-    // Bounds and the order check by chunks in parallel: minima, maxima and "all" are exact in
-    // any order.
-    using Box = std::pair<Vec3, Vec3>;
+    // Bounds by chunks in parallel, with each chunk's first position that is not finite (a
+    // UAV with no cell): minima, maxima and the first are exact in any order.
+    struct Box {
+      Vec3 lo, hi;
+      std::size_t not_finite;
+    };
     lo_ = q[0];
     Vec3 hi = q[0];
     for (const Box& box : detail::parallel_chunks<Box>(n, [&](std::size_t b, std::size_t e) {
-           Box box{q[b], q[b]};
+           Box box{q[b], q[b], n};  // n: none
            for (std::size_t i = b; i < e; ++i) {
-             box.first = box.first.cwiseMin(q[i]);
-             box.second = box.second.cwiseMax(q[i]);
+             box.lo = box.lo.cwiseMin(q[i]);
+             box.hi = box.hi.cwiseMax(q[i]);
+             if (box.not_finite == n && !q[i].allFinite()) box.not_finite = i;
            }
            return box;
          })) {
-      lo_ = lo_.cwiseMin(box.first);
-      hi = hi.cwiseMax(box.second);
+      if (box.not_finite < n) {
+        throw std::invalid_argument("find_neighbors_grid: the position of UAV " +
+                                    std::to_string(box.not_finite) + " is not finite");
+      }
+      lo_ = lo_.cwiseMin(box.lo);
+      hi = hi.cwiseMax(box.hi);
     }
     // coord() never decreases with the position, so the highest corner has the largest cells.
     for (std::size_t k = 0; k < 3; ++k) dims_[k] = coord(hi, k) + 2;

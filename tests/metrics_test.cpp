@@ -14,6 +14,8 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace wingflock {
@@ -173,6 +175,19 @@ TEST(MeasureStep, SeparationOfAnEdgelessGraphAndCollisions) {
   EXPECT_NEAR(m.min_separation, 0.6, 1e-12);
   ASSERT_EQ(collisions.size(), 1u);
   EXPECT_EQ(collisions[0], std::make_pair(0, 1));
+}
+
+TEST(MeasureStep, SeparationOfAnEdgelessGraphWithAPositionNotFiniteIsNaN) {
+  Scenario sc;
+  sc.obstacles.clear();
+  const std::vector<VehicleState> uav{{0, 0, 100, 10, 0, 0},
+                                      {std::numeric_limits<double>::quiet_NaN(), 0, 100, 10, 0, 0}};
+  const std::vector<Vec3> q{uav[0].position(), uav[1].position()};
+  NeighborGraph g;
+  find_neighbors_brute_force(q, sc.control.r, g);
+  ASSERT_TRUE(g.indices.empty());
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  EXPECT_TRUE(std::isnan(measure_step(sc, 0, uav, g, {}, uav, collisions).min_separation));
 }
 
 TEST(MeasureStep, Lambda2IsLeftOutAboveItsSizeLimit) {

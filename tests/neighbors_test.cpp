@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <numeric>
+#include <string>
 #include <random>
 #include <stdexcept>
 
@@ -305,6 +307,26 @@ TEST(NeighborsGrid, EveryDistanceTestFindsTheSameGraphOnStretchesOfEveryLength) 
     if (column % 3 == 0) q.emplace_back(25.0 * column, 0.0, 100.0);
   }
   for (const double r : {25.0, 12.5, 40.0}) expect_same_graph(q, r, "columns of 0 to 20");
+}
+
+TEST(NeighborsGrid, RefusesAPositionThatIsNotFinite) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<Vec3> q;
+  for (int k = 0; k < 300; ++k) q.emplace_back(10.0 * k, 0.0, 100.0);
+  for (const Vec3& bad : {Vec3(nan, 0, 100), Vec3(0, inf, 100), Vec3(0, 0, -inf)}) {
+    std::vector<Vec3> with = q;
+    with[257] = bad;
+    NeighborGraph g;
+    NeighborGrid grid;
+    try {
+      find_neighbors_grid(with, 25.0, g, grid);
+      ADD_FAILURE() << "no throw for " << bad.transpose();
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("UAV 257 is not finite"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW((void)cell_order(with, 25.0, grid), std::invalid_argument);
+  }
 }
 
 TEST(NeighborsGrid, RefusesADistanceTestThisCpuCannotRun) {

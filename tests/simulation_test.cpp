@@ -373,5 +373,24 @@ TEST(Step, NonFiniteStateStopsWithTheStepTimeUavAndQuantity) {
   }
 }
 
+TEST(Step, AGivenPositionThatIsNotFiniteIsRefusedNotSearched) {
+  // A small swarm's pass over the pairs leaves the UAV without neighbours, and the check
+  // stops the step; the grid has no cell for it and refuses the state.
+  for (const int n : {20, 200, 5000}) {
+    const Scenario sc = large_swarm(n);
+    SwarmState s = initial_state(sc, 1);
+    Workspace ws = make_workspace(sc);
+    s.uav[3].y = std::numeric_limits<double>::quiet_NaN();
+    if (n < 128) {
+      EXPECT_THROW(step(sc, s, ws), NumericalError) << n;
+    } else {
+      EXPECT_THROW(step(sc, s, ws), std::invalid_argument) << n;
+    }
+    if (n >= static_cast<int>(cell_order_min_uav)) {
+      EXPECT_THROW(sort_by_cell(sc, s, ws), std::invalid_argument) << n;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace wingflock

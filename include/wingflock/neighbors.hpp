@@ -102,6 +102,7 @@ struct NeighborGrid {
 /// indices by (cell, index), cells in (x, y, z) order. UAVs stored in that order lie near the
 /// UAVs they meet, and the search then needs no sort and no copy of positions. Returns
 /// whether they are in that order already. The grid keeps the cells for a search on q.
+/// Throws std::invalid_argument for a position that is not finite.
 [[nodiscard]] bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid);
 
 /// Tells the grid that the positions cell_order sorted now lie in grid.order's order (the
@@ -119,7 +120,8 @@ void adopt_cell_order(NeighborGrid& grid);
 /// cell_order, adopt_cell_order or a search with the same radius), so the cells are reused
 /// instead of built again. The caller vouches for it; the grid only checks the count and the
 /// radius (with another count or radius it builds the cells anew). Throws
-/// std::invalid_argument for a grid.lanes this CPU cannot run.
+/// std::invalid_argument for a grid.lanes this CPU cannot run, and for a position that is not
+/// finite, which has no cell (brute force leaves such a UAV without neighbours).
 ///
 /// nearest2: where given (q.size() entries), each UAV's smallest squared_distance to a
 /// neighbour, infinity for none, as the distance test found them (the step hands them to the

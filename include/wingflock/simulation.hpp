@@ -98,6 +98,7 @@ constexpr std::size_t cell_order_min_uav = 4096;
 /// swarms are left as they are. simulate() calls it before every step. It leaves the sorted
 /// positions in ws.q and their cells in ws.grid, which the step's search then takes instead of
 /// building them again (compute_commands checks that the positions are still the same).
+/// Throws std::invalid_argument for a position that is not finite (which step never commits).
 void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
 /// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...).
@@ -114,7 +115,9 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
 /// states are finite and within simulation.max_distance of the origin (throws
 /// NumericalError), and commit them with the new damping. Every stage works slot by
 /// slot and keeps the slots; the order of the slots changes only the round-off of sums over
-/// UAVs (neighbour sums follow slot order), so a run is reproducible bit for bit.
+/// UAVs (neighbour sums follow slot order), so a run is reproducible bit for bit. A given
+/// state with a position that is not finite throws std::invalid_argument from the grid's
+/// search (swarms of 128 UAVs or more; smaller ones reach the NumericalError).
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
 }  // namespace wingflock
