@@ -151,20 +151,20 @@ constexpr auto lane_masks = [] {
   return mask;
 }();
 
-/// append_within eight candidates at a time, in AVX-512's lanes: three masked loads take the
-/// candidates' 24 coordinates (or the 3 m of a stretch's last m < 8), two permutations each
-/// sort them into x, y and z lanes, each lane takes squared_distance's operations in its
-/// order (the same bits: the build never contracts them into FMAs), and the comparison's mask
-/// compresses the candidates kept into the row. No branch on the distance test, and a stretch
-/// of up to eight candidates, the most common (about six in the scale family), in one pass.
-/// Writes 8 entries from out[filled] on, of which it keeps those that pass; the lanes of
-/// `nearest` fall to the squared distances kept in them.
-[[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline std::size_t append_within_by_8(
-    const Vec3& qi, double r2, const Vec3* sorted_q, const std::int32_t* order,
-    std::size_t first, std::size_t last, std::size_t self, std::int32_t* out,
-    std::size_t filled, __m512d& nearest) {
-  const __m512d xi = _mm512_set1_pd(qi.x()), yi = _mm512_set1_pd(qi.y()),
-                zi = _mm512_set1_pd(qi.z()), within = _mm512_set1_pd(r2);
+/// Eight candidates of a stretch in AVX-512's lanes: their x, y and z, their UAV indices,
+/// the place of the first in grid.order, and which lanes hold one (a stretch's last m < 8).
+struct Eight {
+  __m512d x, y, z;
+  __m256i index;
+  std::size_t place;
+  __mmask8 valid;
+};
+
+/// The candidates at places [k, min(k + 8, last)): three masked loads take their 24
+/// coordinates (or the 3 m of a stretch's last m), two permutations each sort them into x, y
+/// and z lanes.
+[[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline Eight load_eight(
+    const Vec3* sorted_q, const std::int32_t* order, std::size_t k, std::size_t last) {
   // Of the three registers [a | b | c] of 8 candidates' x, y, z, x, ...: the first five or six
   // of a coordinate from a and b, then the rest from c.
   const __m512i x_ab = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0);
@@ -173,41 +173,80 @@ constexpr auto lane_masks = [] {
   const __m512i y_c = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
   const __m512i z_ab = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0);
   const __m512i z_c = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
-  for (std::size_t k = first; k < last; k += 8) {
-    const std::array<std::uint8_t, 4>& mask = lane_masks[std::min<std::size_t>(8, last - k)];
-    const double* const at = sorted_q[k].data();
-    const __m512d a = _mm512_maskz_loadu_pd(mask[0], at);
-    const __m512d b = _mm512_maskz_loadu_pd(mask[1], at + 8);
-    const __m512d c = _mm512_maskz_loadu_pd(mask[2], at + 16);
-    const __m512d dx = _mm512_sub_pd(_mm512_permutex2var_pd(_mm512_permutex2var_pd(a, x_ab, b), x_c, c), xi);
-    const __m512d dy = _mm512_sub_pd(_mm512_permutex2var_pd(_mm512_permutex2var_pd(a, y_ab, b), y_c, c), yi);
-    const __m512d dz = _mm512_sub_pd(_mm512_permutex2var_pd(_mm512_permutex2var_pd(a, z_ab, b), z_c, c), zi);
-    const __m512d s = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
-                                    _mm512_mul_pd(dz, dz));
-    unsigned kept = _mm512_mask_cmp_pd_mask(mask[3], s, within, _CMP_LE_OQ);
-    if (self - k < 8) kept &= ~(1u << (self - k));
-    nearest = _mm512_mask_min_pd(nearest, static_cast<__mmask8>(kept), s, nearest);
-    const __m256i candidates = _mm256_maskz_loadu_epi32(mask[3], order + k);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + filled),
-                        _mm256_maskz_compress_epi32(static_cast<__mmask8>(kept), candidates));
-    filled += static_cast<std::size_t>(std::popcount(kept));
-  }
-  return filled;
+  const std::array<std::uint8_t, 4>& mask = lane_masks[std::min<std::size_t>(8, last - k)];
+  const double* const at = sorted_q[k].data();
+  const __m512d a = _mm512_maskz_loadu_pd(mask[0], at);
+  const __m512d b = _mm512_maskz_loadu_pd(mask[1], at + 8);
+  const __m512d c = _mm512_maskz_loadu_pd(mask[2], at + 16);
+  return {_mm512_permutex2var_pd(_mm512_permutex2var_pd(a, x_ab, b), x_c, c),
+          _mm512_permutex2var_pd(_mm512_permutex2var_pd(a, y_ab, b), y_c, c),
+          _mm512_permutex2var_pd(_mm512_permutex2var_pd(a, z_ab, b), z_c, c),
+          _mm256_maskz_loadu_epi32(mask[3], order + k), k, mask[3]};
 }
 
-/// append_within_by_8 over the stretches of the UAVs at places [self, end), which share a cell
-/// and so the stretches; ends[u] is where the row of UAV self + u ends, nearest[u] its
-/// smallest squared distance kept (a minimum, exact in any order). The search, compiled for
-/// any x86-64, cannot inline AVX-512 code: one call per cell.
+/// append_within on eight candidates for the UAV at place `self`, at (xi, yi, zi): each lane
+/// takes squared_distance's operations in its order (the same bits: the build never contracts
+/// them into FMAs), and the comparison's mask, less the UAV itself, compresses the candidates
+/// kept into the row, with no branch on the distance test. Writes 8 entries from
+/// out[filled] on, of which it keeps those that pass; the lanes of `nearest` fall to the
+/// squared distances kept in them.
+[[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline std::size_t append_eight(
+    const Eight& e, __m512d xi, __m512d yi, __m512d zi, __m512d within, std::size_t self,
+    std::int32_t* out, std::size_t filled, __m512d& nearest) {
+  const __m512d dx = _mm512_sub_pd(e.x, xi), dy = _mm512_sub_pd(e.y, yi), dz = _mm512_sub_pd(e.z, zi);
+  const __m512d s = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                                  _mm512_mul_pd(dz, dz));
+  unsigned kept = _mm512_mask_cmp_pd_mask(e.valid, s, within, _CMP_LE_OQ);
+  if (self - e.place < 8) kept &= ~(1u << (self - e.place));
+  nearest = _mm512_mask_min_pd(nearest, static_cast<__mmask8>(kept), s, nearest);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + filled),
+                      _mm256_maskz_compress_epi32(static_cast<__mmask8>(kept), e.index));
+  return filled + static_cast<std::size_t>(std::popcount(kept));
+}
+
+/// The rows of the UAVs at places [self, end), which share a cell and so the stretches, eight
+/// candidates at a time in AVX-512's lanes; ends[u] is where the row of UAV self + u ends,
+/// nearest[u] its smallest squared distance kept (a minimum, exact in any order). The
+/// candidates are loaded into lanes once for all the cell's UAVs, unless the cell's
+/// stretches hold more than 16 registers' worth (a crowded cell), which reloads them for each
+/// UAV. A stretch of up to eight candidates, the most common (about six in the scale
+/// family), is one register. The search, compiled for any x86-64, cannot inline AVX-512 code:
+/// one call per cell.
 [[gnu::target("avx512f,avx512vl")]] std::size_t append_cell_by_8(
     double r2, const Vec3* sorted_q, const std::int32_t* order, const Stretches& stretches,
     std::size_t self, std::size_t end, std::int32_t* out, std::size_t filled, std::size_t* ends,
     double* nearest) {
-  for (std::size_t k = self; k < end; ++k) {
-    __m512d lanes = _mm512_set1_pd(std::numeric_limits<double>::infinity());
+  constexpr std::size_t most = 16;
+  std::array<Eight, most> eights;  // uninitialised: written before read
+  std::size_t count = 0;
+  for (std::size_t s = 0; s < stretches.count; ++s) {
+    count += (stretches.last[s] - stretches.first[s] + 7) / 8;
+  }
+  const bool shared = count <= most;
+  if (shared) {
+    count = 0;
     for (std::size_t s = 0; s < stretches.count; ++s) {
-      filled = append_within_by_8(sorted_q[k], r2, sorted_q, order, stretches.first[s],
-                                  stretches.last[s], k, out, filled, lanes);
+      for (std::size_t k = stretches.first[s]; k < stretches.last[s]; k += 8) {
+        eights[count++] = load_eight(sorted_q, order, k, stretches.last[s]);
+      }
+    }
+  }
+  const __m512d within = _mm512_set1_pd(r2);
+  for (std::size_t k = self; k < end; ++k) {
+    const __m512d xi = _mm512_set1_pd(sorted_q[k].x()), yi = _mm512_set1_pd(sorted_q[k].y()),
+                  zi = _mm512_set1_pd(sorted_q[k].z());
+    __m512d lanes = _mm512_set1_pd(std::numeric_limits<double>::infinity());
+    if (shared) {
+      for (std::size_t e = 0; e < count; ++e) {
+        filled = append_eight(eights[e], xi, yi, zi, within, k, out, filled, lanes);
+      }
+    } else {
+      for (std::size_t s = 0; s < stretches.count; ++s) {
+        for (std::size_t c = stretches.first[s]; c < stretches.last[s]; c += 8) {
+          filled = append_eight(load_eight(sorted_q, order, c, stretches.last[s]), xi, yi, zi,
+                                within, k, out, filled, lanes);
+        }
+      }
     }
     ends[k - self] = filled;
     const __m256d half = _mm256_min_pd(_mm512_maskz_extractf64x4_pd(0xf, lanes, 0),
