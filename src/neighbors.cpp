@@ -625,7 +625,10 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
       // The chunk's UAVs are consecutive, and so are their rows: its offsets run on from the
       // rows of the chunks before it, and its rows move in one copy.
       std::int64_t at = chunk_start[c];
-      for (std::size_t i = c * chunk; i < chunk_end(c); ++i) graph.offsets[i + 1] = at += graph.offsets[i + 1];
+      for (std::size_t i = c * chunk; i < chunk_end(c); ++i) {
+        at += graph.offsets[i + 1];  // row i's length, until here
+        graph.offsets[i + 1] = at;
+      }
       std::copy(from, from + (at - chunk_start[c]), graph.indices.begin() + chunk_start[c]);
       return;
     }

@@ -6,8 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
-#include <utility>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #ifdef _OPENMP
