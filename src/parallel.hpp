@@ -97,21 +97,24 @@ void parallel_for(std::size_t n, F&& f, std::size_t min_items = parallel_min_ite
   // Some 64 grains a thread: few enough takes, small enough tails.
   const std::size_t grain = std::max<std::size_t>(1, n / (64 * threads));
   const std::size_t grains = (n + grain - 1) / grain;
+  // The shares are dealt before the threads start (no barrier inside). A team smaller than
+  // asked for still runs every grain: the shares of threads that did not come are taken from
+  // the back.
   std::vector<Share> shares(threads);
+  for (std::size_t t = 0; t < threads; ++t) {
+    shares[t].assign(static_cast<std::uint32_t>(grains * t / threads),
+                     static_cast<std::uint32_t>(grains * (t + 1) / threads));
+  }
 #pragma omp parallel num_threads(static_cast<int>(threads))
   {
-    const auto count = static_cast<std::size_t>(omp_get_num_threads());
     const auto me = static_cast<std::size_t>(omp_get_thread_num());
-    const auto bound = [&](std::size_t t) { return static_cast<std::uint32_t>(grains * t / count); };
-    shares[me].assign(bound(me), bound(me + 1));
-#pragma omp barrier
     const auto run = [&](std::uint32_t g) {
       const std::size_t end = std::min(n, (g + 1) * grain);
       for (std::size_t i = g * grain; i < end; ++i) f(i);
     };
     for (std::uint32_t g; (g = shares[me].take_front()) != Share::nothing;) run(g);
-    for (std::size_t k = 1; k < count; ++k) {
-      Share& other = shares[(me + k) % count];
+    for (std::size_t k = 1; k < threads; ++k) {
+      Share& other = shares[(me + k) % threads];
       for (std::uint32_t g; (g = other.take_back()) != Share::nothing;) run(g);
     }
   }

@@ -67,6 +67,27 @@ TEST(ParallelFor, AThreadDoneWithItsShareTakesTheRestOfAnothersFromTheBack) {
   EXPECT_LT(first_of_1, n / 2);
   for (std::size_t i = first_of_1; i < n; ++i) ASSERT_EQ(ran_on[i], 1) << "item " << i;
 }
+
+// Inside another parallel region (no nested teams) a loop gets a team of one thread, though
+// two are the limit: that thread runs the other's share too.
+TEST(ParallelFor, ATeamSmallerThanAskedForRunsEveryItem) {
+  const Threads use(2);
+  const std::size_t n = 5000;
+  std::vector<std::atomic<int>> calls(n);
+  std::atomic<int> team{0};
+#pragma omp parallel num_threads(2)
+  {
+#pragma omp single
+    parallel_for(n, [&](std::size_t i) {
+      calls[i].fetch_add(1, std::memory_order_relaxed);
+      team = std::max(team.load(), omp_get_num_threads());
+    });
+  }
+  std::size_t wrong = 0;
+  for (const auto& c : calls) wrong += c.load() != 1;
+  EXPECT_EQ(wrong, 0U);
+  EXPECT_EQ(team.load(), 1) << "the nested loop had a team of its own: the case is not tested";
+}
 #endif
 
 TEST(ParallelChunks, FoldsChunkResultsInOrderWhateverTheThreads) {
