@@ -47,8 +47,20 @@ TEST(ParallelFor, HonoursTheSmallestCountWorthThreads) {
 // A thread held up on the first item of its share: the other, done with its own, takes the
 // rest of that share from the back, and each thread runs one contiguous stretch (the first
 // thread's may be empty: a thread that starts late can find its whole share taken).
+/// The threads a parallel region of `threads` gets here (fewer where the runtime limits them).
+int team_of(int threads) {
+  int team = 0;
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp single
+    team = omp_get_num_threads();
+  }
+  return team;
+}
+
 TEST(ParallelFor, AThreadDoneWithItsShareTakesTheRestOfAnothersFromTheBack) {
   const Threads use(2);
+  if (team_of(2) < 2) GTEST_SKIP() << "the OpenMP runtime gives one thread only";
   constexpr std::size_t n = 4096;  // grains of 32 items, 64 a thread
   std::vector<int> ran_on(n, -1);
   std::atomic<bool> taken{false};  // an item of thread 0's share ran on thread 1
@@ -72,6 +84,7 @@ TEST(ParallelFor, AThreadDoneWithItsShareTakesTheRestOfAnothersFromTheBack) {
 // two are the limit: that thread runs the other's share too.
 TEST(ParallelFor, ATeamSmallerThanAskedForRunsEveryItem) {
   const Threads use(2);
+  if (omp_get_max_active_levels() > 1) GTEST_SKIP() << "nested teams are on (OMP_MAX_ACTIVE_LEVELS)";
   const std::size_t n = 5000;
   std::vector<std::atomic<int>> calls(n);
   std::atomic<int> team{0};
