@@ -129,8 +129,8 @@ class alignas(cache_line) StepMeasurer {
     solver_.join();
     detail::set_threads(threads_before_);
     solving_ = {};  // its graph's memory back before the next sample
-    lambda2_window_wall_s_ +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - window_start_).count();
+    window_end_ = std::chrono::steady_clock::now();
+    lambda2_window_wall_s_ += std::chrono::duration<double>(window_end_ - window_start_).count();
     if (solver_error_) {
       held_.clear();
       std::rethrow_exception(std::exchange(solver_error_, nullptr));
@@ -171,9 +171,12 @@ class alignas(cache_line) StepMeasurer {
   /// Solves the sample just taken on a thread of its own; the steps meanwhile run on one
   /// OpenMP thread fewer, the solver on one.
   void start_sample() {
-    window_start_ = std::chrono::steady_clock::now() -
-                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                        std::chrono::duration<double>(taken_.extract_wall_s));
+    // From the sample's extraction, in the step just measured; but that ran before the sample
+    // before it was joined, so the windows must not overlap (their sum is part of the wall time).
+    window_start_ = std::max(window_end_,
+                             std::chrono::steady_clock::now() -
+                                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                     std::chrono::duration<double>(taken_.extract_wall_s)));
     std::swap(solving_, taken_);
     solved_flag_.store(false, std::memory_order_relaxed);
     threads_before_ = detail::max_threads();
@@ -210,6 +213,7 @@ class alignas(cache_line) StepMeasurer {
   std::int64_t steps_beside_ = 0;
   int threads_before_ = 1;
   std::chrono::steady_clock::time_point window_start_;
+  std::chrono::steady_clock::time_point window_end_;  ///< the last sample's, if any
   std::thread solver_;  ///< last: joined before the rest is destroyed
 };
 

@@ -50,7 +50,8 @@ struct RunResult {
   double lambda2_sample_wall_s = 0.0;
   /// Of the run's wall time, the spans while a sparse sample ran [s]: the samples themselves
   /// when solved in line; beside the steps (RunHooks::measure_beside), from each sample's start
-  /// until its value was in, the steps taken meanwhile included.
+  /// (or the previous sample's end, if later: the spans do not overlap) until its value was
+  /// in, the steps taken meanwhile included.
   double lambda2_window_wall_s = 0.0;
   std::int64_t steps_beside_lambda2 = 0;  ///< steps taken while a sample ran beside them
   MemoryUse memory;  ///< the state's and workspace's memory at the end of the step loop
