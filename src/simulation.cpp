@@ -162,8 +162,12 @@ namespace {
 void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const std::size_t n = state.uav.size();
   ws.q.resize(n);
+  // The headings of the UAVs [begin, end), a few at a time in SIMD lanes; then q and p of each.
+  const auto sense_headings = [&](std::size_t begin, std::size_t end) {
+    headings_of(std::span(state.uav).subspan(begin, end - begin),
+                std::span(ws.heading).subspan(begin, end - begin));
+  };
   const auto sense_uav = [&](std::size_t i) {
-    ws.heading[i] = Heading::of(state.uav[i].psi);
     ws.q[i] = state.uav[i].position();
     ws.p[i] = ws.heading[i].velocity(state.uav[i]);
   };
@@ -173,6 +177,7 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
     // A small swarm on one thread: one pass over the pairs finds the graph and every UAV's
     // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
     // for bit).
+    sense_headings(0, n);
     for (std::size_t i = 0; i < n; ++i) sense_uav(i);
     ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
     ws.sums.resize(n);
@@ -191,6 +196,7 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   // sort_by_cell leaves them.
   const auto unchanged = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
     bool same = true;
+    sense_headings(begin, end);
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3& before = ws.q[i];
       const VehicleState& v = state.uav[i];

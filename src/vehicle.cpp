@@ -179,6 +179,51 @@ template <class T>
           heading.sin_psi * cos_delta + heading.cos_psi * sin_delta};
 }
 
+/// cos psi and sin psi (Heading::of), lane by lane. For |psi| <= 3.5, which holds every wrapped
+/// heading (in (-pi, pi]): psi = k pi/2 + r, k = round(psi 2/pi) in -2 .. 2, |r| <= pi/4 (and a
+/// hair), with pi/2 in two parts (psi - k P1 is exact: k P1 is, and psi lies within a factor
+/// 2 of it); then the Taylor series of sin r up to r^17 and of cos r up to r^16 (the next
+/// terms are below 1e-19 and 3e-18 there), Horner's scheme. cos r as w + ((1 - w) - r^2/2 +
+/// r^4 Q), w = 1 - r^2/2: the rounding of w comes back exactly. Within an ulp of the exact
+/// values (tested). Larger or non-finite angles take the library's sine and cosine.
+template <class T>
+[[gnu::always_inline]] inline HeadingOf<T> heading_of(T psi) {
+  constexpr double two_over_pi = 2.0 / std::numbers::pi;
+  constexpr double pi_2_high = std::numbers::pi / 2;       // the double nearest pi/2
+  constexpr double pi_2_low = 6.123233995736766e-17;       // the double nearest pi/2 - pi_2_high
+  constexpr double round_away = 6755399441055744.0;         // 1.5 2^52: x + it - it rounds x
+  const T k = (psi * two_over_pi + round_away) - round_away;
+  const T high = psi - k * pi_2_high;  // exact
+  const T k_low = k * pi_2_low;        // exact: k is 0, +-1 or +-2
+  const T r = high - k_low;
+  const T r_low = (high - r) - k_low;  // r + r_low = high - k_low exactly (|high| >= |k_low|)
+  const T z = r * r;
+  const T half_z = 0.5 * z;
+  const T w = 1.0 - half_z;
+  // sin(r + r_low) = sin r + r_low cos r, cos(r + r_low) = cos r - r_low sin r, to first order.
+  const T sin_series = r + (r * z * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 +
+                  z * (-1.0 / 39916800 + z * (1.0 / 6227020800 + z * (-1.0 / 1307674368000 +
+                  z * (1.0 / 355687428096000)))))))) + r_low * w);
+  const T sin_r = pick(r == 0.0, r, sin_series);  // psi = -0: sin -0, which -0 + 0 would lose
+  const T cos_r = w + ((((1.0 - w) - half_z) + z * z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 +
+                  z * (-1.0 / 3628800 + z * (1.0 / 479001600 + z * (-1.0 / 87178291200 +
+                  z * (1.0 / 20922789888000)))))))) - r_low * r);
+  // psi = k pi/2 + r: k = 0 gives (cos r, sin r), 1 (-sin r, cos r), -1 (sin r, -cos r),
+  // +-2 (-cos r, -sin r).
+  const auto odd = magnitude(k) == 1.0;
+  const T c = pick(odd, sin_r, cos_r), s = pick(odd, cos_r, sin_r);
+  HeadingOf<T> h{pick(k > 0.5 || k < -1.5, -c, c), pick(k < -0.5 || k > 1.5, -s, s)};
+  const auto large = !(magnitude(psi) <= 3.5);
+  if (any(large)) {
+    for (int lane_k = 0; lane_k < lanes<T>; ++lane_k) {
+      if (!holds(large, lane_k)) continue;
+      set_lane(h.cos_psi, lane_k, std::cos(lane(psi, lane_k)));
+      set_lane(h.sin_psi, lane_k, std::sin(lane(psi, lane_k)));
+    }
+  }
+  return h;
+}
+
 /// The model's rates per unit of error: the reciprocals of its time constants, taken once for
 /// the four stages of a step (multiplications instead of divisions in every stage).
 struct Gains {
@@ -368,9 +413,74 @@ std::size_t rk4_by_2(const VehicleParams& vp, const VehicleState* s, const Headi
 }
 #endif
 
+/// Heading::of for the states [0, count - count % W) of s, W = lanes<T> at a time.
+template <class T>
+[[gnu::always_inline]] inline std::size_t headings_in_lanes(const VehicleState* s,
+                                                            std::size_t count, Heading* heading) {
+  constexpr int width = lanes<T>;
+  const std::size_t whole = count - count % width;
+  for (std::size_t first = 0; first < whole; first += width) {
+    std::array<double, static_cast<std::size_t>(width)> psi;
+    for (std::size_t k = 0; k < psi.size(); ++k) psi[k] = s[first + k].psi;
+    const HeadingOf<T> h = heading_of(std::bit_cast<T>(psi));
+    for (int k = 0; k < width; ++k) {
+      heading[first + static_cast<std::size_t>(k)] = {lane(h.cos_psi, k), lane(h.sin_psi, k)};
+    }
+  }
+  return whole;
+}
+
+using HeadingBatch = std::size_t (*)(const VehicleState*, std::size_t, Heading*);
+
+std::size_t headings_by_2(const VehicleState* s, std::size_t count, Heading* heading) {
+  return headings_in_lanes<Pair>(s, count, heading);
+}
+
+#ifdef WINGFLOCK_AVX2_LANES
+[[gnu::target("avx2")]] std::size_t headings_by_4(const VehicleState* s, std::size_t count,
+                                                  Heading* heading) {
+  return headings_in_lanes<Quad>(s, count, heading);
+}
+#endif
+
+/// The batch that runs `width` lanes (0: the widest on this CPU), or nullptr for 1, one at a
+/// time. Throws std::invalid_argument, naming `caller`, for a width this CPU cannot run.
+template <class Batch>
+Batch batch_of_width(const char* caller, int width, Batch by_2, [[maybe_unused]] Batch by_4) {
+  if (width == 0) width = rk4_lanes();
+  if (width == 1) return nullptr;
+  if (width == 2) return by_2;
+#ifdef WINGFLOCK_AVX2_LANES
+  if (width == 4 && rk4_lanes() >= 4) return by_4;
+#endif
+  throw std::invalid_argument(std::string(caller) + ": no width of " + std::to_string(width) +
+                              " lanes: 1, 2 or 4 (with AVX2), at most " +
+                              std::to_string(rk4_lanes()) + " on this CPU");
+}
+
 }  // namespace
 
 int rk4_lanes() { return detail::has_avx2_lanes() ? 4 : 2; }
+
+Heading Heading::of(double psi) {
+  const HeadingOf<double> h = heading_of(psi);
+  return {h.cos_psi, h.sin_psi};
+}
+
+void headings_of(std::span<const VehicleState> s, std::span<Heading> heading, int width) {
+  const std::size_t count = s.size();
+  if (heading.size() != count) {
+    throw std::invalid_argument("headings_of: the states and headings differ in length");
+  }
+#ifdef WINGFLOCK_AVX2_LANES
+  const HeadingBatch by_4 = headings_by_4;
+#else
+  const HeadingBatch by_4 = nullptr;
+#endif
+  const HeadingBatch batch = batch_of_width("headings_of", width, headings_by_2, by_4);
+  const std::size_t done = batch ? batch(s.data(), count, heading.data()) : 0;
+  for (std::size_t i = done; i < count; ++i) heading[i] = Heading::of(s[i].psi);
+}
 
 void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
                  std::span<const Heading> heading, std::span<const Command> c, double dt,
@@ -381,17 +491,12 @@ void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
     throw std::invalid_argument("advance_rk4: the states, headings, commands, next states and "
                                 "clamps differ in length");
   }
-  if (width == 0) width = rk4_lanes();
-  Rk4Batch batch = nullptr;
-  if (width == 2) batch = rk4_by_2;
 #ifdef WINGFLOCK_AVX2_LANES
-  if (width == 4 && rk4_lanes() >= 4) batch = rk4_by_4;
+  const Rk4Batch by_4 = rk4_by_4;
+#else
+  const Rk4Batch by_4 = nullptr;
 #endif
-  if (width != 1 && batch == nullptr) {
-    throw std::invalid_argument("advance_rk4: no width of " + std::to_string(width) +
-                                " lanes: 1, 2 or 4 (with AVX2), at most " +
-                                std::to_string(rk4_lanes()) + " on this CPU");
-  }
+  const Rk4Batch batch = batch_of_width("advance_rk4", width, rk4_by_2, by_4);
   const std::size_t done =
       batch ? batch(vp, s.data(), heading.data(), c.data(), dt, count, next.data(), clamps.data())
             : 0;

@@ -7,6 +7,7 @@
 #include <bit>
 #include <cstdint>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -223,6 +224,85 @@ TEST(Heading, TurnedIsWithinAnUlpOfTheExactSineAndCosine) {
     expect_near_exact(psi, angle(rng), 1e-15);
   }
   EXPECT_EQ(Heading::of(0.3).turned(0.0).sin_psi, std::sin(0.3));
+}
+
+/// |got - exact| in ulps of the double nearest `exact`.
+double ulps_from(double got, long double exact) {
+  const double nearest = static_cast<double>(exact);
+  const double ulp = std::nextafter(std::abs(nearest), INFINITY) - std::abs(nearest);
+  return static_cast<double>(std::abs(static_cast<long double>(got) - exact) / ulp);
+}
+
+TEST(Heading, OfIsWithinAnUlpOfTheExactValues) {
+  // Against long double's sin and cos, over the reduced range (|psi| <= 3.5) and its edges:
+  // at most 0.797 ulp in 2 x 10^7 random angles when written; a Taylor term short, or the
+  // reduction's low part dropped, gives more than 1 ulp.
+  if (std::numeric_limits<long double>::digits <= 53) GTEST_SKIP() << "no long double beyond double";
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> angle(-3.5, 3.5);
+  std::vector<double> psi;
+  for (int k = 0; k < 1000000; ++k) psi.push_back(angle(rng));
+  for (const double edge : {0.0, std::numbers::pi / 4, std::numbers::pi / 2, 3 * std::numbers::pi / 4,
+                            std::numbers::pi, 3.5}) {
+    for (const double sign : {1.0, -1.0}) {
+      psi.push_back(sign * edge);
+      psi.push_back(std::nextafter(sign * edge, 0.0));
+      psi.push_back(std::nextafter(sign * edge, sign * 4.0));
+    }
+  }
+  double worst = 0.0;
+  std::size_t rounded = 0;  // results equal to the double nearest the exact value
+  for (const double x : psi) {
+    if (std::abs(x) > 3.5) continue;  // the library's (below)
+    const Heading h = Heading::of(x);
+    const long double c = std::cos(static_cast<long double>(x)), s = std::sin(static_cast<long double>(x));
+    worst = std::max({worst, ulps_from(h.cos_psi, c), ulps_from(h.sin_psi, s)});
+    rounded += (h.cos_psi == static_cast<double>(c)) + (h.sin_psi == static_cast<double>(s));
+  }
+  EXPECT_LE(worst, 0.85);
+  EXPECT_GT(static_cast<double>(rounded), 0.95 * 2 * static_cast<double>(psi.size()));
+  EXPECT_TRUE(std::signbit(Heading::of(-0.0).sin_psi));
+  EXPECT_EQ(Heading::of(-0.0).cos_psi, 1.0);
+  EXPECT_EQ(Heading::of(0.0).sin_psi, 0.0);
+  // Beyond 3.5, and angles that are not finite: the library's, bit for bit.
+  for (const double x : {std::nextafter(3.5, 4.0), -4.0, 10.0, 1e6, -1e300}) {
+    EXPECT_EQ(Heading::of(x).cos_psi, std::cos(x)) << x;
+    EXPECT_EQ(Heading::of(x).sin_psi, std::sin(x)) << x;
+  }
+  for (const double x : {INFINITY, -INFINITY, NAN}) {
+    EXPECT_TRUE(std::isnan(Heading::of(x).cos_psi)) << x;
+    EXPECT_TRUE(std::isnan(Heading::of(x).sin_psi)) << x;
+  }
+}
+
+TEST(Heading, OfManyGivesTheBitsOfOneAtATimeAtEveryWidth) {
+  std::vector<int> widths{0, 1, 2};
+  if (rk4_lanes() >= 4) widths.push_back(4);
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> angle(-3.6, 3.6);
+  for (std::size_t count = 0; count < 12; ++count) {
+    std::vector<VehicleState> s(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      // Now and then a lane for the library, or not finite, beside lanes of the series.
+      s[i].psi = i % 5 == 3 ? 40.0 * angle(rng) : i % 7 == 6 ? NAN : angle(rng);
+    }
+    for (const int width : widths) {
+      std::vector<Heading> h(count);
+      headings_of(s, h, width);
+      for (std::size_t i = 0; i < count; ++i) {
+        const Heading one = Heading::of(s[i].psi);
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(h[i].cos_psi), std::bit_cast<std::uint64_t>(one.cos_psi))
+            << "UAV " << i << " of " << count << ", width " << width;
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(h[i].sin_psi), std::bit_cast<std::uint64_t>(one.sin_psi))
+            << "UAV " << i << " of " << count << ", width " << width;
+      }
+    }
+  }
+  std::vector<VehicleState> s(3);
+  std::vector<Heading> two(2), three(3);
+  EXPECT_THROW(headings_of(s, two), std::invalid_argument);
+  EXPECT_THROW(headings_of(s, three, 3), std::invalid_argument);
+  EXPECT_THROW(headings_of(s, three, 8), std::invalid_argument);
 }
 
 }  // namespace

@@ -37,7 +37,7 @@ struct VehicleState {
   /// Position q = [x, y, h] [m] of the double-integrator view (SPEC 2).
   [[nodiscard]] Vec3 position() const { return {x, y, h}; }
   /// Velocity p = [V cos psi, V sin psi, hdot] [m/s] of the double-integrator view (SPEC 2).
-  [[nodiscard]] Vec3 velocity() const { return {V * std::cos(psi), V * std::sin(psi), hdot}; }
+  [[nodiscard]] Vec3 velocity() const;
 };
 
 /// cos psi and sin psi of one state, computed once for the stages that all need them (the
@@ -46,7 +46,10 @@ struct VehicleState {
 struct Heading {
   double cos_psi = 1.0;
   double sin_psi = 0.0;
-  [[nodiscard]] static Heading of(double psi) { return {std::cos(psi), std::sin(psi)}; }
+  /// The heading of psi: for |psi| <= 3.5 (every wrapped heading) by a reduction to
+  /// [-pi/4, pi/4] and Taylor series, within an ulp of the exact values and the same bits on
+  /// every CPU and library; larger or non-finite angles by the library's cos and sin.
+  [[nodiscard]] static Heading of(double psi);
   /// The heading psi + delta, by the angle-sum formulas. The small turns of an integrator
   /// stage (|delta| <= 1/4) take the sine and cosine of delta from their Taylor series, within
   /// an ulp of the library's at a fraction of its cost; larger ones from the library.
@@ -56,6 +59,8 @@ struct Heading {
     return {s.V * cos_psi, s.V * sin_psi, s.hdot};
   }
 };
+
+inline Vec3 VehicleState::velocity() const { return Heading::of(psi).velocity(*this); }
 
 /// Commands to the three autopilots, held constant over a step (zero-order hold).
 struct Command {
@@ -135,6 +140,12 @@ struct ClampCounts {
 void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
                  std::span<const Heading> heading, std::span<const Command> c, double dt,
                  std::span<VehicleState> next, std::span<unsigned> clamps, int width = 0);
+
+/// Heading::of(s[k].psi) to heading[k] for every state of s, several at once in the lanes of
+/// SIMD registers as advance_rk4: `width` at a time (1, 2 or 4; 0: rk4_lanes()), the same bits
+/// at every width. Throws std::invalid_argument for spans of different lengths, or a width this
+/// CPU cannot run.
+void headings_of(std::span<const VehicleState> s, std::span<Heading> heading, int width = 0);
 
 /// The widest lanes advance_rk4 runs on this CPU: 4 with AVX2 (in GCC's x86-64 builds), else 2
 /// (SSE2's, which every x86-64 has; GCC's vector extension elsewhere).
