@@ -257,7 +257,8 @@ TEST(Heading, OfIsWithinAnUlpOfTheExactValues) {
     const Heading h = Heading::of(x);
     const long double c = std::cos(static_cast<long double>(x)), s = std::sin(static_cast<long double>(x));
     worst = std::max({worst, ulps_from(h.cos_psi, c), ulps_from(h.sin_psi, s)});
-    rounded += (h.cos_psi == static_cast<double>(c)) + (h.sin_psi == static_cast<double>(s));
+    rounded += static_cast<std::size_t>(h.cos_psi == static_cast<double>(c)) +
+               static_cast<std::size_t>(h.sin_psi == static_cast<double>(s));
   }
   EXPECT_LE(worst, 0.85);
   EXPECT_GT(static_cast<double>(rounded), 0.95 * 2 * static_cast<double>(psi.size()));
