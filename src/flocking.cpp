@@ -32,12 +32,12 @@ Vec3 potential_delta(const Vec3& delta) {
 /// neighbour test forms: horizontal2 = dx^2 + dy^2 and s2 = horizontal2 + dz^2, the squared
 /// norms of the horizontal and the 3D delta (squared_norm's order; + 0^2 changes no bit).
 template <FlockingMethod method>
-[[gnu::always_inline]] inline Vec3 potential_gradient(double d, double s_min, const Vec3& delta,
+[[gnu::always_inline]] inline Vec3 potential_gradient(const PairGradient& gradient_of, const Vec3& delta,
                                                       double horizontal2, double s2) {
   if constexpr (method == FlockingMethod::normal) {
-    return pair_gradient(d, s_min, delta, s2);
+    return gradient_of(delta, s2);
   } else {
-    return pair_gradient(d, s_min, potential_delta<method>(delta), horizontal2);
+    return gradient_of(potential_delta<method>(delta), horizontal2);
   }
 }
 
@@ -49,13 +49,14 @@ template <FlockingMethod method>
   // Local sums, not the returned object's: those the compiler keeps in registers.
   Vec3 q = Vec3::Zero(), p = Vec3::Zero(), potential = Vec3::Zero();
   const Vec3 qi = kin.q[i];
+  const PairGradient gradient_of(cp.d, cp.s_min);
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
     if constexpr (method == FlockingMethod::altitude_consensus) q += kin.q[j];
     p += kin.p[j];
     const Vec3 delta = qi - kin.q[j];
     const double horizontal2 = delta.x() * delta.x() + delta.y() * delta.y();
-    potential += potential_gradient<method>(cp.d, cp.s_min, delta, horizontal2,
+    potential += potential_gradient<method>(gradient_of, delta, horizontal2,
                                             horizontal2 + delta.z() * delta.z());
   }
   return {q, p, potential, static_cast<double>(graph.degree(i))};
@@ -70,7 +71,8 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<N
   graph.bits.assign(n * words, 0);
   std::fill(sums.begin(), sums.end(), NeighbourSums{});
   // Locals: the stores to the sums could otherwise alias the parameters and the arrays.
-  const double r2 = cp.r * cp.r, d = cp.d, s_min = cp.s_min;
+  const double r2 = cp.r * cp.r;
+  const PairGradient gradient_of(cp.d, cp.s_min);
   const Vec3* const q = kin.q.data();
   const Vec3* const p = kin.p.data();
   NeighbourSums* const out = sums.data();
@@ -94,7 +96,7 @@ void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<N
         if (!(s2 <= r2)) continue;  // the test of find_neighbors_brute_force
         word |= std::uint64_t{1} << (j % 64);
         bit[j * words + i / 64] |= bit_i;
-        const Vec3 gradient = potential_gradient<method>(d, s_min, delta, horizontal2, s2);
+        const Vec3 gradient = potential_gradient<method>(gradient_of, delta, horizontal2, s2);
         NeighbourSums& sj = out[j];
         if constexpr (sum_q) {
           si.q += q[j];

@@ -49,6 +49,18 @@ TEST(PairPotential, GuardBoundsTheForce) {
   EXPECT_TRUE(pair_gradient(d, s_min, Vec3::Zero()).isZero());
 }
 
+TEST(PairPotential, ZeroAtCoincidenceWhateverTheGuard) {
+  // The common case's one comparison must not take s = 0 when s_min^2 is 0 (no guard, or one
+  // below the doubles' range): 1 / 0 would make the gradient NaN.
+  for (const double guard : {s_min, 1e-200, 0.0}) {
+    EXPECT_TRUE(pair_gradient(d, guard, Vec3::Zero()).isZero()) << guard;
+    EXPECT_TRUE(pair_gradient(d, guard, Vec3(-0.0, 0.0, -0.0)).isZero()) << guard;
+    const Vec3 delta(3, 4, 0);  // s = 5, above every guard: (2 / s^2)(1 - d^2 / s^2) delta
+    const double inverse = 1.0 / 25.0;
+    EXPECT_EQ(pair_gradient(d, guard, delta), (2.0 * inverse * (1.0 - d * d * inverse)) * delta) << guard;
+  }
+}
+
 TEST(PairPotential, AntisymmetricInThePair) {
   const Vec3 delta(5, -7, 2);
   EXPECT_EQ(pair_gradient(d, s_min, delta), -pair_gradient(d, s_min, -delta));

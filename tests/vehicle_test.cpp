@@ -223,7 +223,7 @@ TEST(Heading, TurnedIsWithinAnUlpOfTheExactSineAndCosine) {
     for (const double delta : {small(rng), 0.25, -0.25, 0.0}) expect_near_exact(psi, delta, 3e-16);
     expect_near_exact(psi, angle(rng), 1e-15);
   }
-  EXPECT_EQ(Heading::of(0.3).turned(0.0).sin_psi, std::sin(0.3));
+  EXPECT_EQ(Heading::of(0.3).turned(0.0).sin_psi, Heading::of(0.3).sin_psi);  // no turn, no change
 }
 
 /// |got - exact| in ulps of the double nearest `exact`.

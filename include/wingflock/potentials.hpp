@@ -4,6 +4,8 @@
 #include "wingflock/math.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace wingflock {
 
@@ -15,21 +17,40 @@ namespace wingflock {
   return 2.0 / s - 2.0 * d * d / (s * s * s);
 }
 
-/// Gradient with respect to q_i of U_f(||delta||), delta = q_i - q_j [m] (eq. 9 and 18).
+/// Gradient with respect to q_i of U_f(||delta||), delta = q_i - q_j [m] (eq. 9 and 18), for
+/// one d and s_min, given s2 = squared_norm(delta) (the neighbour test has it already).
 /// Singularity guard (SPEC 3): the derivative dU_f/ds is evaluated at max(s, s_min), so the
 /// force stays finite for coincident or nearly coincident pairs; its direction is still
 /// delta / s. At s = 0 there is no direction and the gradient is zero. For the horizontal
-/// channel pass delta with a zero third component. Defined here: the flocking sums call it
-/// for every neighbour, and inlined it costs a third less.
-[[nodiscard]] inline Vec3 pair_gradient(double d, double s_min, const Vec3& delta, double s2) {
-  // grad U_f(||delta||) = U_f'(s) delta / s, with the slope taken at max(s, s_min).
-  if (s2 == 0.0) return Vec3::Zero();
-  if (s2 >= s_min * s_min) {
-    // U_f'(s) / s = (2 / s^2) (1 - d^2 / s^2): no square root and one division.
-    const double inverse = 1.0 / s2;
-    return (2.0 * inverse * (1.0 - d * d * inverse)) * delta;
+/// channel pass delta with a zero third component. Defined here and built once for a loop
+/// over pairs, with its constants: the flocking sums call it for every neighbour.
+class PairGradient {
+ public:
+  PairGradient(double d, double s_min)
+      : d_(d), s_min_(s_min), d2_(d * d),
+        guard2_(std::max(s_min * s_min, std::numeric_limits<double>::denorm_min())) {}
+
+  [[nodiscard]] Vec3 operator()(const Vec3& delta, double s2) const {
+    // The common case first, in one comparison: at least s_min^2 and, through the smallest
+    // double above zero, not zero (for any s_min, 0 and below the doubles' range included).
+    if (s2 >= guard2_) {
+      // U_f'(s) / s = (2 / s^2) (1 - d^2 / s^2): no square root and one division.
+      const double inverse = 1.0 / s2;
+      return (2.0 * inverse * (1.0 - d2_ * inverse)) * delta;
+    }
+    if (s2 == 0.0) return Vec3::Zero();
+    return (pair_potential_slope(d_, s_min_) / std::sqrt(s2)) * delta;
   }
-  return (pair_potential_slope(d, s_min) / std::sqrt(s2)) * delta;
+
+ private:
+  double d_, s_min_;
+  double d2_;      ///< d^2
+  double guard2_;  ///< s_min^2, or the smallest double above zero if that is smaller
+};
+
+/// The same, one pair.
+[[nodiscard]] inline Vec3 pair_gradient(double d, double s_min, const Vec3& delta, double s2) {
+  return PairGradient(d, s_min)(delta, s2);
 }
 
 /// The same, s2 = squared_norm(delta) given: the neighbour test has it already.
