@@ -68,10 +68,10 @@ BitGraph bit_graph_of(const NeighborGraph& graph) {
 
 namespace {
 
-/// Two doubles in the lanes of a SIMD register (GCC's vector extension, which clang compiles
-/// too; SSE2 on x86-64), and the mask of a comparison of two.
-using Pair = double __attribute__((vector_size(16)));
-using PairMask = std::int64_t __attribute__((vector_size(16)));
+/// Two doubles in the lanes of a SIMD register (SSE2's on x86-64; simd.hpp), and the mask of a
+/// comparison of two.
+using detail::Pair;
+using PairMask = decltype(Pair{} < Pair{});
 
 /// Writes order[k] for each candidate k of [first, last) to out[filled ..] and keeps those
 /// within sqrt(r2) of qi (squared_distance, the test of brute force): returns the new

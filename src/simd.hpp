@@ -19,6 +19,12 @@
 #define WINGFLOCK_AVX512_LANES 1
 #endif
 
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+
 namespace wingflock::detail {
 
 /// Whether this CPU runs the AVX2 code (false where the build has none).
@@ -39,6 +45,78 @@ inline bool has_avx512_lanes() {
 #else
   return false;
 #endif
+}
+
+// Code written once for a number type T: double, one item, or W doubles, W items in the W
+// lanes of a SIMD register (GCC's vector extension, which clang compiles too): 2 in SSE2's,
+// which every x86-64 has, or 4 in AVX2's, in functions compiled for it. The helpers below take
+// the wider vectors by value. GCC notes that their ABI would depend on AVX, but they are
+// always inlined into the functions compiled for it, never called: the files that use them
+// are compiled with -Wno-psabi (CMakeLists.txt; GCC 12 ignores the diagnostic pragma for it).
+using Pair = double __attribute__((vector_size(16)));
+using Quad = double __attribute__((vector_size(32)));
+
+/// Items per value of T.
+template <class T>
+constexpr int lanes = static_cast<int>(sizeof(T) / sizeof(double));
+
+// Lane k of a value, and of a mask (a bool for one UAV; for lanes, what their comparisons
+// give: all bits set where true).
+template <class T>
+[[gnu::always_inline]] inline double lane(const T& x, int k) {
+  if constexpr (std::is_same_v<T, double>) {
+    return x;
+  } else {
+    return x[k];
+  }
+}
+template <class T>
+[[gnu::always_inline]] inline void set_lane(T& x, int k, double v) {
+  if constexpr (std::is_same_v<T, double>) {
+    x = v;
+  } else {
+    x[k] = v;
+  }
+}
+template <class Mask>
+[[gnu::always_inline]] inline bool holds(const Mask& m, int k) {
+  if constexpr (std::is_same_v<Mask, bool>) {
+    return m;
+  } else {
+    return m[k] != 0;
+  }
+}
+template <class Mask>
+[[gnu::always_inline]] inline bool any(const Mask& m) {
+  if constexpr (std::is_same_v<Mask, bool>) {
+    return m;
+  } else if constexpr (lanes<Mask> == 4) {
+    return any(__builtin_shufflevector(m, m, 0, 1) | __builtin_shufflevector(m, m, 2, 3));
+  } else {
+    return (m[0] | m[1]) != 0;
+  }
+}
+
+/// x with the sign bit of `sign` (std::copysign lane by lane); |x| (std::abs) with sign 0.0.
+template <class T>
+[[gnu::always_inline]] inline T with_sign_of(T x, T sign) {
+  if constexpr (std::is_same_v<T, double>) {
+    return std::copysign(x, sign);
+  } else {
+    using Bits = decltype(x < x);
+    const Bits sign_bit = Bits{} + std::numeric_limits<std::int64_t>::min();
+    return std::bit_cast<T>((std::bit_cast<Bits>(x) & ~sign_bit) |
+                            (std::bit_cast<Bits>(sign) & sign_bit));
+  }
+}
+template <class T>
+[[gnu::always_inline]] inline T magnitude(T x) {
+  return with_sign_of(x, T{} + 0.0);
+}
+/// a where m holds, else b.
+template <class Mask, class T>
+[[gnu::always_inline]] inline T pick(Mask m, T a, T b) {
+  return m ? a : b;
 }
 
 }  // namespace wingflock::detail
