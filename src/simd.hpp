@@ -23,6 +23,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <type_traits>
 
 namespace wingflock::detail {
@@ -45,6 +47,20 @@ inline bool has_avx512_lanes() {
 #else
   return false;
 #endif
+}
+
+/// The widest lanes of the code written for them (below) that this CPU runs: 4 where it runs
+/// the AVX2 code, else 2 (SSE2's, which every x86-64 has; GCC's vector extension elsewhere).
+inline int widest_lanes() { return has_avx2_lanes() ? 4 : 2; }
+
+/// `width` lanes, 0 meaning widest_lanes(), checked: 1, 2, or 4 where the CPU runs them. Throws
+/// std::invalid_argument, naming `caller`, for a width this CPU cannot run.
+inline int checked_width(const char* caller, int width) {
+  if (width == 0) return widest_lanes();
+  if (width == 1 || width == 2 || (width == 4 && widest_lanes() >= 4)) return width;
+  throw std::invalid_argument(std::string(caller) + ": no width of " + std::to_string(width) +
+                              " lanes: 1, 2 or 4 (with AVX2), at most " +
+                              std::to_string(widest_lanes()) + " on this CPU");
 }
 
 // Code written once for a number type T: double, one item, or W doubles, W items in the W

@@ -379,21 +379,20 @@ std::size_t headings_by_2(const VehicleState* s, std::size_t count, Heading* hea
 /// The batch that runs `width` lanes (0: the widest on this CPU), or nullptr for 1, one at a
 /// time. Throws std::invalid_argument, naming `caller`, for a width this CPU cannot run.
 template <class Batch>
-Batch batch_of_width(const char* caller, int width, Batch by_2, [[maybe_unused]] Batch by_4) {
-  if (width == 0) width = rk4_lanes();
-  if (width == 1) return nullptr;
-  if (width == 2) return by_2;
-#ifdef WINGFLOCK_AVX2_LANES
-  if (width == 4 && rk4_lanes() >= 4) return by_4;
-#endif
-  throw std::invalid_argument(std::string(caller) + ": no width of " + std::to_string(width) +
-                              " lanes: 1, 2 or 4 (with AVX2), at most " +
-                              std::to_string(rk4_lanes()) + " on this CPU");
+Batch batch_of_width(const char* caller, int width, Batch by_2, Batch by_4) {
+  switch (checked_width(caller, width)) {
+    case 2:
+      return by_2;
+    case 4:
+      return by_4;
+    default:
+      return nullptr;
+  }
 }
 
 }  // namespace
 
-int rk4_lanes() { return detail::has_avx2_lanes() ? 4 : 2; }
+int rk4_lanes() { return widest_lanes(); }
 
 Heading Heading::of(double psi) {
   const HeadingOf<double> h = heading_of(psi);
