@@ -32,8 +32,9 @@ Vec3 potential_delta(const Vec3& delta) {
 /// neighbour test forms: horizontal2 = dx^2 + dy^2 and s2 = horizontal2 + dz^2, the squared
 /// norms of the horizontal and the 3D delta (squared_norm's order; + 0^2 changes no bit).
 template <FlockingMethod method>
-[[gnu::always_inline]] inline Vec3 potential_gradient(const PairGradient& gradient_of, const Vec3& delta,
-                                                      double horizontal2, double s2) {
+[[gnu::always_inline]] inline Vec3 potential_gradient(const PairGradient& gradient_of,
+                                                      const Vec3& delta, double horizontal2,
+                                                      double s2) {
   if constexpr (method == FlockingMethod::normal) {
     return gradient_of(delta, s2);
   } else {

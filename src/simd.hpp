@@ -1,6 +1,6 @@
 #pragma once
-// Internal: which SIMD registers wider than SSE2's this build may use, and whether the CPU has
-// them.
+// Internal: which SIMD registers wider than SSE2's this build may use, whether the CPU has
+// them, and the helpers of code written once for one value or several in lanes.
 
 // Code for AVX2's four double lanes (RK4's, vehicle.cpp) is compiled beside SSE2's two in
 // GCC's x86-64 builds only, in functions marked [[gnu::target("avx2")]] and called where the

@@ -122,9 +122,9 @@ template <class T>
 template <class T>
 [[gnu::always_inline]] inline HeadingOf<T> heading_of(T psi) {
   constexpr double two_over_pi = 2.0 / std::numbers::pi;
-  constexpr double pi_2_high = std::numbers::pi / 2;       // the double nearest pi/2
-  constexpr double pi_2_low = 6.123233995736766e-17;       // the double nearest pi/2 - pi_2_high
-  constexpr double round_away = 6755399441055744.0;         // 1.5 2^52: x + it - it rounds x
+  constexpr double pi_2_high = std::numbers::pi / 2;  // the double nearest pi/2
+  constexpr double pi_2_low = 6.123233995736766e-17;  // the double nearest pi/2 - pi_2_high
+  constexpr double round_away = 6755399441055744.0;   // 1.5 2^52: x + it - it rounds x
   const T k = (psi * two_over_pi + round_away) - round_away;
   const T high = psi - k * pi_2_high;  // exact
   const T k_low = k * pi_2_low;        // exact: k is 0, +-1 or +-2
@@ -133,14 +133,17 @@ template <class T>
   const T z = r * r;
   const T half_z = 0.5 * z;
   const T w = 1.0 - half_z;
+  // The series past their first terms: sin r = r + r z S(z), cos r = 1 - z/2 + z^2 C(z).
+  const T sin_tail = -1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 +
+                     z * (-1.0 / 39916800 + z * (1.0 / 6227020800 +
+                     z * (-1.0 / 1307674368000 + z * (1.0 / 355687428096000)))))));
+  const T cos_tail = 1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 + z * (-1.0 / 3628800 +
+                     z * (1.0 / 479001600 + z * (-1.0 / 87178291200 +
+                     z * (1.0 / 20922789888000))))));
   // sin(r + r_low) = sin r + r_low cos r, cos(r + r_low) = cos r - r_low sin r, to first order.
-  const T sin_series = r + (r * z * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 +
-                  z * (-1.0 / 39916800 + z * (1.0 / 6227020800 + z * (-1.0 / 1307674368000 +
-                  z * (1.0 / 355687428096000)))))))) + r_low * w);
+  const T sin_series = r + (r * z * sin_tail + r_low * w);
   const T sin_r = pick(r == 0.0, r, sin_series);  // psi = -0: sin -0, which -0 + 0 would lose
-  const T cos_r = w + ((((1.0 - w) - half_z) + z * z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 +
-                  z * (-1.0 / 3628800 + z * (1.0 / 479001600 + z * (-1.0 / 87178291200 +
-                  z * (1.0 / 20922789888000)))))))) - r_low * r);
+  const T cos_r = w + ((((1.0 - w) - half_z) + z * z * cos_tail) - r_low * r);
   // psi = k pi/2 + r: k = 0 gives (cos r, sin r), 1 (-sin r, cos r), -1 (sin r, -cos r),
   // +-2 (-cos r, -sin r).
   const auto odd = magnitude(k) == 1.0;

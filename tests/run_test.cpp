@@ -313,8 +313,9 @@ TEST(Run, GoldenStateHash) {
   // The final state of case 1, proposed method, seed 1, 10 s, hashed bit for bit. It changes
   // when the numerics change (on purpose or not). The headings' sin and cos are the project's
   // own (Heading::of); a libm whose sin/cos differ in the last bit still changes it through
-  // RK4's turns beyond 1/4 rad and the leader's trajectory. After a deliberate change, update it from `wingflock run ... --set
-  // simulation.duration=10` (summary.json, "state_hash") and say why in the commit.
+  // RK4's turns beyond 1/4 rad and the leader's trajectory. After a deliberate change, update
+  // it from `wingflock run ... --set simulation.duration=10` (summary.json, "state_hash") and
+  // say why in the commit.
   const Scenario sc = load_scenario_file(test::paper_scenario("case1"),
                                          {{"simulation.duration", "10"}});
   EXPECT_EQ(simulate(sc).state_hash, 1712264182605809792ull);
