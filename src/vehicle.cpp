@@ -347,6 +347,8 @@ std::size_t rk4_by_2(const VehicleParams& vp, const VehicleState* s, const Headi
                                              unsigned* clamps) {
   return rk4_in_lanes<Quad>(vp, s, heading, c, dt, count, next, clamps);
 }
+#else
+constexpr Rk4Batch rk4_by_4 = nullptr;  // no AVX2 lanes in this build
 #endif
 
 /// Heading::of for the states [0, count - count % W) of s, W = lanes<T> at a time.
@@ -377,6 +379,8 @@ std::size_t headings_by_2(const VehicleState* s, std::size_t count, Heading* hea
                                                   Heading* heading) {
   return headings_in_lanes<Quad>(s, count, heading);
 }
+#else
+constexpr HeadingBatch headings_by_4 = nullptr;  // no AVX2 lanes in this build
 #endif
 
 /// The batch that runs `width` lanes (0: the widest on this CPU), or nullptr for 1, one at a
@@ -407,12 +411,7 @@ void headings_of(std::span<const VehicleState> s, std::span<Heading> heading, in
   if (heading.size() != count) {
     throw std::invalid_argument("headings_of: the states and headings differ in length");
   }
-#ifdef WINGFLOCK_AVX2_LANES
-  const HeadingBatch by_4 = headings_by_4;
-#else
-  const HeadingBatch by_4 = nullptr;
-#endif
-  const HeadingBatch batch = batch_of_width("headings_of", width, headings_by_2, by_4);
+  const HeadingBatch batch = batch_of_width("headings_of", width, headings_by_2, headings_by_4);
   const std::size_t done = batch ? batch(s.data(), count, heading.data()) : 0;
   for (std::size_t i = done; i < count; ++i) heading[i] = Heading::of(s[i].psi);
 }
@@ -426,12 +425,7 @@ void advance_rk4(const VehicleParams& vp, std::span<const VehicleState> s,
     throw std::invalid_argument("advance_rk4: the states, headings, commands, next states and "
                                 "clamps differ in length");
   }
-#ifdef WINGFLOCK_AVX2_LANES
-  const Rk4Batch by_4 = rk4_by_4;
-#else
-  const Rk4Batch by_4 = nullptr;
-#endif
-  const Rk4Batch batch = batch_of_width("advance_rk4", width, rk4_by_2, by_4);
+  const Rk4Batch batch = batch_of_width("advance_rk4", width, rk4_by_2, rk4_by_4);
   const std::size_t done =
       batch ? batch(vp, s.data(), heading.data(), c.data(), dt, count, next.data(), clamps.data())
             : 0;
