@@ -1,6 +1,7 @@
 #include "wingflock/metrics.hpp"
 
 #include "parallel.hpp"
+#include "simd.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/OrderingMethods>
@@ -13,6 +14,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
+
+#ifdef WINGFLOCK_AVX2_LANES
+#include <immintrin.h>
+#endif
 
 namespace wingflock {
 
@@ -442,6 +449,71 @@ void label_components(const BitGraph& graph, ComponentSearch& c) {
   }
 }
 
+/// Unites vertex v of the block [first, ...) with its smaller neighbours, in the forest of the
+/// block's vertices; its edges to earlier blocks go to `crossing` (each edge once, from its
+/// later end: the rows are ascending).
+[[gnu::always_inline]] inline void unite_row(MinRootForest& forest, const NeighborGraph& graph,
+                                             std::size_t v, std::size_t first,
+                                             std::vector<std::pair<std::int32_t, std::int32_t>>& crossing) {
+  const auto self = static_cast<std::int32_t>(v);
+  // v's root, found once: v itself until its first union (the vertices before it united only
+  // with smaller ones), then the smaller root of each union.
+  std::int32_t root = self;
+  const std::int32_t* const row_end = graph.indices.data() + graph.offsets[v + 1];
+  for (const std::int32_t* w = graph.indices.data() + graph.offsets[v]; w != row_end && *w < self; ++w) {
+    if (static_cast<std::size_t>(*w) < first) {
+      crossing.emplace_back(self, *w);
+    } else {
+      root = forest.link(root, forest.find(*w));
+    }
+  }
+}
+
+#ifdef WINGFLOCK_AVX2_LANES
+/// unite_row for the vertices [first, last) of a block, the first eight entries of each row in
+/// AVX2's lanes. Most rows need no loop: when v's smaller neighbours (at most seven, all in the
+/// block) share one parent, they are in one tree, and v, a root until now, goes under that
+/// parent (smaller than v, as every parent). The other rows (about one in eight in the scale
+/// family: unions of two trees, neighbours at other depths, long rows, edges to earlier
+/// blocks) take unite_row. Its loop over a row's smaller neighbours, a few of them and rarely
+/// the same number twice running, missed its exit branch nearly once a row: most of the
+/// search's time.
+[[gnu::target("avx2")]] void unite_block_by_8(const NeighborGraph& graph, std::size_t first,
+                                             std::size_t last, std::vector<std::int32_t>& parent,
+                                             std::vector<std::pair<std::int32_t, std::int32_t>>& crossing) {
+  MinRootForest forest(parent);
+  std::int32_t* const part = parent.data();
+  const std::int64_t* const offsets = graph.offsets.data();
+  const std::int32_t* const indices = graph.indices.data();
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i before_block = _mm256_set1_epi32(static_cast<std::int32_t>(first) - 1);
+  for (std::size_t v = first; v < last; ++v) {
+    const auto self = static_cast<std::int32_t>(v);
+    const auto length = static_cast<std::int32_t>(std::min<std::int64_t>(offsets[v + 1] - offsets[v], 8));
+    const __m256i in_row = _mm256_cmpgt_epi32(_mm256_set1_epi32(length), lane);
+    const __m256i entry = _mm256_maskload_epi32(indices + offsets[v], in_row);  // 0 beyond the row
+    const __m256i smaller = _mm256_and_si256(in_row, _mm256_cmpgt_epi32(_mm256_set1_epi32(self), entry));
+    const int smaller_bits = _mm256_movemask_ps(_mm256_castsi256_ps(smaller));
+    // The row's smallest neighbour; v itself where it has no smaller one, or where that one
+    // lies in an earlier block, whose forest another thread may be writing.
+    const std::int32_t lowest = _mm256_cvtsi256_si32(entry);
+    const bool in_block = smaller_bits == 0 || lowest >= static_cast<std::int32_t>(first);
+    const std::int32_t up = part[smaller_bits != 0 && in_block ? lowest : self];
+    // Every smaller neighbour's parent (those of the block only: the gather reads no other).
+    const __m256i inside = _mm256_and_si256(smaller, _mm256_cmpgt_epi32(entry, before_block));
+    const __m256i parents =
+        _mm256_mask_i32gather_epi32(_mm256_set1_epi32(up), part, entry, inside, sizeof(std::int32_t));
+    const __m256i same = _mm256_cmpeq_epi32(parents, _mm256_set1_epi32(up));
+    const int shared = _mm256_movemask_ps(_mm256_castsi256_ps(same));
+    if (in_block && smaller_bits != 0xff && shared == 0xff) {
+      part[v] = up;  // `up` is v itself where it has no smaller neighbour
+      continue;
+    }
+    unite_row(forest, graph, v, first, crossing);
+  }
+}
+#endif
+
 /// The components of the graph as c.parent's forest, each tree's root its smallest vertex;
 /// returns their number (the roots). Linear in the edges and parallel: blocks of vertices are
 /// united at the same time, each by a union-find over its inner edges (each edge once, from
@@ -452,6 +524,13 @@ void label_components(const BitGraph& graph, ComponentSearch& c) {
 /// a multiple of them. (A depth-first search per block took a third longer at 10^6 vertices:
 /// each step waits on the vertex just pushed, where the unions of consecutive edges overlap.)
 std::size_t unite_components(const NeighborGraph& graph, ComponentSearch& c) {
+  const int widest = detail::has_avx2_lanes() ? 8 : 1;
+  const int lanes = c.lanes == 0 ? widest : c.lanes;
+  if (lanes != 1 && !(lanes == 8 && widest == 8)) {
+    throw std::invalid_argument("component search: no row search of " + std::to_string(lanes) +
+                                " lanes: 1, or 8 with AVX2; at most " + std::to_string(widest) +
+                                " on this CPU");
+  }
   const std::size_t n = graph.size();
   constexpr std::size_t most = std::size_t{1} << 16;  // UAVs stored in cell order keep most edges inside
   const auto threads = static_cast<std::size_t>(std::max(1, detail::max_threads()));
@@ -469,23 +548,14 @@ std::size_t unite_components(const NeighborGraph& graph, ComponentSearch& c) {
     // A block's unions read and write its own vertices only (every parent is a smaller vertex
     // of the same block), beside the other blocks'.
     std::int32_t* const part = parent.data();
-    const std::int64_t* const offsets = graph.offsets.data();
-    const std::int32_t* const indices = graph.indices.data();
     for (std::size_t v = first; v < last; ++v) part[v] = static_cast<std::int32_t>(v);
-    MinRootForest forest(parent);
-    for (std::size_t v = first; v < last; ++v) {
-      const auto self = static_cast<std::int32_t>(v);
-      // v's root, found once: v itself until its first union (the vertices before it united
-      // only with smaller ones), then the smaller root of each union.
-      std::int32_t root = self;
-      const std::int32_t* const row_end = indices + offsets[v + 1];
-      for (const std::int32_t* w = indices + offsets[v]; w != row_end && *w < self; ++w) {
-        if (static_cast<std::size_t>(*w) < first) {
-          crossing[b].emplace_back(self, *w);  // each once, from the later block
-        } else {
-          root = forest.link(root, forest.find(*w));
-        }
-      }
+    if (lanes == 8) {  // only where the build has the AVX2 code (checked above)
+#ifdef WINGFLOCK_AVX2_LANES
+      unite_block_by_8(graph, first, last, parent, crossing[b]);
+#endif
+    } else {
+      MinRootForest forest(parent);
+      for (std::size_t v = first; v < last; ++v) unite_row(forest, graph, v, first, crossing[b]);
     }
     // Every vertex straight to its root: ascending, a parent is done before its children.
     for (std::size_t v = first; v < last; ++v) {
@@ -605,6 +675,9 @@ BitGraph largest_component(const BitGraph& graph) { return largest_component_of(
 
 std::size_t connected_components(const NeighborGraph& graph) { return components_of(graph); }
 std::size_t connected_components(const BitGraph& graph) { return components_of(graph); }
+std::size_t connected_components(const NeighborGraph& graph, ComponentSearch& search) {
+  return count_components(graph, search);
+}
 
 namespace {
 

@@ -17,6 +17,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
+#include <vector>
 
 namespace wingflock {
 namespace {
@@ -317,6 +319,80 @@ TEST(AlgebraicConnectivity, SparseSolverAgreesWithTheDenseOne) {
   EXPECT_EQ(algebraic_connectivity_sparse(graph_of(1, {})), 0.0);
 }
 
+/// The widths of the component search's row search this CPU runs.
+std::vector<int> row_search_widths() {
+  ComponentSearch wide;
+  wide.lanes = 8;
+  try {
+    (void)connected_components(path(3), wide);
+    return {1, 8};
+  } catch (const std::invalid_argument&) {
+    return {1};
+  }
+}
+
+/// Components by breadth-first search, the reference.
+std::size_t components_by_bfs(const NeighborGraph& g) {
+  std::vector<char> seen(g.size(), 0);
+  std::size_t count = 0;
+  for (std::size_t s0 = 0; s0 < g.size(); ++s0) {
+    if (seen[s0]) continue;
+    ++count;
+    std::vector<std::size_t> queue{s0};
+    seen[s0] = 1;
+    for (std::size_t k = 0; k < queue.size(); ++k) {
+      for (const std::int32_t w : g.of(queue[k])) {
+        if (!seen[static_cast<std::size_t>(w)]) {
+          seen[static_cast<std::size_t>(w)] = 1;
+          queue.push_back(static_cast<std::size_t>(w));
+        }
+      }
+    }
+  }
+  return count;
+}
+
+TEST(Connectivity, EveryWidthOfTheRowSearchFindsTheComponents) {
+  // Graphs whose rows take each path of the wide search: no smaller neighbour, smaller ones
+  // under one root, under different parents (unions, deep trees: a path numbered from its
+  // far end), more than seven smaller ones (cliques), and random graphs of many components.
+  Rng rng(5);
+  std::vector<NeighborGraph> graphs;
+  for (const int size : {1, 2, 9, 17, 40}) {
+    const auto n = static_cast<std::size_t>(size);
+    std::vector<std::pair<int, int>> clique, star, reversed_path;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) clique.emplace_back(static_cast<int>(i), static_cast<int>(j));
+      if (i > 0) star.emplace_back(static_cast<int>(n - 1), static_cast<int>(i - 1));
+      if (i > 0) reversed_path.emplace_back(static_cast<int>(n - i), static_cast<int>(n - i - 1));
+    }
+    graphs.push_back(graph_of(n, clique));
+    graphs.push_back(graph_of(n, star));
+    graphs.push_back(graph_of(n, reversed_path));
+  }
+  for (int k = 0; k < 300; ++k) {
+    const auto n = static_cast<std::size_t>(rng.uniform(2.0, 300.0));
+    const double p = rng.uniform(0.0, 6.0) / static_cast<double>(n);
+    std::vector<std::pair<int, int>> edges;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        if (rng.uniform(0.0, 1.0) < p) edges.emplace_back(static_cast<int>(i), static_cast<int>(j));
+      }
+    }
+    graphs.push_back(graph_of(n, edges));
+  }
+  ComponentSearch kept;  // its arrays reused from graph to graph, as a run keeps them
+  for (const int lanes : row_search_widths()) {
+    kept.lanes = lanes;
+    for (std::size_t k = 0; k < graphs.size(); ++k) {
+      EXPECT_EQ(connected_components(graphs[k], kept), components_by_bfs(graphs[k])) << k << " " << lanes;
+    }
+  }
+  ComponentSearch odd;
+  odd.lanes = 4;
+  EXPECT_THROW((void)connected_components(path(3), odd), std::invalid_argument);
+}
+
 TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
   // 200 000 vertices (four blocks of the parallel union-find, six on three threads; the count
   // from the forest, the largest component from its labels): a geometric graph near
@@ -361,6 +437,11 @@ TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
       omp_set_num_threads(threads);
 #endif
       EXPECT_EQ(connected_components(g), size.size()) << threads;
+      for (const int lanes : row_search_widths()) {
+        ComponentSearch search;
+        search.lanes = lanes;
+        EXPECT_EQ(connected_components(g, search), size.size()) << threads << " " << lanes;
+      }
       const NeighborGraph big = largest_component(g);
       EXPECT_EQ(big.size(), size[static_cast<std::size_t>(best)]) << threads;
       // Renumbered in ascending order: the smallest vertex of the component comes first.

@@ -45,11 +45,17 @@ struct ComponentSearch {
   std::vector<std::int32_t> parent;  ///< (vertices) the search's union-find forest
   /// (blocks of vertices) the edges from each block to earlier ones, found by the search
   std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> crossing;
+  /// Entries of a row the search takes at a time: 8 (in AVX2's lanes, where the CPU has them),
+  /// 1, or 0 for the widest this CPU runs. Every width finds the same components; tests and
+  /// benchmarks set it.
+  int lanes = 0;
 };
 
 /// Number of connected components, by graph search (exact, no tolerance).
 [[nodiscard]] std::size_t connected_components(const NeighborGraph& graph);
 [[nodiscard]] std::size_t connected_components(const BitGraph& graph);
+/// The same in the caller's search, its arrays kept from graph to graph (and its `lanes`).
+[[nodiscard]] std::size_t connected_components(const NeighborGraph& graph, ComponentSearch& search);
 
 /// Maneuvering index kappa(t) over one step (SPEC 6, eq. 26 with the 1/N):
 /// (1/N) sum_i |wrap(psi_i(t+dt) - psi_i(t))| / ((n_max g / V_i(t)) dt)
