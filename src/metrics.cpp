@@ -844,13 +844,28 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
       const bool walk = nearest2.empty() || nearest2[i] < within2;
       if (!nearest2.empty()) min2 = std::min(min2, nearest2[i]);
       if (walk) {
+        // The walk's minimum in a local of its own, and no call inside the walk: min2 lives
+        // across the calls of the UAV loop, which may overwrite every SIMD register, and GCC
+        // kept it in memory, a store and a load on the chain of every edge (a tenth of a
+        // paper run in line). A UAV with a collision has its row walked again for them.
+        const auto collides = [&](std::int32_t j, double d2) {
+          return d2 < within2 && j > static_cast<std::int32_t>(i);
+        };
+        double walked2 = inf;
+        bool any = false;
         walk_edges(graph, i, [&](std::int32_t j) {
           const double d2 = squared_distance(q, now[static_cast<std::size_t>(j)].position());
-          min2 = std::min(min2, d2);
-          if (d2 < within2 && j > static_cast<std::int32_t>(i)) [[unlikely]] {
-            c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
-          }
+          walked2 = std::min(walked2, d2);
+          any = any || collides(j, d2);
         });
+        min2 = std::min(min2, walked2);  // squared distances: no -0, and NaN never taken
+        if (any) [[unlikely]] {
+          walk_edges(graph, i, [&](std::int32_t j) {
+            if (collides(j, squared_distance(q, now[static_cast<std::size_t>(j)].position()))) {
+              c.collisions.emplace_back(static_cast<std::int32_t>(i), j);
+            }
+          });
+        }
       }
       clearance.add(q);
     }
