@@ -6,6 +6,7 @@ option(WINGFLOCK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(WINGFLOCK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WINGFLOCK_FUZZ "Build the libFuzzer targets (needs clang; implies the sanitizers)" OFF)
 option(WINGFLOCK_OPENMP "Run the per-UAV loops of the step on OpenMP threads" ON)
+option(WINGFLOCK_LTO "Optimise across source files at link time (GCC, optimised builds)" ON)
 option(WINGFLOCK_JEMALLOC
        "Link the wingflock program and the benchmarks against jemalloc, on transparent huge pages"
        ON)
@@ -51,6 +52,25 @@ endif()
 if(WINGFLOCK_FUZZ)
   # Coverage instrumentation everywhere, the fuzzer's main only in the fuzz targets.
   add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+# Link-time optimisation: the step's stages call each other across source files (the
+# commands call the flocking, avoidance and autopilot laws once per UAV), and GCC inlines them
+# only at link time. 7-12 % off the steps (docs/performance.md); the same bits, since it
+# neither contracts nor reorders floating-point operations. Optimised GCC builds without the
+# sanitizers only. Its link-time code generation does not see the compile options of each
+# file, and GCC 12 then gives two notes that the compile steps do not: -Wpsabi for the AVX2
+# helpers vehicle.cpp is compiled without it for (above), and a -Wstringop-overflow false
+# positive inside std::string's operator+ (scenario_io.cpp's messages).
+if(WINGFLOCK_LTO AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT (WINGFLOCK_SANITIZE OR WINGFLOCK_FUZZ)
+   AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+  include(CheckIPOSupported)
+  check_ipo_supported(RESULT WINGFLOCK_IPO_SUPPORTED OUTPUT WINGFLOCK_IPO_OUTPUT)
+  if(WINGFLOCK_IPO_SUPPORTED)
+    set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+    add_link_options(-Wno-psabi -Wno-stringop-overflow)
+  else()
+    message(STATUS "wingflock: no link-time optimisation here (${WINGFLOCK_IPO_OUTPUT})")
+  endif()
 endif()
 
 add_library(wingflock

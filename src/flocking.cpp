@@ -63,9 +63,11 @@ template <FlockingMethod method>
   return {q, p, potential, static_cast<double>(graph.degree(i))};
 }
 
+/// Never inlined: the link-time optimiser put it into the step's sense pass, whose registers it
+/// then shared, and the proposed method's paper-size steps took 12 % longer.
 template <FlockingMethod method>
-void pass_over_pairs(const ControlParams& cp, const Kinematics& kin, std::span<NeighbourSums> sums,
-                     BitGraph& graph) {
+[[gnu::noinline]] void pass_over_pairs(const ControlParams& cp, const Kinematics& kin,
+                                       std::span<NeighbourSums> sums, BitGraph& graph) {
   const std::size_t n = kin.q.size();
   graph.n = n;
   const std::size_t words = graph.words();
