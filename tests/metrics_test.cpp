@@ -354,21 +354,23 @@ std::size_t components_by_bfs(const NeighborGraph& g) {
 
 TEST(Connectivity, EveryWidthOfTheRowSearchFindsTheComponents) {
   // Graphs whose rows take each path of the wide search: no smaller neighbour, smaller ones
-  // under one root, under different parents (unions, deep trees: a path numbered from its
-  // far end), more than seven smaller ones (cliques), and random graphs of many components.
+  // under one parent (stars, paths), in two trees (two interleaved paths joined at their far
+  // end), more than seven smaller ones (cliques), and random graphs of many components.
   Rng rng(5);
   std::vector<NeighborGraph> graphs;
   for (const int size : {1, 2, 9, 17, 40}) {
     const auto n = static_cast<std::size_t>(size);
-    std::vector<std::pair<int, int>> clique, star, reversed_path;
+    std::vector<std::pair<int, int>> clique, star, interleaved;
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = i + 1; j < n; ++j) clique.emplace_back(static_cast<int>(i), static_cast<int>(j));
       if (i > 0) star.emplace_back(static_cast<int>(n - 1), static_cast<int>(i - 1));
-      if (i > 0) reversed_path.emplace_back(static_cast<int>(n - i), static_cast<int>(n - i - 1));
+      if (i + 2 < n) interleaved.emplace_back(static_cast<int>(i), static_cast<int>(i + 2));
     }
+    if (n >= 2) interleaved.emplace_back(static_cast<int>(n - 2), static_cast<int>(n - 1));
     graphs.push_back(graph_of(n, clique));
     graphs.push_back(graph_of(n, star));
-    graphs.push_back(graph_of(n, reversed_path));
+    graphs.push_back(graph_of(n, interleaved));
+    graphs.push_back(path(n));
   }
   for (int k = 0; k < 300; ++k) {
     const auto n = static_cast<std::size_t>(rng.uniform(2.0, 300.0));
