@@ -357,12 +357,12 @@ class Cells {
     // past k, empty ones included).
     const auto& start = grid_.cell_start;
     return static_cast<std::uint64_t>(
-        std::upper_bound(start.begin(), start.end(), static_cast<std::int64_t>(k)) - start.begin() - 1);
+        std::upper_bound(start.begin(), start.end(), static_cast<std::int32_t>(k)) - start.begin() - 1);
   }
   /// The same, given the key `before` of the cell of a place before k: a walk along the table.
   [[nodiscard]] std::uint64_t cell_at(std::size_t k, std::uint64_t before) const {
     if (!dense_) return grid_.sorted_cell[k];
-    while (grid_.cell_start[before + 1] <= static_cast<std::int64_t>(k)) ++before;
+    while (grid_.cell_start[before + 1] <= static_cast<std::int32_t>(k)) ++before;
     return before;
   }
 
@@ -387,9 +387,11 @@ class Cells {
   }
 
  private:
-  /// Dense table: cell_start[c] is where cell c begins in order (a counting sort, O(n)).
+  /// Dense table: cell_start[c] is where cell c begins in order (a counting sort, O(n)). Its
+  /// entries are places of grid.order, which int32 indices number (in int64 the table took
+  /// 12 B a UAV at 10^6, about 1.5 cells a UAV).
   void count_into_table(std::size_t cells) {
-    std::vector<std::int64_t>& start = grid_.cell_start;
+    std::vector<std::int32_t>& start = grid_.cell_start;
     const std::vector<std::uint64_t>& cell = grid_.cell;
     const std::size_t n = cell.size();
     if (in_order_) {
@@ -400,7 +402,7 @@ class Cells {
       detail::parallel_for(n + 1, [&](std::size_t k) {
         const std::uint64_t from = k == 0 ? 0 : cell[k - 1] + 1;
         const std::uint64_t to = k == n ? cells : cell[k];
-        for (std::uint64_t c = from; c <= to; ++c) start[c] = static_cast<std::int64_t>(k);
+        for (std::uint64_t c = from; c <= to; ++c) start[c] = static_cast<std::int32_t>(k);
       });
       detail::parallel_for(n, [&](std::size_t k) { grid_.order[k] = static_cast<std::int32_t>(k); });
       return;
@@ -417,12 +419,12 @@ class Cells {
       bound[p] = std::min<std::uint64_t>(cell[p * n / parts], cells);
     }
     std::sort(bound.begin() + 1, bound.end() - 1);
-    std::vector<std::int64_t> base(parts + 1, 0);  // UAVs in the cells before each part
+    std::vector<std::int32_t> base(parts + 1, 0);  // UAVs in the cells before each part
     start.resize(cells + 1);
     detail::parallel_for(parts, [&](std::size_t p) {
       const std::uint64_t from = bound[p], to = bound[p + 1];
       for (std::uint64_t c = from; c < to; ++c) start[c] = 0;
-      std::int64_t count = 0;
+      std::int32_t count = 0;
       for (const std::uint64_t c : cell) {
         if (c >= from && c < to) {
           ++start[c];
@@ -434,9 +436,9 @@ class Cells {
     for (std::size_t p = 0; p < parts; ++p) base[p + 1] += base[p];
     detail::parallel_for(parts, [&](std::size_t p) {
       const std::uint64_t from = bound[p], to = bound[p + 1];
-      std::int64_t at = base[p];
+      std::int32_t at = base[p];
       for (std::uint64_t c = from; c < to; ++c) {
-        const std::int64_t count = start[c];
+        const std::int32_t count = start[c];
         start[c] = at;
         at += count;
       }
@@ -448,7 +450,7 @@ class Cells {
       for (std::uint64_t c = to; c > from + 1; --c) start[c - 1] = start[c - 2];  // ... and back
       if (from < to) start[from] = base[p];
     }, 2);
-    start[cells] = static_cast<std::int64_t>(n);
+    start[cells] = static_cast<std::int32_t>(n);
   }
 
   /// Sparse: keys sorted by a comparison sort, searched with binary searches.

@@ -85,7 +85,7 @@ struct NeighborGrid {
   std::vector<std::uint64_t> cell;        ///< (n_uav) cell key of each UAV
   std::vector<std::int32_t> order;        ///< (n_uav) UAV indices sorted by (cell, index)
   std::vector<std::uint64_t> sorted_cell; ///< (n_uav) cell keys in that order (sparse grids)
-  std::vector<std::int64_t> cell_start;   ///< (cells + 1) start of each cell in order (dense grids)
+  std::vector<std::int32_t> cell_start;   ///< (cells + 1) start of each cell in order (dense grids)
   std::vector<Vec3> sorted_q;             ///< (n_uav) positions in that order, unless already in it
   std::vector<std::vector<std::int32_t>> rows;  ///< buffers of the rows found per chunk of `order`, before they move into the graph
   CellGeometry geometry;                  ///< the cells of the last build
