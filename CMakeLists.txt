@@ -55,12 +55,13 @@ if(WINGFLOCK_FUZZ)
 endif()
 # Link-time optimisation: the step's stages call each other across source files (the
 # commands call the flocking, avoidance and autopilot laws once per UAV), and GCC inlines them
-# only at link time. 7-12 % off the steps (docs/performance.md); the same bits, since it
-# neither contracts nor reorders floating-point operations. Optimised GCC builds without the
-# sanitizers only. Its link-time code generation does not see the compile options of each
-# file, and GCC 12 then gives two notes that the compile steps do not: -Wpsabi for the AVX2
-# helpers vehicle.cpp is compiled without it for (above), and a -Wstringop-overflow false
-# positive inside std::string's operator+ (scenario_io.cpp's messages).
+# only at link time: 2-8 % off the large swarms' steps, 10-12 % off the paper's
+# (docs/performance.md); the same bits, since it neither contracts nor reorders
+# floating-point operations. Optimised GCC builds without the sanitizers only. Its link-time
+# code generation does not see each file's compile options, and GCC 12 then gives two notes
+# that the compile steps do not: -Wpsabi on the AVX2 helpers (vehicle.cpp is compiled with
+# -Wno-psabi, below), and a -Wstringop-overflow false positive inside std::string's operator+
+# (scenario_io.cpp's messages).
 if(WINGFLOCK_LTO AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT (WINGFLOCK_SANITIZE OR WINGFLOCK_FUZZ)
    AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
   include(CheckIPOSupported)
