@@ -867,8 +867,8 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
           });
         }
       }
-      clearance.add(q);
     }
+    clearance.add(now.subspan(begin, end - begin));
     c.position_sum = position_sum;
     c.kappa_sum = kappa_sum;
     c.min2 = min2;

@@ -190,6 +190,7 @@ ClearanceFold::ClearanceFold(std::span<const Obstacle> obstacles) {
     } else if (const auto& c = std::get<Cylinder>(o); !c.bottom && !c.top) {
       part = {&o, true, true, c.radius, {c.axis.x(), c.axis.y(), 0.0}, inf};
     }
+    radial_ = radial_ && part.radial;
     parts_.push_back(part);
   }
 }
@@ -215,6 +216,40 @@ void ClearanceFold::add(const Vec3& q) {
     }
   }
   if (inside) ++inside_;
+}
+
+void ClearanceFold::add(std::span<const VehicleState> uav) {
+  if (!radial_) {
+    for (const VehicleState& v : uav) add(v.position());
+    return;
+  }
+  // Each part's smallest s2 by the expressions of add(q), so the same bits; and whether some
+  // point lies near enough to be inside (the test of add(q), without its square root).
+  bool near = false;
+  for (Part& part : parts_) {
+    const double near2 = part.radius * part.radius * (1.0 + 1e-6);
+    double least = part.least;  // a local: in a register through the loop
+    bool close = false;
+    if (part.horizontal) {
+      for (const VehicleState& v : uav) {
+        const double s2 = Vec3{v.x - part.centre.x(), v.y - part.centre.y(), 0.0}.squaredNorm();
+        least = std::min(least, s2);
+        close |= !(s2 > near2);
+      }
+    } else {
+      for (const VehicleState& v : uav) {
+        const double s2 = (v.position() - part.centre).squaredNorm();
+        least = std::min(least, s2);
+        close |= !(s2 > near2);
+      }
+    }
+    part.least = least;
+    near |= close;
+  }
+  // Point by point, for the count: folding a point's s2 again changes no minimum.
+  if (near) {
+    for (const VehicleState& v : uav) add(v.position());
+  }
 }
 
 double ClearanceFold::min() const {

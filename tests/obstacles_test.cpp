@@ -164,6 +164,55 @@ TEST(ClearanceFold, TheSameBitsAsEachPointsClearance) {
   EXPECT_EQ(none.inside(), 0);
 }
 
+TEST(ClearanceFold, ABatchOfStatesIsTheSameBitsAsItsPointsOneAtATime) {
+  // Radial obstacles only (the batch's own loops) and with a bounded cylinder (point by point);
+  // batches far from every obstacle, and batches with points on, a hair inside and outside, and
+  // deep inside a surface.
+  const std::vector<std::vector<Obstacle>> sets{
+      {tower, ball, Sphere{{40.0, -20.0, 90.0}, 6.5}},
+      {tower, box, ball},
+  };
+  Rng rng(11);
+  std::vector<VehicleState> uav;
+  for (int k = 0; k < 3000; ++k) {
+    const bool near = k >= 2000;  // the first 2000 are far from every obstacle
+    const Vec3 centre = k % 2 == 0 ? Vec3(200.0, 30.0, 0.0) : Vec3(1.0, 2.0, 3.0);
+    const double radius = k % 2 == 0 ? 8.0 : 4.0;
+    const Vec3 dir = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), k % 2 == 0 ? 0.0 : rng.uniform(-1, 1)).normalized();
+    const double scale = !near ? rng.uniform(3.0, 30.0)
+                         : k % 4 < 2 ? 1.0 + rng.uniform(-1e-12, 1e-12)
+                                     : rng.uniform(0.0, 2.0);
+    const Vec3 q = centre + radius * scale * dir + (k % 2 == 0 ? Vec3(0, 0, rng.uniform(-50, 50)) : Vec3::Zero());
+    uav.push_back({q.x(), q.y(), q.z(), 20.0, 0.5, -1.0});
+  }
+  uav[2000].x = 208.0;  // on the tower's mantle
+  uav[2000].y = 30.0;
+  for (const std::vector<Obstacle>& obstacles : sets) {
+    for (const auto& [begin, count] : {std::pair<std::size_t, std::size_t>{0, 0}, {0, 1}, {5, 7},
+                                       {0, 2000}, {1990, 20}, {0, uav.size()}}) {
+      const std::span<const VehicleState> batch = std::span(uav).subspan(begin, count);
+      ClearanceFold whole(obstacles), each(obstacles);
+      whole.add(batch);
+      for (const VehicleState& v : batch) each.add(v.position());
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(whole.min()), std::bit_cast<std::uint64_t>(each.min()))
+          << obstacles.size() << " obstacles, " << count << " from " << begin;
+      EXPECT_EQ(whole.inside(), each.inside()) << count << " from " << begin;
+      if (count == uav.size()) {
+        EXPECT_GT(each.inside(), 100);
+        EXPECT_LT(each.min(), 0.0);
+      }
+    }
+    // Batches folded one after the other, as the metrics' chunks do.
+    ClearanceFold parts(obstacles), each(obstacles);
+    for (std::size_t from = 0; from < uav.size(); from += 700) {
+      parts.add(std::span(uav).subspan(from, std::min<std::size_t>(700, uav.size() - from)));
+    }
+    for (const VehicleState& v : uav) each.add(v.position());
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(parts.min()), std::bit_cast<std::uint64_t>(each.min()));
+    EXPECT_EQ(parts.inside(), each.inside());
+  }
+}
+
 TEST(ObstacleField, SumsObstacles) {
   const ObstaclePotentialParams params;
   const std::vector<Obstacle> obstacles{Cylinder{{200.0, 30.0}, 8.0, {}, {}},

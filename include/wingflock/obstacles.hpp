@@ -2,6 +2,7 @@
 /// Obstacles and the repulsive potential around them (eq. 11-12, SPEC 4).
 
 #include "wingflock/math.hpp"
+#include "wingflock/vehicle.hpp"
 
 #include <cstdint>
 #include <optional>
@@ -77,6 +78,10 @@ class ClearanceFold {
  public:
   explicit ClearanceFold(std::span<const Obstacle> obstacles);
   void add(const Vec3& q);
+  /// The same for the positions of `uav`, in any order. Where every obstacle is radial, each
+  /// folds the squared distances of all of them in one loop with no branch; the points go one
+  /// at a time only where one of them may be inside (a millionth beyond the surface or less).
+  void add(std::span<const VehicleState> uav);
   /// The smallest clearance of the points added [m]; +inf without points or obstacles.
   [[nodiscard]] double min() const;
   /// The points added that lie inside an obstacle.
@@ -94,6 +99,7 @@ class ClearanceFold {
     double least = 0.0;  ///< the smallest s2 (radial) or clearance of the points added
   };
   std::vector<Part> parts_;
+  bool radial_ = true;  ///< every part is radial
   std::int64_t inside_ = 0;
 };
 
