@@ -311,13 +311,19 @@ class Cells {
     for (std::size_t k = 0; k < 3; ++k) dims_[k] = coord(hi, k) + 2;
     grid.cell.resize(n);
     grid.order.resize(n);
-    detail::parallel_for(n, [&](std::size_t i) { grid.cell[i] = key(q[i]); });
-    // UAVs already in cell order (as the step keeps them at scale) need no sort and no copy.
-    const std::vector<std::uint64_t>& cell = grid.cell;
+    // The keys, and whether they ascend: UAVs already in cell order (as the step keeps them at
+    // scale) need no sort and no copy. A chunk compares its first key with the key of the UAV
+    // before it, taken again.
+    std::uint64_t* const cell = grid.cell.data();
     const auto sorted = detail::parallel_chunks<char>(n, [&](std::size_t b, std::size_t e) {
-      return static_cast<char>((b == 0 || cell[b - 1] <= cell[b]) &&
-                               std::is_sorted(cell.begin() + static_cast<std::ptrdiff_t>(b),
-                                              cell.begin() + static_cast<std::ptrdiff_t>(e)));
+      std::uint64_t before = b == 0 ? 0 : key(q[b - 1]);
+      bool ascending = true;
+      for (std::size_t i = b; i < e; ++i) {
+        cell[i] = key(q[i]);
+        ascending = ascending && before <= cell[i];
+        before = cell[i];
+      }
+      return static_cast<char>(ascending);
     });
     in_order_ = std::all_of(sorted.begin(), sorted.end(), [](char c) { return c != 0; });
     const double cells = static_cast<double>(dims_[0]) * static_cast<double>(dims_[1]) *
@@ -337,18 +343,28 @@ class Cells {
         in_order_(grid.geometry.in_order), dense_(grid.geometry.dense) {}
 
   [[nodiscard]] std::uint64_t coord(const Vec3& p, std::size_t k) const {
-    // (p - lo) / h >= 0, whose truncation is its floor; + 1 leaves room for the cell below.
-    const double cells = (p(static_cast<Eigen::Index>(k)) - lo_(static_cast<Eigen::Index>(k))) / h_;
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(cells)) + 1;
+    return index_of((p(static_cast<Eigen::Index>(k)) - lo_(static_cast<Eigen::Index>(k))) / h_);
   }
   [[nodiscard]] std::uint64_t key(std::uint64_t cx, std::uint64_t cy, std::uint64_t cz) const {
     return (cx * dims_[1] + cy) * dims_[2] + cz;
   }
+  /// key(coord(p, 0), coord(p, 1), coord(p, 2)), x and y divided in the two lanes of one
+  /// division (each lane coord's operations, so the same bits): the three divisions were most
+  /// of the time of a swarm's keys.
   [[nodiscard]] std::uint64_t key(const Vec3& p) const {
-    return key(coord(p, 0), coord(p, 1), coord(p, 2));
+    Pair xy;
+    std::memcpy(&xy, p.data(), sizeof xy);
+    const Pair cells = (xy - Pair{lo_.x(), lo_.y()}) / Pair{h_, h_};
+    return key(index_of(cells[0]), index_of(cells[1]), coord(p, 2));
   }
   [[nodiscard]] bool in_order() const { return in_order_; }
   [[nodiscard]] std::uint64_t height() const { return dims_[2]; }  ///< cells along z, margins included
+
+  /// The cell index of (p - lo) / h >= 0, whose truncation is its floor; + 1 leaves room for
+  /// the cell below.
+  [[nodiscard]] static std::uint64_t index_of(double cells) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(cells)) + 1;
+  }
 
   /// The key of the cell of the UAV at place k of grid.order.
   [[nodiscard]] std::uint64_t cell_at(std::size_t k) const {
