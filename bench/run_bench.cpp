@@ -234,6 +234,18 @@ void BM_ScaleRunSteps(benchmark::State& state) {
   x.report(state);
 }
 
+/// The target in its own words: a run's steps as BM_ScaleRunSteps takes them, with
+/// connectivity every step (the number of components, exact) and no other metric.
+void BM_ScaleRunStepsConnectivity(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
+  x.run_step();
+  for (auto _ : state) {
+    x.run_step();
+    benchmark::DoNotOptimize(connected_components(x.ws.graph, x.components));
+  }
+  x.report(state);
+}
+
 /// Sense, decide and command only (neighbours, flocking, avoidance): the step less advance.
 void BM_ScaleCommands(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
@@ -321,6 +333,11 @@ BENCHMARK(BM_ScaleStep)->Apply(scale_args);
 BENCHMARK(BM_ScaleStepFixedDensity)->Apply(scale_args);
 BENCHMARK(BM_ScaleStepWithConnectivity)->Apply(scale_args);
 BENCHMARK(BM_ScaleRunSteps)
+    ->ArgsProduct({{100000, 1000000}, {1, 2}})
+    ->ArgNames({"N", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ScaleRunStepsConnectivity)
     ->ArgsProduct({{100000, 1000000}, {1, 2}})
     ->ArgNames({"N", "threads"})
     ->Unit(benchmark::kMillisecond)
