@@ -424,10 +424,12 @@ class Cells {
       return;
     }
     // By parts of the key range, one per thread, side by side: each part counts, numbers and
-    // places the UAVs of its own cells, reading every key in ascending UAV order (a stable
-    // sort), so the table and the order are those of one counting sort, for any number of
-    // parts. The parts split at the keys of evenly spaced UAVs, which the step's swarm keeps
-    // almost sorted.
+    // places the UAVs of its own cells in ascending UAV order (a stable sort), so the table
+    // and the order are those of one counting sort, for any number of parts. The parts split
+    // at the keys of evenly spaced UAVs, which the step's swarm keeps almost sorted: part p's
+    // cells then hold almost all of the UAVs [p n / parts, (p + 1) n / parts), the part's own,
+    // and the few others (strays, the UAVs that changed cells) are listed by the part that
+    // owns them. Each part reads its own UAVs' keys and the lists, not every key.
     const auto parts = static_cast<std::size_t>(std::clamp(detail::max_threads(), 1, 64));
     std::vector<std::uint64_t> bound(parts + 1, cells);
     bound[0] = 0;
@@ -435,19 +437,41 @@ class Cells {
       bound[p] = std::min<std::uint64_t>(cell[p * n / parts], cells);
     }
     std::sort(bound.begin() + 1, bound.end() - 1);
+    const auto own = [n, parts](std::size_t p) { return std::pair{p * n / parts, (p + 1) * n / parts}; };
+    std::vector<std::vector<std::int32_t>>& strays = grid_.strays;
+    strays.resize(parts);
     std::vector<std::int32_t> base(parts + 1, 0);  // UAVs in the cells before each part
     start.resize(cells + 1);
+    // The cells' counts of the part's own UAVs, and its strays.
     detail::parallel_for(parts, [&](std::size_t p) {
       const std::uint64_t from = bound[p], to = bound[p + 1];
       for (std::uint64_t c = from; c < to; ++c) start[c] = 0;
+      strays[p].clear();
       std::int32_t count = 0;
-      for (const std::uint64_t c : cell) {
-        if (c >= from && c < to) {
-          ++start[c];
+      const auto [first, last] = own(p);
+      for (std::size_t i = first; i < last; ++i) {
+        if (cell[i] >= from && cell[i] < to) {
+          ++start[cell[i]];
           ++count;
+        } else {
+          strays[p].push_back(static_cast<std::int32_t>(i));
         }
       }
       base[p + 1] = count;
+    }, 2);
+    // The strays each part's cells hold, counted there.
+    detail::parallel_for(parts, [&](std::size_t p) {
+      const std::uint64_t from = bound[p], to = bound[p + 1];
+      for (std::size_t other = 0; other < parts; ++other) {
+        if (other == p) continue;
+        for (const std::int32_t i : strays[other]) {
+          const std::uint64_t c = cell[static_cast<std::size_t>(i)];
+          if (c >= from && c < to) {
+            ++start[c];
+            ++base[p + 1];
+          }
+        }
+      }
     }, 2);
     for (std::size_t p = 0; p < parts; ++p) base[p + 1] += base[p];
     detail::parallel_for(parts, [&](std::size_t p) {
@@ -458,11 +482,23 @@ class Cells {
         start[c] = at;
         at += count;
       }
-      for (std::size_t i = 0; i < n; ++i) {  // advances the starts to the cells' ends ...
-        if (cell[i] >= from && cell[i] < to) {
-          grid_.order[static_cast<std::size_t>(start[cell[i]]++)] = static_cast<std::int32_t>(i);
+      // Placed in ascending UAV order (advancing the starts to the cells' ends ...): the strays
+      // of the parts before, the part's own UAVs, the strays of the parts after.
+      const auto place = [&](std::size_t i) {
+        grid_.order[static_cast<std::size_t>(start[cell[i]]++)] = static_cast<std::int32_t>(i);
+      };
+      const auto place_strays = [&](std::size_t other) {
+        for (const std::int32_t i : strays[other]) {
+          const std::uint64_t c = cell[static_cast<std::size_t>(i)];
+          if (c >= from && c < to) place(static_cast<std::size_t>(i));
         }
+      };
+      for (std::size_t other = 0; other < p; ++other) place_strays(other);
+      const auto [first, last] = own(p);
+      for (std::size_t i = first; i < last; ++i) {
+        if (cell[i] >= from && cell[i] < to) place(i);
       }
+      for (std::size_t other = p + 1; other < parts; ++other) place_strays(other);
       for (std::uint64_t c = to; c > from + 1; --c) start[c - 1] = start[c - 2];  // ... and back
       if (from < to) start[from] = base[p];
     }, 2);

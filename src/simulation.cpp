@@ -30,6 +30,7 @@ MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
                 bytes(ws.graph_bits.bits);
   for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
+  for (const auto& strays : ws.grid.strays) m.workspace += sizeof(strays) + bytes(strays);
   m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
   return m;
 }

@@ -105,30 +105,46 @@ TEST(NeighborsGrid, CellOrderSortsByCellAndIndex) {
 }
 
 TEST(NeighborsGrid, CountingSortByPartsIsOneStableSortForAnyThreadCount) {
-  // A compact swarm (the dense cell table) in random order: the counting sort runs in parts
-  // of the key range, one per thread; order and table must be those of one stable sort.
+  // A compact swarm (the dense cell table): the counting sort runs in parts of the key range,
+  // one per thread, each reading its own UAVs and the others' strays; order and table must be
+  // those of one stable sort. In random order (almost every UAV a stray), and in cell order
+  // with a few UAVs moved across the swarm, as a step leaves it (few strays, some of them
+  // into every other part, several in one cell).
   std::mt19937_64 gen(9);
   std::uniform_real_distribution<double> uni(-600.0, 600.0);
-  std::vector<Vec3> q;
-  for (int k = 0; k < 30000; ++k) q.emplace_back(uni(gen), uni(gen), 100.0 + 0.02 * uni(gen));
-  for (const int threads : {1, 2, 3, 4}) {
-#ifdef _OPENMP
-    omp_set_num_threads(threads);
-#endif
+  std::vector<Vec3> random;
+  for (int k = 0; k < 30000; ++k) random.emplace_back(uni(gen), uni(gen), 100.0 + 0.02 * uni(gen));
+  std::vector<Vec3> stirred;
+  {
     NeighborGrid grid;
-    EXPECT_FALSE(cell_order(q, 25.0, grid));
-    std::vector<std::int32_t> reference(q.size());
-    std::iota(reference.begin(), reference.end(), 0);
-    std::stable_sort(reference.begin(), reference.end(), [&](std::int32_t a, std::int32_t b) {
-      return grid.cell[static_cast<std::size_t>(a)] < grid.cell[static_cast<std::size_t>(b)];
-    });
-    EXPECT_EQ(grid.order, reference) << threads;
-    ASSERT_FALSE(grid.cell_start.empty());
-    std::vector<std::uint64_t> sorted(grid.cell);
-    std::sort(sorted.begin(), sorted.end());
-    for (std::size_t c = 0; c < grid.cell_start.size(); ++c) {
-      const auto before = std::lower_bound(sorted.begin(), sorted.end(), c) - sorted.begin();
-      ASSERT_EQ(grid.cell_start[c], before) << "cell " << c << ", " << threads << " threads";
+    (void)cell_order(random, 25.0, grid);
+    for (const std::int32_t i : grid.order) stirred.push_back(random[static_cast<std::size_t>(i)]);
+    for (std::size_t k = 0; k < 300; ++k) {
+      const std::size_t from = gen() % stirred.size(), to = gen() % stirred.size();
+      stirred[from] = k % 3 == 0 ? stirred[to] : Vec3(uni(gen), uni(gen), 100.0);
+    }
+  }
+  for (const auto* q : {&random, &stirred}) {
+    for (const int threads : {1, 2, 3, 4}) {
+#ifdef _OPENMP
+      omp_set_num_threads(threads);
+#endif
+      NeighborGrid grid;
+      EXPECT_FALSE(cell_order(*q, 25.0, grid));
+      std::vector<std::int32_t> reference(q->size());
+      std::iota(reference.begin(), reference.end(), 0);
+      std::stable_sort(reference.begin(), reference.end(), [&](std::int32_t a, std::int32_t b) {
+        return grid.cell[static_cast<std::size_t>(a)] < grid.cell[static_cast<std::size_t>(b)];
+      });
+      const char* what = q == &random ? "random order" : "stirred cell order";
+      EXPECT_EQ(grid.order, reference) << what << ", " << threads << " threads";
+      ASSERT_FALSE(grid.cell_start.empty());
+      std::vector<std::uint64_t> sorted(grid.cell);
+      std::sort(sorted.begin(), sorted.end());
+      for (std::size_t c = 0; c < grid.cell_start.size(); ++c) {
+        const auto before = std::lower_bound(sorted.begin(), sorted.end(), c) - sorted.begin();
+        ASSERT_EQ(grid.cell_start[c], before) << "cell " << c << ", " << what << ", " << threads << " threads";
+      }
     }
   }
 #ifdef _OPENMP

@@ -87,6 +87,8 @@ struct NeighborGrid {
   std::vector<std::uint64_t> sorted_cell; ///< (n_uav) cell keys in that order (sparse grids)
   std::vector<std::int32_t> cell_start;   ///< (cells + 1) start of each cell in order (dense grids)
   std::vector<Vec3> sorted_q;             ///< (n_uav) positions in that order, unless already in it
+  /// (threads) the counting sort's strays: each part's UAVs whose cells another part holds
+  std::vector<std::vector<std::int32_t>> strays;
   std::vector<std::vector<std::int32_t>> rows;  ///< buffers of the rows found per chunk of `order`, before they move into the graph
   CellGeometry geometry;                  ///< the cells of the last build
   /// Candidates the distance test takes at a time: 2 (SSE2), 8 (AVX-512, where grid_lanes()
