@@ -502,6 +502,11 @@ class Cells {
       for (std::uint64_t c = to; c > from + 1; --c) start[c - 1] = start[c - 2];  // ... and back
       if (from < to) start[from] = base[p];
     }, 2);
+    // A sort from scratch (a run's first, of the draw) makes most UAVs strays; the lists keep
+    // no more than a few times what the sort of a moving swarm needs.
+    for (std::vector<std::int32_t>& list : strays) {
+      if (list.capacity() > 4 * list.size() + 1024) std::vector<std::int32_t>().swap(list);
+    }
     start[cells] = static_cast<std::int32_t>(n);
   }
 
