@@ -190,6 +190,7 @@ ClearanceFold::ClearanceFold(std::span<const Obstacle> obstacles) {
     } else if (const auto& c = std::get<Cylinder>(o); !c.bottom && !c.top) {
       part = {&o, true, true, c.radius, {c.axis.x(), c.axis.y(), 0.0}, inf};
     }
+    part.near2 = part.radius * part.radius * (1.0 + 1e-6);
     radial_ = radial_ && part.radial;
     parts_.push_back(part);
   }
@@ -204,16 +205,12 @@ void ClearanceFold::add(const Vec3& q) {
       inside = inside || rho <= 0.0;
       continue;
     }
-    // s2 by the expression of signed_distance, so the same bits. Square root and subtraction
-    // do not decrease with their argument: the smallest s2 gives the smallest clearance.
-    const double s2 = part.horizontal
-                          ? Vec3{q.x() - part.centre.x(), q.y() - part.centre.y(), 0.0}.squaredNorm()
-                          : (q - part.centre).squaredNorm();
+    // Square root and subtraction do not decrease with their argument: the smallest s2 gives
+    // the smallest clearance.
+    const double s2 = part.squared_distance(q);
     part.least = std::min(part.least, s2);
-    // Inside when sqrt(s2) <= radius; surely not a millionth beyond it (against an ulp).
-    if (!inside && !(s2 > part.radius * part.radius * (1.0 + 1e-6))) {
-      inside = std::sqrt(s2) - part.radius <= 0.0;
-    }
+    // Inside when sqrt(s2) <= radius; only near enough for it is the square root taken.
+    if (!inside && !(s2 > part.near2)) inside = std::sqrt(s2) - part.radius <= 0.0;
   }
   if (inside) ++inside_;
 }
@@ -223,25 +220,17 @@ void ClearanceFold::add(std::span<const VehicleState> uav) {
     for (const VehicleState& v : uav) add(v.position());
     return;
   }
-  // Each part's smallest s2 by the expressions of add(q), so the same bits; and whether some
-  // point lies near enough to be inside (the test of add(q), without its square root).
+  // Each part's smallest s2, as add(q) takes it, and whether some point lies near enough to
+  // be inside (the test of add(q), without its square root).
   bool near = false;
   for (Part& part : parts_) {
-    const double near2 = part.radius * part.radius * (1.0 + 1e-6);
-    double least = part.least;  // a local: in a register through the loop
+    const Part at = part;  // a copy: its fields in registers through the loop
+    double least = part.least;
     bool close = false;
-    if (part.horizontal) {
-      for (const VehicleState& v : uav) {
-        const double s2 = Vec3{v.x - part.centre.x(), v.y - part.centre.y(), 0.0}.squaredNorm();
-        least = std::min(least, s2);
-        close |= !(s2 > near2);
-      }
-    } else {
-      for (const VehicleState& v : uav) {
-        const double s2 = (v.position() - part.centre).squaredNorm();
-        least = std::min(least, s2);
-        close |= !(s2 > near2);
-      }
+    for (const VehicleState& v : uav) {
+      const double s2 = at.squared_distance(v.position());
+      least = std::min(least, s2);
+      close |= !(s2 > at.near2);
     }
     part.least = least;
     near |= close;

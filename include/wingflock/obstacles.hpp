@@ -97,6 +97,15 @@ class ClearanceFold {
     double radius = 0.0;
     Vec3 centre = Vec3::Zero();
     double least = 0.0;  ///< the smallest s2 (radial) or clearance of the points added
+    /// (radial) above this s2 a point is surely outside: a millionth beyond radius^2, against
+    /// an ulp of the square root
+    double near2 = 0.0;
+
+    /// (radial) q's s2, by the expression of signed_distance, so the same bits.
+    [[nodiscard]] double squared_distance(const Vec3& q) const {
+      return horizontal ? Vec3{q.x() - centre.x(), q.y() - centre.y(), 0.0}.squaredNorm()
+                        : (q - centre).squaredNorm();
+    }
   };
   std::vector<Part> parts_;
   bool radial_ = true;  ///< every part is radial
