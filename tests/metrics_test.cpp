@@ -331,25 +331,30 @@ std::vector<int> row_search_widths() {
   }
 }
 
-/// Components by breadth-first search, the reference.
-std::size_t components_by_bfs(const NeighborGraph& g) {
-  std::vector<char> seen(g.size(), 0);
-  std::size_t count = 0;
+/// Components by breadth-first search, the reference: each vertex's component, numbered in
+/// the order of their smallest vertices, and their sizes.
+struct BfsComponents {
+  std::vector<std::int32_t> label;
+  std::vector<std::size_t> size;
+};
+BfsComponents components_by_bfs(const NeighborGraph& g) {
+  BfsComponents c{std::vector<std::int32_t>(g.size(), -1), {}};
   for (std::size_t s0 = 0; s0 < g.size(); ++s0) {
-    if (seen[s0]) continue;
-    ++count;
+    if (c.label[s0] >= 0) continue;
+    const auto id = static_cast<std::int32_t>(c.size.size());
     std::vector<std::size_t> queue{s0};
-    seen[s0] = 1;
+    c.label[s0] = id;
     for (std::size_t k = 0; k < queue.size(); ++k) {
       for (const std::int32_t w : g.of(queue[k])) {
-        if (!seen[static_cast<std::size_t>(w)]) {
-          seen[static_cast<std::size_t>(w)] = 1;
+        if (c.label[static_cast<std::size_t>(w)] < 0) {
+          c.label[static_cast<std::size_t>(w)] = id;
           queue.push_back(static_cast<std::size_t>(w));
         }
       }
     }
+    c.size.push_back(queue.size());
   }
-  return count;
+  return c;
 }
 
 TEST(Connectivity, EveryWidthOfTheRowSearchFindsTheComponents) {
@@ -387,7 +392,8 @@ TEST(Connectivity, EveryWidthOfTheRowSearchFindsTheComponents) {
   for (const int lanes : row_search_widths()) {
     kept.lanes = lanes;
     for (std::size_t k = 0; k < graphs.size(); ++k) {
-      EXPECT_EQ(connected_components(graphs[k], kept), components_by_bfs(graphs[k])) << k << " " << lanes;
+      EXPECT_EQ(connected_components(graphs[k], kept), components_by_bfs(graphs[k]).size.size())
+          << k << " " << lanes;
     }
   }
   ComponentSearch odd;
@@ -412,23 +418,7 @@ TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
     NeighborGraph g;
     find_neighbors_grid(*points, 15.0, g, grid);  // about 4.9 neighbours: past percolation
     // Reference: components by BFS, their sizes, the largest (first among equals).
-    std::vector<std::int32_t> label(g.size(), -1);
-    std::vector<std::size_t> size;
-    for (std::size_t s0 = 0; s0 < g.size(); ++s0) {
-      if (label[s0] >= 0) continue;
-      const auto id = static_cast<std::int32_t>(size.size());
-      std::vector<std::size_t> queue{s0};
-      label[s0] = id;
-      for (std::size_t k = 0; k < queue.size(); ++k) {
-        for (const std::int32_t w : g.of(queue[k])) {
-          if (label[static_cast<std::size_t>(w)] < 0) {
-            label[static_cast<std::size_t>(w)] = id;
-            queue.push_back(static_cast<std::size_t>(w));
-          }
-        }
-      }
-      size.push_back(queue.size());
-    }
+    const auto [label, size] = components_by_bfs(g);
     const auto best = std::max_element(size.begin(), size.end()) - size.begin();
     ASSERT_GT(size.size(), 100u);
     ASSERT_GT(size[static_cast<std::size_t>(best)], 1000u);
