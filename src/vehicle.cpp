@@ -28,10 +28,12 @@ Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s
 
   // Airspeed (eq. 14): the along-track acceleration sets Vdot = (V_c - V) / tau_v; the
   // command is clamped into the speed band (eq. 2), so V, a first-order lag towards it,
-  // stays in the band.
+  // stays in the band. std::clamp's value (NaN stays NaN, and is marked), without a branch:
+  // with std::clamp and `if` GCC branched on which side clamped, which no predictor guesses
+  // where the clamp bites for most UAVs, on either side (the scale family's first seconds).
   const double V_c = s.V + vp.tau_v * (u.x() * c + u.y() * sn);
-  cmd.V_c = std::clamp(V_c, vp.v_min, vp.v_max);
-  if (cmd.V_c != V_c) clamps |= clamp_speed_command;
+  cmd.V_c = std::min(std::max(V_c, vp.v_min), vp.v_max);
+  clamps |= static_cast<unsigned>(cmd.V_c != V_c) * clamp_speed_command;
 
   // Heading (eq. 15): the cross-track acceleration sets V psidot. The increment is kept as it
   // is, not wrapped: it is a turn-rate demand in disguise, and under large accelerations it

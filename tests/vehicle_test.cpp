@@ -50,6 +50,22 @@ TEST(Vehicle, SpeedCommandIsClampedAndCounted) {
   clamps = 0;
   EXPECT_EQ(command_from_acceleration(vp, s, Vec3(-10, 0, 0), clamps).V_c, vp.v_min);
   EXPECT_EQ(clamps, unsigned{clamp_speed_command});
+
+  // On the band's edges the command is not clamped, and not marked.
+  for (const double edge : {vp.v_min, vp.v_max}) {
+    clamps = 0;
+    const VehicleState at{0, 0, 100, edge, 0, 0};
+    EXPECT_EQ(command_from_acceleration(vp, at, Vec3::Zero(), clamps).V_c, edge);
+    EXPECT_EQ(clamps, 0u) << edge;
+  }
+  // The mark adds to the bits already set; a NaN command stays NaN and is marked.
+  clamps = clamp_turn_rate;
+  EXPECT_EQ(command_from_acceleration(vp, s, Vec3(10, 0, 0), clamps).V_c, vp.v_max);
+  EXPECT_EQ(clamps, unsigned{clamp_turn_rate | clamp_speed_command});
+  clamps = 0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(command_from_acceleration(vp, s, Vec3(nan, 0, 0), clamps).V_c));
+  EXPECT_EQ(clamps, unsigned{clamp_speed_command});
 }
 
 TEST(Vehicle, TurnRateIsLimitedInTheCommandedDirection) {
