@@ -204,6 +204,31 @@ struct Eight {
   return filled + static_cast<std::size_t>(std::popcount(kept));
 }
 
+/// The smallest of the eight lanes (a minimum, exact in any order).
+[[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline double smallest(__m512d lanes) {
+  const __m256d half = _mm256_min_pd(_mm512_maskz_extractf64x4_pd(0xf, lanes, 0),
+                                     _mm512_maskz_extractf64x4_pd(0xf, lanes, 1));
+  const __m128d quarter = _mm_min_pd(_mm256_castpd256_pd128(half), _mm256_extractf128_pd(half, 1));
+  return _mm_cvtsd_f64(_mm_min_sd(quarter, _mm_unpackhi_pd(quarter, quarter)));
+}
+
+/// append_cell_by_8's rows for a cell whose candidates fill sizeof...(e) eights, loaded.
+template <std::size_t... e>
+[[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline std::size_t append_cell_by_eights(
+    const Eight* eights, __m512d within, const Vec3* sorted_q, std::size_t self,
+    std::size_t end, std::int32_t* out, std::size_t filled, std::size_t* ends, double* nearest,
+    std::index_sequence<e...>) {
+  for (std::size_t k = self; k < end; ++k) {
+    const __m512d xi = _mm512_set1_pd(sorted_q[k].x()), yi = _mm512_set1_pd(sorted_q[k].y()),
+                  zi = _mm512_set1_pd(sorted_q[k].z());
+    __m512d lanes = _mm512_set1_pd(std::numeric_limits<double>::infinity());
+    ((filled = append_eight(eights[e], xi, yi, zi, within, k, out, filled, lanes)), ...);
+    ends[k - self] = filled;
+    nearest[k - self] = smallest(lanes);
+  }
+  return filled;
+}
+
 /// The rows of the UAVs at places [self, end), which share a cell and so the stretches, eight
 /// candidates at a time in AVX-512's lanes; ends[u] is where the row of UAV self + u ends,
 /// nearest[u] its smallest squared distance kept (a minimum, exact in any order). The
@@ -232,6 +257,32 @@ struct Eight {
     }
   }
   const __m512d within = _mm512_set1_pd(r2);
+  if (shared) {
+    // The common counts by a loop of that many tests each: unrolled, the eights stay in
+    // registers, and the loop's exit, a different count from cell to cell, is one branch a
+    // cell instead of one a UAV.
+    switch (count) {
+      case 1:
+        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
+                                     nearest, std::make_index_sequence<1>{});
+      case 2:
+        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
+                                     nearest, std::make_index_sequence<2>{});
+      case 3:
+        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
+                                     nearest, std::make_index_sequence<3>{});
+      case 4:
+        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
+                                     nearest, std::make_index_sequence<4>{});
+      case 5:
+        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
+                                     nearest, std::make_index_sequence<5>{});
+      case 6:
+        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
+                                     nearest, std::make_index_sequence<6>{});
+      default: break;
+    }
+  }
   for (std::size_t k = self; k < end; ++k) {
     const __m512d xi = _mm512_set1_pd(sorted_q[k].x()), yi = _mm512_set1_pd(sorted_q[k].y()),
                   zi = _mm512_set1_pd(sorted_q[k].z());
@@ -249,10 +300,7 @@ struct Eight {
       }
     }
     ends[k - self] = filled;
-    const __m256d half = _mm256_min_pd(_mm512_maskz_extractf64x4_pd(0xf, lanes, 0),
-                                       _mm512_maskz_extractf64x4_pd(0xf, lanes, 1));
-    const __m128d quarter = _mm_min_pd(_mm256_castpd256_pd128(half), _mm256_extractf128_pd(half, 1));
-    nearest[k - self] = _mm_cvtsd_f64(_mm_min_sd(quarter, _mm_unpackhi_pd(quarter, quarter)));
+    nearest[k - self] = smallest(lanes);
   }
   return filled;
 }
