@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -312,13 +313,53 @@ template <std::size_t... e>
 /// graph's indices at 10^6 UAVs were 22 MB of fresh pages each step, faulted in and
 /// zero-filled on one thread (about 75 ms of a 250 ms step); grown from its size, a vector
 /// doubles, and could hold twice the memory.
-void size_for(std::vector<std::int32_t>& v, std::size_t entries) {
+///
+/// The first `keep` entries (at most v.size()) are kept, also through a reallocation; that one
+/// then holds both blocks for a moment.
+void size_for(std::vector<std::int32_t>& v, std::size_t entries, std::size_t keep = 0) {
   if (v.capacity() < entries || v.capacity() > entries + entries / 4) {
-    std::vector<std::int32_t>().swap(v);  // the old block freed before the new one is taken
-    v.reserve(entries + entries / 8);
+    if (keep == 0) std::vector<std::int32_t>().swap(v);  // the old block freed before the new one is taken
+    std::vector<std::int32_t> fresh;
+    fresh.reserve(entries + entries / 8);
+    fresh.assign(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(keep));
+    v = std::move(fresh);
   }
   v.resize(entries);
 }
+
+/// Where the grid search writes a chunk's rows: into the chunk's buffer, which only grows, or
+/// straight into the graph's indices while they have room (the chunks that follow the rows
+/// before them there).
+class RowsOut {
+ public:
+  explicit RowsOut(std::vector<std::int32_t>& buffer)
+      : buffer_(buffer), data_(buffer.data()), room_(buffer.size()) {}
+  RowsOut(std::vector<std::int32_t>& buffer, std::int32_t* graph, std::size_t room)
+      : buffer_(buffer), data_(graph), room_(room), direct_(true) {}
+
+  /// The rows, with room for `entries` from the start; the first `filled` are kept.
+  [[nodiscard]] std::int32_t* room_for(std::size_t entries, std::size_t filled) {
+    if (entries > room_) {
+      if (direct_) {
+        buffer_.assign(data_, data_ + filled);
+        direct_ = false;
+      }
+      buffer_.resize(2 * entries);
+      data_ = buffer_.data();
+      room_ = buffer_.size();
+    }
+    return data_;
+  }
+  [[nodiscard]] std::int32_t* data() const { return data_; }
+  /// Whether the rows are in the graph's indices.
+  [[nodiscard]] bool direct() const { return direct_; }
+
+ private:
+  std::vector<std::int32_t>& buffer_;
+  std::int32_t* data_;
+  std::size_t room_;
+  bool direct_ = false;
+};
 
 /// The uniform grid of one search: cells a hair wider than r, keyed (x, y, z) with a margin of
 /// one empty cell on every side, and the UAVs sorted by (cell key, index) into grid.order.
@@ -645,15 +686,14 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   // the three stretches are one.
   const bool flat = cells.height() <= 4;
   const std::int32_t* order = grid.order.data();
-  // Appends the rows of the UAVs at places [self, end), all in the cell `own`, to row[0 ..
-  // filled), `row` a buffer that only grows; ends[u] is where the row of UAV self + u ends.
-  // The cells around come from the key `own` by the keys' strides (the margins keep every one
-  // of them inside the grid).
+  // Appends the rows of the UAVs at places [self, end), all in the cell `own`, to the rows
+  // [0, filled) of `out`; ends[u] is where the row of UAV self + u ends. The cells around come
+  // from the key `own` by the keys' strides (the margins keep every one of them inside the
+  // grid).
   const std::uint64_t x_stride = cells.key(1, 0, 0), y_stride = cells.key(0, 1, 0);
   const auto visit = [&cells, flat, order, sorted_q, r2, x_stride, y_stride, lanes](
-                         std::size_t self, std::size_t end, std::uint64_t own,
-                         std::vector<std::int32_t>& row, std::size_t& filled, std::size_t* ends,
-                         double* nearest) {
+                         std::size_t self, std::size_t end, std::uint64_t own, RowsOut& out,
+                         std::size_t& filled, std::size_t* ends, double* nearest) {
     Stretches stretches;
     for (std::uint64_t column = own - x_stride; column <= own + x_stride; column += x_stride) {
       if (flat) {
@@ -665,12 +705,10 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
       }
     }
     // Room to write every candidate of every UAV, and 8 more for the wide test's last store.
-    const std::size_t room = filled + (end - self) * stretches.candidates + 8;
-    if (row.size() < room) row.resize(2 * room);
+    std::int32_t* const row = out.room_for(filled + (end - self) * stretches.candidates + 8, filled);
     if (lanes == 8) {  // only where the build has the wide test (checked above)
 #ifdef WINGFLOCK_AVX512_LANES
-      filled = append_cell_by_8(r2, sorted_q, order, stretches, self, end, row.data(), filled, ends,
-                                nearest);
+      filled = append_cell_by_8(r2, sorted_q, order, stretches, self, end, row, filled, ends, nearest);
 #endif
       return;
     }
@@ -678,7 +716,7 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
       nearest[k - self] = std::numeric_limits<double>::infinity();
       for (std::size_t s = 0; s < stretches.count; ++s) {
         filled = append_within(sorted_q[k], r2, sorted_q, order, stretches.first[s],
-                               stretches.last[s], k, row.data(), filled, nearest[k - self]);
+                               stretches.last[s], k, row, filled, nearest[k - self]);
       }
       ends[k - self] = filled;
     }
@@ -696,8 +734,20 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   if (grid.rows.size() < chunks) grid.rows.resize(chunks);
   const auto chunk_end = [&](std::size_t c) { return std::min(n, (c + 1) * chunk); };
   std::vector<std::int64_t> chunk_start(chunks + 1, 0);  // in graph.indices, once summed
+  // UAVs in cell order: the chunks from the first on, while one thread takes them in turn (the
+  // first thread's share), write their rows straight into the graph's indices, where they
+  // belong, as long as the last search's entries have room; the others are moved after. A
+  // chunk goes straight when the chunks before it all went so and are done: `straight`
+  // counts them, and `straight_entries` holds their rows' length. Where the rows go changes
+  // no entry.
+  std::atomic<std::size_t> straight{0};
+  std::size_t straight_entries = 0;
+  std::int32_t* const indices = graph.indices.data();
+  const std::size_t indices_room = graph.indices.size();
   detail::parallel_for(chunks, [&](std::size_t c) {
-    std::vector<std::int32_t>& rows = grid.rows[c];
+    RowsOut rows = cells.in_order() && straight.load(std::memory_order_acquire) == c
+                       ? RowsOut(grid.rows[c], indices + straight_entries, indices_room - straight_entries)
+                       : RowsOut(grid.rows[c]);
     std::array<std::size_t, per_visit> ends;
     std::array<double, per_visit> nearest;
     std::size_t filled = 0;
@@ -712,31 +762,38 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
         const std::size_t row_end = ends[k - first];
         if (!nearest2.empty()) nearest2[static_cast<std::size_t>(order[k])] = nearest[k - first];
         if (!cells.in_order()) {
-          std::sort(rows.begin() + static_cast<std::ptrdiff_t>(start),
-                    rows.begin() + static_cast<std::ptrdiff_t>(row_end));
+          std::sort(rows.data() + start, rows.data() + row_end);
         }
         graph.offsets[static_cast<std::size_t>(order[k]) + 1] = static_cast<std::int64_t>(row_end - start);
         start = row_end;
       }
     }
     chunk_start[c + 1] = static_cast<std::int64_t>(filled);
+    if (rows.direct()) {
+      straight_entries += filled;
+      straight.store(c + 1, std::memory_order_release);
+    }
   }, detail::parallel_min_chunks);
   for (std::size_t c = 0; c < chunks; ++c) chunk_start[c + 1] += chunk_start[c];
   if (!cells.in_order()) {
     for (std::size_t i = 0; i < n; ++i) graph.offsets[i + 1] += graph.offsets[i];
   }
-  size_for(graph.indices, static_cast<std::size_t>(chunk_start[chunks]));
+  const std::size_t straight_chunks = straight.load(std::memory_order_acquire);
+  size_for(graph.indices, static_cast<std::size_t>(chunk_start[chunks]), straight_entries);
   detail::parallel_for(chunks, [&](std::size_t c) {
     const std::int32_t* from = grid.rows[c].data();
     if (cells.in_order()) {
       // The chunk's UAVs are consecutive, and so are their rows: its offsets run on from the
-      // rows of the chunks before it, and its rows move in one copy.
+      // rows of the chunks before it, and its rows move in one copy (unless they went
+      // straight).
       std::int64_t at = chunk_start[c];
       for (std::size_t i = c * chunk; i < chunk_end(c); ++i) {
         at += graph.offsets[i + 1];  // row i's length, until here
         graph.offsets[i + 1] = at;
       }
-      std::copy(from, from + (at - chunk_start[c]), graph.indices.begin() + chunk_start[c]);
+      if (c >= straight_chunks) {
+        std::copy(from, from + (at - chunk_start[c]), graph.indices.begin() + chunk_start[c]);
+      }
       return;
     }
     for (std::size_t k = c * chunk; k < chunk_end(c); ++k) {

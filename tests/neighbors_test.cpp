@@ -263,6 +263,48 @@ TEST(NeighborsGrid, IndicesKeptAsTheCountDriftsAndBoundedWhenItFalls) {
             1.25 * static_cast<double>(graph.indices.size()));
 }
 
+TEST(NeighborsGrid, RowsStraightIntoTheGraphForAnyThreadCountAndRoomLeft) {
+  // UAVs in cell order, as the step keeps them: the first chunks' rows go straight into the
+  // graph's indices while the last search's entries have room, the others are moved after.
+  // The same graph as brute force for every room: the same entries again, fewer than the
+  // first thread's rows (the room runs out inside a chunk), and many more (the indices are
+  // reallocated, the rows written straight into them kept).
+  std::mt19937_64 gen(12);
+  const auto swarm_in_cell_order = [&gen](double half) {
+    std::uniform_real_distribution<double> uni(-half, half);
+    std::vector<Vec3> q;
+    for (int k = 0; k < 3000; ++k) q.emplace_back(uni(gen), uni(gen), 100.0 + 0.01 * uni(gen));
+    NeighborGrid cells;
+    (void)cell_order(q, 25.0, cells);
+    std::vector<Vec3> sorted;
+    for (const std::int32_t i : cells.order) sorted.push_back(q[static_cast<std::size_t>(i)]);
+    return sorted;
+  };
+  const std::vector<Vec3> dense = swarm_in_cell_order(150.0), sparse = swarm_in_cell_order(900.0);
+  NeighborGraph dense_brute, sparse_brute;
+  find_neighbors_brute_force(dense, 25.0, dense_brute);
+  find_neighbors_brute_force(sparse, 25.0, sparse_brute);
+  ASSERT_GT(dense_brute.indices.size(), 20 * sparse_brute.indices.size());
+#ifdef _OPENMP
+  for (const int threads : {1, 2, 3, 4}) {
+    omp_set_num_threads(threads);
+#else
+  for (const int threads : {1}) {
+#endif
+    NeighborGraph graph;
+    NeighborGrid scratch;
+    for (const bool is_dense : {true, true, false, true, false, false}) {
+      find_neighbors_grid(is_dense ? dense : sparse, 25.0, graph, scratch);
+      const NeighborGraph& brute = is_dense ? dense_brute : sparse_brute;
+      ASSERT_EQ(graph.offsets, brute.offsets) << threads << " threads";
+      ASSERT_EQ(graph.indices, brute.indices) << threads << " threads";
+    }
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
 TEST(NeighborsGrid, DenseAndSparseTablesAgree) {
   // A compact swarm takes the dense cell table, a widely spread one the sorted keys; both
   // must match brute force (MatchesBruteForceOnRandomSwarms covers both extents too).
