@@ -136,10 +136,7 @@ struct ScaleSetup {
     ws = make_workspace(sc);
   }
   /// One step as a run takes it: the slots sorted by cell, then the step.
-  void run_step() {
-    sort_by_cell(sc, s, ws);
-    step(sc, s, ws);
-  }
+  void run_step() { sort_and_step(sc, s, ws); }
   /// The per-step metrics of the step just taken from time t, as a run's measurer takes them
   /// (its collision list and component search kept from call to call): the components.
   std::int64_t measure(double t) {

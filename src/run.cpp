@@ -356,10 +356,15 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
 
   try {
     for (std::int64_t k = 0; k < steps && !(beside && beside->failed()); ++k) {
-      sort_by_cell(scenario, state, ws);  // large swarms: neighbours near in memory
       const double t_k = state.t;
-      if (on_snapshot) before = state;  // reuses its storage after the first step
-      step(scenario, state, ws);
+      // Large swarms sorted by cell first: neighbours near in memory.
+      if (on_snapshot) {
+        sort_by_cell(scenario, state, ws);
+        before = state;  // reuses its storage after the first step
+        step(scenario, state, ws);
+      } else {
+        sort_and_step(scenario, state, ws);
+      }
       // The sink sees snapshot k with the commands that were applied from it.
       if (on_snapshot) on_snapshot(before, ws);
       // The step left snapshot k's states in ws.next, in the slots of the new ones.

@@ -107,37 +107,62 @@ std::vector<std::int32_t> uav_slots(const SwarmState& state) {
   return slots;
 }
 
-void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+namespace {
+
+/// sort_by_cell; with `sense`, where it gathers the UAVs into their new slots, it also takes
+/// their headings and velocities there, the sense pass's (ws.q it writes in any case). Returns
+/// whether it did: then ws holds the sensing of the sorted state.
+bool sort_into_cells(const Scenario& scenario, SwarmState& state, Workspace& ws, bool sense) {
   const std::size_t n = state.uav.size();
-  if (n < cell_order_min_uav) return;
+  if (n < cell_order_min_uav) return false;
   if (state.id.size() != n) {
     state.id.resize(n);
     std::iota(state.id.begin(), state.id.end(), 0);
   }
   ws.q.resize(n);
   detail::parallel_for(n, [&](std::size_t k) { ws.q[k] = state.uav[k].position(); });
-  if (cell_order(ws.q, scenario.control.r, ws.grid)) return;
+  if (cell_order(ws.q, scenario.control.r, ws.grid)) return false;
 
   // Gather into the workspace's next-state arrays (scratch until the step fills them), then
   // swap. UAVs move a fraction of a cell per step, so after the first sort the gather reads
   // memory almost in sequence. The order array turns into the new ids in place; the ids'
   // array then becomes the grid's order, which adopt_cell_order makes the identity. The
   // positions are gathered too: the grid's cells, and ws.q, then hold for the new slots, and
-  // the step's search takes the cells as they are.
+  // the step's search takes the cells as they are. A chunk at a time, so that the headings
+  // are taken in lanes while the chunk's states are in cache.
   std::vector<std::int32_t>& order = ws.grid.order;
   ws.next.resize(n);
   ws.nu_next.resize(n);
-  detail::parallel_for(n, [&](std::size_t k) {
-    const auto from = static_cast<std::size_t>(order[k]);
-    ws.next[k] = state.uav[from];
-    ws.nu_next[k] = state.nu[from];
-    ws.q[k] = ws.next[k].position();
-    order[k] = state.id[from];
-  });
+  if (sense) {
+    ws.heading.resize(n);
+    ws.p.resize(n);
+  }
+  constexpr std::size_t chunk = 512;
+  detail::parallel_for((n + chunk - 1) / chunk, [&](std::size_t c) {
+    const std::size_t begin = c * chunk, end = std::min(n, begin + chunk);
+    for (std::size_t k = begin; k < end; ++k) {
+      const auto from = static_cast<std::size_t>(order[k]);
+      ws.next[k] = state.uav[from];
+      ws.nu_next[k] = state.nu[from];
+      ws.q[k] = ws.next[k].position();
+      order[k] = state.id[from];
+    }
+    if (!sense) return;
+    headings_of(std::span(ws.next).subspan(begin, end - begin),
+                std::span(ws.heading).subspan(begin, end - begin));
+    for (std::size_t k = begin; k < end; ++k) ws.p[k] = ws.heading[k].velocity(ws.next[k]);
+  }, detail::parallel_min_chunks);
   state.uav.swap(ws.next);
   state.nu.swap(ws.nu_next);
   state.id.swap(order);
   adopt_cell_order(ws.grid);
+  return sense;
+}
+
+}  // namespace
+
+void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  (void)sort_into_cells(scenario, state, ws, false);
 }
 
 void sort_by_id(SwarmState& state) {
@@ -160,8 +185,17 @@ namespace {
 /// small swarms, with every UAV's neighbour sums). Every per-UAV loop is parallel: each UAV
 /// writes only its own entries and reads the snapshot, so the result is the same bit for bit
 /// for any number of threads.
-void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
+///
+/// sensed: the sort's gather took the positions, headings and velocities of `state` into ws
+/// (sort_into_cells), and its cells hold for them; only the leader and the graph are left.
+void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws, bool sensed = false) {
   const std::size_t n = state.uav.size();
+  if (sensed) {
+    ws.leader = sample_leader(scenario.leader, state.t);
+    ws.nearest2.resize(n);
+    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, true, ws.nearest2);
+    return;
+  }
   ws.q.resize(n);
   // The headings of the UAVs [begin, end), a few at a time in SIMD lanes; then q and p of each.
   const auto sense_headings = [&](std::size_t begin, std::size_t end) {
@@ -300,10 +334,13 @@ const char* non_finite_field(const VehicleState& v) {
 
 }  // namespace
 
-void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+namespace {
+
+/// step; sensed: as sense() takes it.
+void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, bool sensed) {
   const std::size_t n = state.uav.size();
   const double dt = scenario.simulation.dt;
-  sense(scenario, state, ws);
+  sense(scenario, state, ws, sensed);
 
   // Decide, command, advance and check in one pass over blocks of UAVs, so that a block's
   // commands are still in cache when it advances. Advance: every UAV under its held command
@@ -363,6 +400,16 @@ void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   state.nu.swap(ws.nu_next);
   ++state.step;
   state.t = static_cast<double>(state.step) * dt;
+}
+
+}  // namespace
+
+void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  step_sensed(scenario, state, ws, false);
+}
+
+void sort_and_step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  step_sensed(scenario, state, ws, sort_into_cells(scenario, state, ws, true));
 }
 
 }  // namespace wingflock

@@ -10,6 +10,7 @@
 #endif
 
 #include <algorithm>
+#include <cstring>
 #include <numeric>
 
 namespace wingflock {
@@ -290,6 +291,45 @@ TEST(CellOrder, TheStepsSearchTakesTheSortsCellsOnlyForTheSamePositions) {
     find_neighbors_brute_force(ws.q, sc.control.r, brute);
     ASSERT_EQ(ws.graph.offsets, brute.offsets) << "step " << k;
     ASSERT_EQ(ws.graph.indices, brute.indices) << "step " << k;
+  }
+}
+
+TEST(CellOrder, SortAndStepIsTheSortThenTheStepBitForBit) {
+  // sort_and_step takes the headings and velocities in the sort's gather, and the step senses
+  // no further: the same states, damping, ids, sensing, graph, commands and clamps as
+  // sort_by_cell then step, under both flocking laws, also on a step whose swarm is in cell
+  // order already (the sort gathers nothing).
+  const auto same_bytes = [](const auto& a, const auto& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+  };
+  for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+    Scenario sc = large_swarm();
+    sc.control.flocking = method;
+    SwarmState apart = initial_state(sc, 6);
+    SwarmState fused = apart;
+    Workspace wa = make_workspace(sc), wf = make_workspace(sc);
+    for (int k = 0; k < 12; ++k) {
+      if (k == 7) {  // sorted already: the fused step's sort gathers nothing
+        sort_by_cell(sc, apart, wa);
+        sort_by_cell(sc, fused, wf);
+      }
+      sort_by_cell(sc, apart, wa);
+      step(sc, apart, wa);
+      sort_and_step(sc, fused, wf);
+      const std::string at = "step " + std::to_string(k);
+      ASSERT_TRUE(same_bytes(fused.uav, apart.uav)) << at;
+      ASSERT_TRUE(same_bytes(fused.nu, apart.nu)) << at;
+      ASSERT_EQ(fused.id, apart.id) << at;
+      ASSERT_TRUE(same_bytes(wf.q, wa.q)) << at;
+      ASSERT_TRUE(same_bytes(wf.p, wa.p)) << at;
+      ASSERT_TRUE(same_bytes(wf.heading, wa.heading)) << at;
+      ASSERT_TRUE(same_bytes(wf.nearest2, wa.nearest2)) << at;
+      ASSERT_EQ(wf.graph.offsets, wa.graph.offsets) << at;
+      ASSERT_EQ(wf.graph.indices, wa.graph.indices) << at;
+      ASSERT_TRUE(same_bytes(wf.command, wa.command)) << at;
+      ASSERT_EQ(wf.clamp_bits, wa.clamp_bits) << at;
+    }
+    EXPECT_NE(fused.id, initial_state(sc, 6).id);  // the slots were sorted
   }
 }
 

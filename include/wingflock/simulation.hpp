@@ -120,4 +120,11 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
 /// search (swarms of 128 UAVs or more; smaller ones reach the NumericalError).
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
+/// sort_by_cell, then step, the way a run takes them: the same bits as the two calls. Where the
+/// sort gathers the UAVs into new slots, it takes their headings and velocities there too,
+/// while their states are in cache, and the step uses them, and the sort's positions and
+/// cells, without sensing the swarm again (after sort_by_cell alone, step must: the state may
+/// have changed in between).
+void sort_and_step(const Scenario& scenario, SwarmState& state, Workspace& ws);
+
 }  // namespace wingflock
