@@ -230,6 +230,20 @@ template <std::size_t... e>
   return filled;
 }
 
+/// append_cell_by_eights for the cells of 1 to sizeof...(counts) eights: returns whether
+/// `count` is one of them (then `filled` has moved on).
+template <std::size_t... counts>
+[[gnu::target("avx512f,avx512vl"), gnu::always_inline]] inline bool append_cell_by_count(
+    std::size_t count, const Eight* eights, __m512d within, const Vec3* sorted_q,
+    std::size_t self, std::size_t end, std::int32_t* out, std::size_t& filled, std::size_t* ends,
+    double* nearest, std::index_sequence<counts...>) {
+  return ((count == counts + 1 &&
+           (filled = append_cell_by_eights(eights, within, sorted_q, self, end, out, filled, ends,
+                                           nearest, std::make_index_sequence<counts + 1>{}),
+            true)) ||
+          ...);
+}
+
 /// The rows of the UAVs at places [self, end), which share a cell and so the stretches, eight
 /// candidates at a time in AVX-512's lanes; ends[u] is where the row of UAV self + u ends,
 /// nearest[u] its smallest squared distance kept (a minimum, exact in any order). The
@@ -258,31 +272,12 @@ template <std::size_t... e>
     }
   }
   const __m512d within = _mm512_set1_pd(r2);
-  if (shared) {
-    // The common counts by a loop of that many tests each: unrolled, the eights stay in
-    // registers, and the loop's exit, a different count from cell to cell, is one branch a
-    // cell instead of one a UAV.
-    switch (count) {
-      case 1:
-        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
-                                     nearest, std::make_index_sequence<1>{});
-      case 2:
-        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
-                                     nearest, std::make_index_sequence<2>{});
-      case 3:
-        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
-                                     nearest, std::make_index_sequence<3>{});
-      case 4:
-        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
-                                     nearest, std::make_index_sequence<4>{});
-      case 5:
-        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
-                                     nearest, std::make_index_sequence<5>{});
-      case 6:
-        return append_cell_by_eights(eights.data(), within, sorted_q, self, end, out, filled, ends,
-                                     nearest, std::make_index_sequence<6>{});
-      default: break;
-    }
+  // The common counts by a loop of that many tests each: unrolled, the eights stay in
+  // registers, and the loop's exit, a different count from cell to cell, is one branch a cell
+  // instead of one a UAV.
+  if (shared && append_cell_by_count(count, eights.data(), within, sorted_q, self, end, out,
+                                     filled, ends, nearest, std::make_index_sequence<6>{})) {
+    return filled;
   }
   for (std::size_t k = self; k < end; ++k) {
     const __m512d xi = _mm512_set1_pd(sorted_q[k].x()), yi = _mm512_set1_pd(sorted_q[k].y()),

@@ -332,10 +332,6 @@ const char* non_finite_field(const VehicleState& v) {
   throw std::logic_error("throw_failure: the state is healthy");
 }
 
-}  // namespace
-
-namespace {
-
 /// step; sensed: as sense() takes it.
 void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, bool sensed) {
   const std::size_t n = state.uav.size();
