@@ -134,6 +134,7 @@ struct ScaleSetup {
 #endif
     s = initial_state(sc, 1);
     ws = make_workspace(sc);
+    ws.keep_commands = false;  // as a run without a snapshot sink
   }
   /// One step as a run takes it: the slots sorted by cell, then the step.
   void run_step() { sort_and_step(sc, s, ws); }

@@ -352,6 +352,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
     measurer.sample_beside();
   }
   ws.graph_rows = static_cast<bool>(on_snapshot);  // the metrics take the bits of a small swarm
+  ws.keep_commands = static_cast<bool>(on_snapshot);  // the sink sees the commands applied
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
   try {

@@ -80,9 +80,7 @@ Workspace make_workspace(const Scenario& scenario) {
   ws.q.resize(n);
   ws.p.resize(n);
   ws.heading.resize(n);
-  ws.command.resize(n);
   ws.nu_next.resize(n);
-  ws.clamp_bits.resize(n);
   ws.next.resize(n);
   ws.graph.offsets.assign(n + 1, 0);
   return ws;
@@ -254,7 +252,7 @@ constexpr std::size_t block = 64;
 /// Decide and command, a block of UAVs at a time, on the sensed snapshot: UAV i's flocking
 /// terms plus the obstacle term (eq. 8 or eq. 18 + 21), its damping nu after Algorithm 1 to
 /// ws.nu_next, and the autopilot commands for that acceleration (eq. 14-16, the speed command
-/// clamped) to ws.command and ws.clamp_bits. The block's accelerations are all taken before
+/// clamped) to the block's commands and clamp bits. The block's accelerations are all taken before
 /// its commands: a command read its acceleration's stores still in flight, which stalled the
 /// loads (the paper run's steps took 14 % longer). Each UAV reads the snapshot and writes its
 /// own entries only.
@@ -264,8 +262,11 @@ class Commander {
       : scenario_(scenario), state_(state), ws_(ws), kin_{ws.q, ws.p},
         small_(state.uav.size() < grid_min_uav) {}
 
-  /// UAVs [from, to), at most a block.
-  void operator()(std::size_t from, std::size_t to) const {
+  /// UAVs [from, to), at most a block; UAV i's command and clamp bits to command[i - from]
+  /// and clamp_bits[i - from]. Never inlined: inlined into the step's pass over blocks, it
+  /// left the flocking law and the obstacle field out of line, and the step took 3 % longer.
+  [[gnu::noinline]] void operator()(std::size_t from, std::size_t to, Command* command,
+                                    unsigned* clamp_bits) const {
     const ControlParams& cp = scenario_.control;
     std::array<Vec3, block> u;
     for (std::size_t i = from; i < to; ++i) {
@@ -275,9 +276,10 @@ class Commander {
       u[i - from] = flocking + avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
     }
     for (std::size_t i = from; i < to; ++i) {
-      ws_.clamp_bits[i] = 0;
-      ws_.command[i] = command_from_acceleration(scenario_.vehicle, state_.uav[i], ws_.heading[i],
-                                                 u[i - from], ws_.clamp_bits[i]);
+      unsigned& clamps = clamp_bits[i - from];
+      clamps = 0;
+      command[i - from] = command_from_acceleration(scenario_.vehicle, state_.uav[i], ws_.heading[i],
+                                                    u[i - from], clamps);
     }
   }
 
@@ -294,9 +296,12 @@ class Commander {
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   sense(scenario, state, ws);
   const std::size_t n = state.uav.size();
+  ws.command.resize(n);
+  ws.clamp_bits.resize(n);
   const Commander command(scenario, state, ws);
   detail::parallel_for((n + block - 1) / block, [&](std::size_t b) {
-    command(b * block, std::min(n, (b + 1) * block));
+    command(b * block, std::min(n, (b + 1) * block), ws.command.data() + b * block,
+            ws.clamp_bits.data() + b * block);
   }, detail::parallel_min_items / block);
 }
 
@@ -346,6 +351,10 @@ void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, boo
   // a run means nothing), reported for the first failing slot whatever the thread count;
   // clamps are counted. Both folds are exact, so the chunks' size changes no bit.
   const Commander command(scenario, state, ws);
+  if (ws.keep_commands) {
+    ws.command.resize(n);
+    ws.clamp_bits.resize(n);
+  }
   const double reach = scenario.simulation.max_distance;
   const auto healthy = [&](std::size_t i) {
     const VehicleState& v = ws.next[i];
@@ -360,25 +369,28 @@ void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, boo
   constexpr std::size_t chunk = 8 * block;
   const auto checks = detail::parallel_chunks<ChunkCheck, chunk>(n, [&](std::size_t begin, std::size_t end) {
     ChunkCheck c;
+    std::array<Command, block> block_commands;  // uninitialised: written before read
+    std::array<unsigned, block> block_clamps;
     for (std::size_t from = begin; from < end; from += block) {
-      const std::size_t to = std::min(end, from + block);
-      command(from, to);
+      const std::size_t to = std::min(end, from + block), count = to - from;
+      const std::span<Command> commands =
+          ws.keep_commands ? std::span(ws.command).subspan(from, count) : std::span(block_commands).first(count);
+      const std::span<unsigned> clamps =
+          ws.keep_commands ? std::span(ws.clamp_bits).subspan(from, count) : std::span(block_clamps).first(count);
+      command(from, to, commands.data(), clamps.data());
       if (scenario.simulation.integrator == Integrator::rk4) {
-        const std::size_t count = to - from;
         advance_rk4(scenario.vehicle, std::span(state.uav).subspan(from, count),
-                    std::span(ws.heading).subspan(from, count),
-                    std::span(ws.command).subspan(from, count), dt,
-                    std::span(ws.next).subspan(from, count),
-                    std::span(ws.clamp_bits).subspan(from, count));
+                    std::span(ws.heading).subspan(from, count), commands, dt,
+                    std::span(ws.next).subspan(from, count), clamps);
       } else {
         for (std::size_t i = from; i < to; ++i) {
           ws.next[i] = advance(scenario.vehicle, Integrator::euler, state.uav[i], ws.heading[i],
-                               ws.command[i], dt, ws.clamp_bits[i]);
+                               commands[i - from], dt, clamps[i - from]);
         }
       }
       for (std::size_t i = from; i < to; ++i) {
         if (c.first_failure == none && !healthy(i)) c.first_failure = i;
-        c.clamps.add(ws.clamp_bits[i]);
+        c.clamps.add(clamps[i - from]);
       }
     }
     return c;

@@ -333,6 +333,50 @@ TEST(CellOrder, SortAndStepIsTheSortThenTheStepBitForBit) {
   }
 }
 
+TEST(Step, CommandsHeldABlockAtATimeGiveTheSameSteps) {
+  // Without keep_commands the step holds each block's commands and clamp bits in its own
+  // arrays: the same states, damping, ids and clamp counts as with them kept in the
+  // workspace, for a large swarm (sort_and_step) and the paper's (step, RK4 and Euler); the
+  // workspace's two arrays stay empty, 28 B a UAV less.
+  const auto same_bytes = [](const auto& a, const auto& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+  };
+  Scenario euler;
+  euler.simulation.integrator = Integrator::euler;
+  for (const Scenario& sc : {large_swarm(), Scenario{}, euler}) {
+    const bool large = sc.swarm.n_uav >= static_cast<std::int64_t>(cell_order_min_uav);
+    SwarmState kept = initial_state(sc, 8), held = kept;
+    Workspace wk = make_workspace(sc), wh = make_workspace(sc);
+    wh.keep_commands = false;
+    std::int64_t clamped = 0;
+    for (int k = 0; k < 30; ++k) {
+      if (large) {
+        sort_and_step(sc, kept, wk);
+        sort_and_step(sc, held, wh);
+      } else {
+        step(sc, kept, wk);
+        step(sc, held, wh);
+      }
+      const std::string at = std::to_string(sc.swarm.n_uav) + " UAVs, step " + std::to_string(k);
+      ASSERT_TRUE(same_bytes(held.uav, kept.uav)) << at;
+      ASSERT_TRUE(same_bytes(held.nu, kept.nu)) << at;
+      ASSERT_EQ(held.id, kept.id) << at;
+      ASSERT_TRUE(same_bytes(wh.next, wk.next)) << at;
+      ASSERT_EQ(wh.clamps.speed_command, wk.clamps.speed_command) << at;
+      ASSERT_EQ(wh.clamps.turn_rate, wk.clamps.turn_rate) << at;
+      ASSERT_EQ(wh.clamps.climb_rate, wk.clamps.climb_rate) << at;
+      ASSERT_EQ(wh.clamps.speed_state, wk.clamps.speed_state) << at;
+      clamped += wk.clamps.speed_command + wk.clamps.turn_rate + wk.clamps.climb_rate;
+    }
+    EXPECT_GT(clamped, 0);  // the clamps were counted, not all zero
+    const auto n = static_cast<std::size_t>(sc.swarm.n_uav);
+    EXPECT_EQ(wk.command.size(), n);
+    EXPECT_TRUE(wh.command.empty() && wh.clamp_bits.empty());
+    EXPECT_EQ(memory_use(kept, wk).workspace - memory_use(held, wh).workspace,
+              n * (sizeof(Command) + sizeof(unsigned)));
+  }
+}
+
 TEST(CellOrder, LargeRunsAreTheSameForOneTwoAndFourThreads) {
   Scenario sc = large_swarm();
   sc.simulation.duration = 0.25;  // 10 steps, each re-sorted

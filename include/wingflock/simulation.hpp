@@ -46,13 +46,21 @@ struct Workspace {
   /// no rows, nor do the metrics: simulate() clears it unless a snapshot sink looks on.
   bool graph_rows = true;
   LeaderSample leader;              ///< leader at t_k
-  std::vector<Command> command;     ///< (n_uav) autopilot commands held over [t_k, t_k+1]
+  /// (n_uav) autopilot commands held over [t_k, t_k+1] (compute_commands; the step, where it
+  /// keeps them)
+  std::vector<Command> command;
   std::vector<double> nu_next;      ///< (n_uav) damping after Algorithm 1 [1/s^2]
   /// (n_uav; empty for small swarms, whose bit matrix the metrics walk) squared distance from
   /// each UAV to its nearest neighbour at t_k [m^2] (infinity: none), as the grid's search
   /// found it (find_neighbors_grid), for measure_step
   std::vector<double> nearest2;
-  std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of the step
+  std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of the step (as `command`)
+  /// Whether the step keeps every UAV's commands and clamp bits in `command` and `clamp_bits`
+  /// (a snapshot sink reads them). When false the step holds them a block of UAVs at a time,
+  /// and leaves both arrays as they were: 28 B a UAV that are neither held nor written back to
+  /// memory every step. The states, the damping and `clamps` are the same bit for bit either
+  /// way. simulate() clears it unless a snapshot sink looks on.
+  bool keep_commands = true;
   std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, the states of t_k they replaced
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
 };
