@@ -276,10 +276,10 @@ class Commander {
       u[i - from] = flocking + avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
     }
     for (std::size_t i = from; i < to; ++i) {
-      unsigned& clamps = clamp_bits[i - from];
-      clamps = 0;
+      unsigned& bits = clamp_bits[i - from];
+      bits = 0;
       command[i - from] = command_from_acceleration(scenario_.vehicle, state_.uav[i], ws_.heading[i],
-                                                    u[i - from], clamps);
+                                                    u[i - from], bits);
     }
   }
 
@@ -369,28 +369,29 @@ void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, boo
   constexpr std::size_t chunk = 8 * block;
   const auto checks = detail::parallel_chunks<ChunkCheck, chunk>(n, [&](std::size_t begin, std::size_t end) {
     ChunkCheck c;
-    std::array<Command, block> block_commands;  // uninitialised: written before read
+    // A block's commands and clamp bits, where the workspace keeps none.
+    std::array<Command, block> block_commands;
     std::array<unsigned, block> block_clamps;
     for (std::size_t from = begin; from < end; from += block) {
       const std::size_t to = std::min(end, from + block), count = to - from;
       const std::span<Command> commands =
           ws.keep_commands ? std::span(ws.command).subspan(from, count) : std::span(block_commands).first(count);
-      const std::span<unsigned> clamps =
+      const std::span<unsigned> clamp_bits =
           ws.keep_commands ? std::span(ws.clamp_bits).subspan(from, count) : std::span(block_clamps).first(count);
-      command(from, to, commands.data(), clamps.data());
+      command(from, to, commands.data(), clamp_bits.data());
       if (scenario.simulation.integrator == Integrator::rk4) {
         advance_rk4(scenario.vehicle, std::span(state.uav).subspan(from, count),
                     std::span(ws.heading).subspan(from, count), commands, dt,
-                    std::span(ws.next).subspan(from, count), clamps);
+                    std::span(ws.next).subspan(from, count), clamp_bits);
       } else {
         for (std::size_t i = from; i < to; ++i) {
           ws.next[i] = advance(scenario.vehicle, Integrator::euler, state.uav[i], ws.heading[i],
-                               commands[i - from], dt, clamps[i - from]);
+                               commands[i - from], dt, clamp_bits[i - from]);
         }
       }
       for (std::size_t i = from; i < to; ++i) {
         if (c.first_failure == none && !healthy(i)) c.first_failure = i;
-        c.clamps.add(clamps[i - from]);
+        c.clamps.add(clamp_bits[i - from]);
       }
     }
     return c;

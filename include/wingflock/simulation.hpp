@@ -89,7 +89,8 @@ class NumericalError : public std::runtime_error {
 /// x, y, h, V, psi; hdot_i(0) and nu_i(0) are set from the scenario.
 [[nodiscard]] SwarmState initial_state(const Scenario& scenario, std::uint64_t seed);
 
-/// Sizes a workspace for the scenario's swarm.
+/// Sizes a workspace for the scenario's swarm (`command` and `clamp_bits` are sized by the
+/// calls that fill them).
 [[nodiscard]] Workspace make_workspace(const Scenario& scenario);
 
 /// The slot of each UAV: slots[i] holds UAV i (the inverse of SwarmState::id). Throws
