@@ -371,9 +371,12 @@ TEST(Step, CommandsHeldABlockAtATimeGiveTheSameSteps) {
     EXPECT_GT(clamped, 0);  // the clamps were counted, not all zero
     const auto n = static_cast<std::size_t>(sc.swarm.n_uav);
     EXPECT_EQ(wk.command.size(), n);
-    EXPECT_TRUE(wh.command.empty() && wh.clamp_bits.empty());
-    EXPECT_EQ(memory_use(kept, wk).workspace - memory_use(held, wh).workspace,
-              n * (sizeof(Command) + sizeof(unsigned)));
+    EXPECT_EQ(wh.command.capacity() + wh.clamp_bits.capacity(), 0u);
+    // 28 B a UAV in memory_use (within one workspace: the search's scratch grows by timing).
+    const std::size_t without = memory_use(held, wh).workspace;
+    wh.command.resize(n);
+    wh.clamp_bits.resize(n);
+    EXPECT_EQ(memory_use(held, wh).workspace - without, n * (sizeof(Command) + sizeof(unsigned)));
   }
 }
 
