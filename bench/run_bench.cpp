@@ -285,6 +285,25 @@ BENCHMARK(BM_ScaleNeighboursLanes)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+/// compute_commands by the commands' build for any x86-64 (avx2:0) and for AVX2 (avx2:1,
+/// skipped where the CPU has none): the same commands (tested), in VEX's encoding.
+void BM_ScaleCommandsBuild(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(2)));
+  x.run_step();
+  if (state.range(1) == 1 && rk4_lanes() < 4) {
+    state.SkipWithError("no AVX2 on this CPU");
+    return;
+  }
+  x.ws.commands_avx2 = state.range(1) == 1;
+  for (auto _ : state) compute_commands(x.sc, x.s, x.ws);
+  x.report(state);
+}
+BENCHMARK(BM_ScaleCommandsBuild)
+    ->ArgsProduct({{100000, 1000000}, {0, 1}, {1, 2}})
+    ->ArgNames({"N", "avx2", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 /// The per-step metrics with connectivity and components, lambda2 excluded.
 void BM_ScaleMetrics(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));

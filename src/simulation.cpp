@@ -3,6 +3,7 @@
 #include "wingflock/rng.hpp"
 
 #include "parallel.hpp"
+#include "simd.hpp"
 
 #include <algorithm>
 #include <array>
@@ -260,13 +261,28 @@ class Commander {
  public:
   Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
       : scenario_(scenario), state_(state), ws_(ws), kin_{ws.q, ws.p},
-        small_(state.uav.size() < grid_min_uav) {}
+        small_(state.uav.size() < grid_min_uav),
+        avx2_(ws.commands_avx2 && detail::has_avx2_lanes()) {}
 
   /// UAVs [from, to), at most a block; UAV i's command and clamp bits to command[i - from]
-  /// and clamp_bits[i - from]. Never inlined: inlined into the step's pass over blocks, it
-  /// left the flocking law and the obstacle field out of line, and the step took 3 % longer.
-  [[gnu::noinline]] void operator()(std::size_t from, std::size_t to, Command* command,
-                                    unsigned* clamp_bits) const {
+  /// and clamp_bits[i - from]. By the build for AVX2 where the CPU has it (and the workspace
+  /// does not ask for the other), else by the build for any x86-64: the same operations in
+  /// the same order, so the same bits (the build contracts no multiply and add into an FMA).
+  void operator()(std::size_t from, std::size_t to, Command* command, unsigned* clamp_bits) const {
+#ifdef WINGFLOCK_AVX2_LANES
+    if (avx2_) return command_avx2(from, to, command, clamp_bits);
+#endif
+    command_baseline(from, to, command, clamp_bits);
+  }
+
+ private:
+  /// The block's commands, compiled twice below. Each build inlines everything it calls
+  /// (`flatten`), the flocking sums and laws, the obstacle field and the autopilot: GCC
+  /// inlines none of those, which are built for any x86-64, into an AVX2 function otherwise.
+  /// Never inlined into the step's pass over blocks: there it left the flocking law and the
+  /// obstacle field out of line, and the step took 3 % longer.
+  [[gnu::always_inline]] void command_block(std::size_t from, std::size_t to, Command* command,
+                                            unsigned* clamp_bits) const {
     const ControlParams& cp = scenario_.control;
     std::array<Vec3, block> u;
     for (std::size_t i = from; i < to; ++i) {
@@ -282,6 +298,18 @@ class Commander {
                                                     u[i - from], bits);
     }
   }
+  [[gnu::noinline, gnu::flatten]] void command_baseline(std::size_t from, std::size_t to,
+                                                        Command* command, unsigned* clamp_bits) const {
+    command_block(from, to, command, clamp_bits);
+  }
+#ifdef WINGFLOCK_AVX2_LANES
+  /// The same in AVX2's encoding (three-operand forms, no register copies): 2-3 % off a
+  /// large swarm's step (docs/performance.md).
+  [[gnu::noinline, gnu::flatten, gnu::target("avx2")]] void command_avx2(
+      std::size_t from, std::size_t to, Command* command, unsigned* clamp_bits) const {
+    command_block(from, to, command, clamp_bits);
+  }
+#endif
 
  private:
   const Scenario& scenario_;
@@ -289,6 +317,7 @@ class Commander {
   Workspace& ws_;
   Kinematics kin_;
   bool small_;  ///< the sums of the pass over pairs, not the rows of the grid's graph
+  bool avx2_;   ///< command_avx2, not command_baseline
 };
 
 }  // namespace

@@ -380,6 +380,52 @@ TEST(Step, CommandsHeldABlockAtATimeGiveTheSameSteps) {
   }
 }
 
+TEST(Step, CommandsBuiltForAvx2GiveTheSameSteps) {
+  // The commands' two builds (Workspace::commands_avx2): the same commands, states, damping,
+  // ids and clamp counts, for both flocking laws with both avoidance laws and the saturated
+  // leader feedback, on a large swarm (sort_and_step, the grid's rows) and the paper's (step,
+  // the pass over the pairs).
+  if (rk4_lanes() < 4) GTEST_SKIP() << "no AVX2 on this CPU or in this build";
+  const auto same_bytes = [](const auto& a, const auto& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+  };
+  for (const int n : {20, 5000}) {
+    for (const bool proposed : {false, true}) {
+      Scenario sc = large_swarm(n);
+      sc.control.flocking = proposed ? FlockingMethod::altitude_consensus : FlockingMethod::normal;
+      sc.control.avoidance = proposed ? AvoidanceMethod::lm_apf : AvoidanceMethod::apf;
+      if (proposed) sc.control.leader_saturation = 40.0;
+      const bool large = n >= static_cast<int>(cell_order_min_uav);
+      SwarmState wide = initial_state(sc, 5), baseline = wide;
+      Workspace ww = make_workspace(sc), wb = make_workspace(sc);
+      wb.commands_avx2 = false;
+      compute_commands(sc, wide, ww);
+      compute_commands(sc, baseline, wb);
+      const std::string what = std::to_string(n) + (proposed ? " UAVs, proposed" : " UAVs, normal");
+      ASSERT_TRUE(same_bytes(wb.command, ww.command)) << what;
+      ASSERT_TRUE(same_bytes(wb.nu_next, ww.nu_next)) << what;
+      for (int k = 0; k < 30; ++k) {
+        if (large) {
+          sort_and_step(sc, wide, ww);
+          sort_and_step(sc, baseline, wb);
+        } else {
+          step(sc, wide, ww);
+          step(sc, baseline, wb);
+        }
+        const std::string at = what + ", step " + std::to_string(k);
+        ASSERT_TRUE(same_bytes(baseline.uav, wide.uav)) << at;
+        ASSERT_TRUE(same_bytes(baseline.nu, wide.nu)) << at;
+        ASSERT_EQ(baseline.id, wide.id) << at;
+        ASSERT_TRUE(same_bytes(wb.command, ww.command)) << at;
+        ASSERT_EQ(wb.clamps.speed_command, ww.clamps.speed_command) << at;
+        ASSERT_EQ(wb.clamps.turn_rate, ww.clamps.turn_rate) << at;
+        ASSERT_EQ(wb.clamps.climb_rate, ww.clamps.climb_rate) << at;
+        ASSERT_EQ(wb.clamps.speed_state, ww.clamps.speed_state) << at;
+      }
+    }
+  }
+}
+
 TEST(CellOrder, LargeRunsAreTheSameForOneTwoAndFourThreads) {
   Scenario sc = large_swarm();
   sc.simulation.duration = 0.25;  // 10 steps, each re-sorted

@@ -61,6 +61,9 @@ struct Workspace {
   /// memory every step. The states, the damping and `clamps` are the same bit for bit either
   /// way. simulate() clears it unless a snapshot sink looks on.
   bool keep_commands = true;
+  /// Whether the commands run their build for AVX2 where the CPU has AVX2 (false: the build
+  /// for any x86-64, as on a CPU without it). Both give the same bits; tests compare them.
+  bool commands_avx2 = true;
   std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, the states of t_k they replaced
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
 };
