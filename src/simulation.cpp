@@ -276,11 +276,7 @@ class Commander {
   }
 
  private:
-  /// The block's commands, compiled twice below. Each build inlines everything it calls
-  /// (`flatten`), the flocking sums and laws, the obstacle field and the autopilot: GCC
-  /// inlines none of those, which are built for any x86-64, into an AVX2 function otherwise.
-  /// Never inlined into the step's pass over blocks: there it left the flocking law and the
-  /// obstacle field out of line, and the step took 3 % longer.
+  /// The block's commands, compiled twice below.
   [[gnu::always_inline]] void command_block(std::size_t from, std::size_t to, Command* command,
                                             unsigned* clamp_bits) const {
     const ControlParams& cp = scenario_.control;
@@ -298,6 +294,11 @@ class Commander {
                                                     u[i - from], bits);
     }
   }
+  /// The two builds. Each inlines everything it calls (`flatten`): the flocking sums and
+  /// laws, the obstacle field and the autopilot, which GCC otherwise inlines into no AVX2
+  /// function, since they are built for any x86-64. Neither is inlined into the step's pass
+  /// over blocks: there the commands left the flocking law and the obstacle field out of line,
+  /// and the step took 3 % longer.
   [[gnu::noinline, gnu::flatten]] void command_baseline(std::size_t from, std::size_t to,
                                                         Command* command, unsigned* clamp_bits) const {
     command_block(from, to, command, clamp_bits);
@@ -311,7 +312,6 @@ class Commander {
   }
 #endif
 
- private:
   const Scenario& scenario_;
   const SwarmState& state_;
   Workspace& ws_;

@@ -383,8 +383,8 @@ TEST(Step, CommandsHeldABlockAtATimeGiveTheSameSteps) {
 TEST(Step, CommandsBuiltForAvx2GiveTheSameSteps) {
   // The commands' two builds (Workspace::commands_avx2): the same commands, states, damping,
   // ids and clamp counts, for both flocking laws with both avoidance laws and the saturated
-  // leader feedback, on a large swarm (sort_and_step, the grid's rows) and the paper's (step,
-  // the pass over the pairs).
+  // leader feedback, on a large swarm (sort_and_step, the grid's rows) and one of the paper's
+  // size (step, the pass over the pairs).
   if (rk4_lanes() < 4) GTEST_SKIP() << "no AVX2 on this CPU or in this build";
   const auto same_bytes = [](const auto& a, const auto& b) {
     return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
