@@ -166,6 +166,37 @@ Scenario large_swarm(int n = 5000) {
                             {{"swarm.n_uav", std::to_string(n)}});
 }
 
+/// Whether two arrays hold the same bytes: the same bits, signed zeros and NaNs included.
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+/// One step of each of two copies of a swarm, as a run takes it: sorted by cell (a swarm of
+/// at least cell_order_min_uav) and stepped.
+void step_both(const Scenario& sc, SwarmState& a, Workspace& wa, SwarmState& b, Workspace& wb) {
+  if (a.uav.size() >= cell_order_min_uav) {
+    sort_and_step(sc, a, wa);
+    sort_and_step(sc, b, wb);
+  } else {
+    step(sc, a, wa);
+    step(sc, b, wb);
+  }
+}
+
+/// Asserts that two copies of a swarm hold the same states, damping and ids, and their last
+/// steps the same clamp counts, byte for byte; `at` names the step.
+void expect_same_swarms(const SwarmState& a, const Workspace& wa, const SwarmState& b,
+                        const Workspace& wb, const std::string& at) {
+  ASSERT_TRUE(same_bytes(a.uav, b.uav)) << at;
+  ASSERT_TRUE(same_bytes(a.nu, b.nu)) << at;
+  ASSERT_EQ(a.id, b.id) << at;
+  ASSERT_EQ(wa.clamps.speed_command, wb.clamps.speed_command) << at;
+  ASSERT_EQ(wa.clamps.turn_rate, wb.clamps.turn_rate) << at;
+  ASSERT_EQ(wa.clamps.climb_rate, wb.clamps.climb_rate) << at;
+  ASSERT_EQ(wa.clamps.speed_state, wb.clamps.speed_state) << at;
+}
+
 TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
   // A large swarm (the grid's search), both flocking laws, a few steps in: ws.nearest2 is the
   // smallest squared distance over the UAV's row of the step's graph, infinity for a UAV
@@ -299,9 +330,6 @@ TEST(CellOrder, SortAndStepIsTheSortThenTheStepBitForBit) {
   // no further: the same states, damping, ids, sensing, graph, commands and clamps as
   // sort_by_cell then step, under both flocking laws, also on a step whose swarm is in cell
   // order already (the sort gathers nothing).
-  const auto same_bytes = [](const auto& a, const auto& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
-  };
   for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
     Scenario sc = large_swarm();
     sc.control.flocking = method;
@@ -338,34 +366,18 @@ TEST(Step, CommandsHeldABlockAtATimeGiveTheSameSteps) {
   // arrays: the same states, damping, ids and clamp counts as with them kept in the
   // workspace, for a large swarm (sort_and_step) and the paper's (step, RK4 and Euler); the
   // workspace's two arrays stay empty, 28 B a UAV less.
-  const auto same_bytes = [](const auto& a, const auto& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
-  };
   Scenario euler;
   euler.simulation.integrator = Integrator::euler;
   for (const Scenario& sc : {large_swarm(), Scenario{}, euler}) {
-    const bool large = sc.swarm.n_uav >= static_cast<std::int64_t>(cell_order_min_uav);
     SwarmState kept = initial_state(sc, 8), held = kept;
     Workspace wk = make_workspace(sc), wh = make_workspace(sc);
     wh.keep_commands = false;
     std::int64_t clamped = 0;
     for (int k = 0; k < 30; ++k) {
-      if (large) {
-        sort_and_step(sc, kept, wk);
-        sort_and_step(sc, held, wh);
-      } else {
-        step(sc, kept, wk);
-        step(sc, held, wh);
-      }
+      step_both(sc, kept, wk, held, wh);
       const std::string at = std::to_string(sc.swarm.n_uav) + " UAVs, step " + std::to_string(k);
-      ASSERT_TRUE(same_bytes(held.uav, kept.uav)) << at;
-      ASSERT_TRUE(same_bytes(held.nu, kept.nu)) << at;
-      ASSERT_EQ(held.id, kept.id) << at;
+      ASSERT_NO_FATAL_FAILURE(expect_same_swarms(held, wh, kept, wk, at));
       ASSERT_TRUE(same_bytes(wh.next, wk.next)) << at;
-      ASSERT_EQ(wh.clamps.speed_command, wk.clamps.speed_command) << at;
-      ASSERT_EQ(wh.clamps.turn_rate, wk.clamps.turn_rate) << at;
-      ASSERT_EQ(wh.clamps.climb_rate, wk.clamps.climb_rate) << at;
-      ASSERT_EQ(wh.clamps.speed_state, wk.clamps.speed_state) << at;
       clamped += wk.clamps.speed_command + wk.clamps.turn_rate + wk.clamps.climb_rate;
     }
     EXPECT_GT(clamped, 0);  // the clamps were counted, not all zero
@@ -386,16 +398,12 @@ TEST(Step, CommandsBuiltForAvx2GiveTheSameSteps) {
   // leader feedback, on a large swarm (sort_and_step, the grid's rows) and one of the paper's
   // size (step, the pass over the pairs).
   if (rk4_lanes() < 4) GTEST_SKIP() << "no AVX2 on this CPU or in this build";
-  const auto same_bytes = [](const auto& a, const auto& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
-  };
   for (const int n : {20, 5000}) {
     for (const bool proposed : {false, true}) {
       Scenario sc = large_swarm(n);
       sc.control.flocking = proposed ? FlockingMethod::altitude_consensus : FlockingMethod::normal;
       sc.control.avoidance = proposed ? AvoidanceMethod::lm_apf : AvoidanceMethod::apf;
       if (proposed) sc.control.leader_saturation = 40.0;
-      const bool large = n >= static_cast<int>(cell_order_min_uav);
       SwarmState wide = initial_state(sc, 5), baseline = wide;
       Workspace ww = make_workspace(sc), wb = make_workspace(sc);
       wb.commands_avx2 = false;
@@ -405,22 +413,10 @@ TEST(Step, CommandsBuiltForAvx2GiveTheSameSteps) {
       ASSERT_TRUE(same_bytes(wb.command, ww.command)) << what;
       ASSERT_TRUE(same_bytes(wb.nu_next, ww.nu_next)) << what;
       for (int k = 0; k < 30; ++k) {
-        if (large) {
-          sort_and_step(sc, wide, ww);
-          sort_and_step(sc, baseline, wb);
-        } else {
-          step(sc, wide, ww);
-          step(sc, baseline, wb);
-        }
+        step_both(sc, wide, ww, baseline, wb);
         const std::string at = what + ", step " + std::to_string(k);
-        ASSERT_TRUE(same_bytes(baseline.uav, wide.uav)) << at;
-        ASSERT_TRUE(same_bytes(baseline.nu, wide.nu)) << at;
-        ASSERT_EQ(baseline.id, wide.id) << at;
+        ASSERT_NO_FATAL_FAILURE(expect_same_swarms(baseline, wb, wide, ww, at));
         ASSERT_TRUE(same_bytes(wb.command, ww.command)) << at;
-        ASSERT_EQ(wb.clamps.speed_command, ww.clamps.speed_command) << at;
-        ASSERT_EQ(wb.clamps.turn_rate, ww.clamps.turn_rate) << at;
-        ASSERT_EQ(wb.clamps.climb_rate, ww.clamps.climb_rate) << at;
-        ASSERT_EQ(wb.clamps.speed_state, ww.clamps.speed_state) << at;
       }
     }
   }
