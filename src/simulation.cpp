@@ -304,8 +304,8 @@ class Commander {
     command_block(from, to, command, clamp_bits);
   }
 #ifdef WINGFLOCK_AVX2_LANES
-  /// The same in AVX2's encoding (three-operand forms, no register copies): 2-3 % off a
-  /// large swarm's step (docs/performance.md).
+  /// The same in AVX2's encoding (three-operand forms, no register copies): about 1 % off a
+  /// large swarm's step, `flatten` another 1 % (docs/performance.md).
   [[gnu::noinline, gnu::flatten, gnu::target("avx2")]] void command_avx2(
       std::size_t from, std::size_t to, Command* command, unsigned* clamp_bits) const {
     command_block(from, to, command, clamp_bits);
