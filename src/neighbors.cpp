@@ -365,8 +365,15 @@ class Cells {
     const std::size_t n = q.size();
     grid.geometry.valid = false;
     // With |dx| <= r the two cell indices differ by at most 1 even after the rounding of
-    // (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9).
-    h_ = r * (1.0 + 1e-9);
+    // (x - x_min) / h (its error is ~1e-16 relative; the margin 1e-9). With a skin, two UAVs
+    // within r now, each within half the skin of its anchor (within_skin, whose rounded test
+    // the same margin covers), were within r + skin of each other at the build.
+    const double skin = grid.skin;
+    if (!(skin >= 0.0) || !std::isfinite(skin)) {
+      throw std::invalid_argument("find_neighbors_grid: the grid's skin is " + std::to_string(skin) +
+                                  " m; expected a finite number >= 0");
+    }
+    h_ = (r + skin) * (1.0 + 1e-9);
     // Bounds by chunks in parallel, with each chunk's first position that is not finite (a
     // UAV with no cell): minima, maxima and the first are exact in any order.
     struct Box {
@@ -398,7 +405,15 @@ class Cells {
     // The keys, and whether they ascend: UAVs already in cell order (as the step keeps them at
     // scale) need no sort and no copy. A chunk compares its first key with the key of the UAV
     // before it, taken again.
+    // With a skin the positions are the anchors too, copied in the same pass.
     std::uint64_t* const cell = grid.cell.data();
+    Vec3* anchor = nullptr;
+    if (skin > 0.0) {
+      grid.anchor.resize(n);
+      anchor = grid.anchor.data();
+    } else {
+      grid.anchor.clear();
+    }
     const auto sorted = detail::parallel_chunks<char>(n, [&](std::size_t b, std::size_t e) {
       std::uint64_t before = b == 0 ? 0 : key(q[b - 1]);
       bool ascending = true;
@@ -407,6 +422,7 @@ class Cells {
         ascending = ascending && before <= cell[i];
         before = cell[i];
       }
+      if (anchor != nullptr) std::copy(q.data() + b, q.data() + e, anchor + b);
       return static_cast<char>(ascending);
     });
     in_order_ = std::all_of(sorted.begin(), sorted.end(), [](char c) { return c != 0; });
@@ -418,7 +434,7 @@ class Cells {
     } else {
       sort_keys();
     }
-    grid.geometry = {true, n, r, h_, lo_, dims_, in_order_, dense_};
+    grid.geometry = {true, n, r, skin, h_, lo_, dims_, in_order_, dense_};
   }
 
   /// The cells of the grid's last build.
@@ -631,13 +647,37 @@ bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid) {
   return Cells(q, r, grid).in_order();
 }
 
-void adopt_cell_order(NeighborGrid& grid) {
+void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q) {
   if (!grid.geometry.valid || grid.order.size() != grid.geometry.n) {
     throw std::logic_error("adopt_cell_order: the grid holds no cells of these UAVs");
+  }
+  if (q.size() != grid.geometry.n) {
+    throw std::invalid_argument("adopt_cell_order: " + std::to_string(q.size()) +
+                                " positions for the cells of " + std::to_string(grid.geometry.n) +
+                                " UAVs");
+  }
+  if (grid.geometry.skin > 0.0) {
+    grid.anchor.resize(q.size());
+    detail::parallel_for(q.size(), [&](std::size_t k) { grid.anchor[k] = q[k]; });
   }
   // The table's places and the sorted keys are those of the new order already.
   detail::parallel_for(grid.order.size(), [&](std::size_t k) { grid.order[k] = static_cast<std::int32_t>(k); });
   grid.geometry.in_order = true;
+}
+
+bool cells_hold(std::span<const Vec3> q, double r, const NeighborGrid& grid) {
+  const CellGeometry& built = grid.geometry;
+  const std::size_t n = q.size();
+  if (!built.valid || built.n != n || built.r != r || built.skin != grid.skin ||
+      !(built.skin > 0.0) || grid.anchor.size() != n) {
+    return false;
+  }
+  const auto holds = detail::parallel_chunks<char>(n, [&](std::size_t b, std::size_t e) {
+    bool all = true;
+    for (std::size_t i = b; i < e; ++i) all = all && within_skin(q[i], grid.anchor[i], built.skin);
+    return static_cast<char>(all);
+  });
+  return std::all_of(holds.begin(), holds.end(), [](char c) { return c != 0; });
 }
 
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
@@ -663,7 +703,7 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
     return;
   }
   const bool built = same_positions && grid.geometry.valid && grid.geometry.n == n &&
-                     grid.geometry.r == r;
+                     grid.geometry.r == r && grid.geometry.skin == grid.skin;
   const Cells cells = built ? Cells(grid) : Cells(q, r, grid);
 
   // Positions in cell order (exact copies), so a cell's candidates lie next to each other.

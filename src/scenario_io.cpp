@@ -31,6 +31,8 @@ struct Check {
 constexpr Check any_number{};
 constexpr Check positive{[](double x) { return x > 0.0; }, "a number > 0"};
 constexpr Check nonnegative{[](double x) { return x >= 0.0; }, "a number >= 0"};
+constexpr Check grid_skin_range{[](double x) { return x >= 0.0 && x <= 10.0; },
+                                "a number in [0, 10]"};
 constexpr Check negative{[](double x) { return x < 0.0; }, "a number < 0"};
 constexpr Check at_least_one{[](double x) { return x >= 1.0; }, "an integer >= 1"};
 constexpr Check swarm_size{[](double x) { return x >= 1.0 && x <= 1e7; },
@@ -668,6 +670,7 @@ void io_fields(IO& io, SimulationParams& s) {
   io.field("integrator", s.integrator);
   io.field("seed", s.seed);
   io.field("max_distance", s.max_distance, positive);
+  io.field("grid_skin", s.grid_skin, grid_skin_range);
 }
 
 template <class IO>

@@ -29,7 +29,7 @@ MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.nearest2) + bytes(ws.clamp_bits) +
                 bytes(ws.next) + bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
-                bytes(ws.graph_bits.bits);
+                bytes(ws.graph_bits.bits) + bytes(ws.grid.anchor);
   for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
   for (const auto& strays : ws.grid.strays) m.workspace += sizeof(strays) + bytes(strays);
   m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
@@ -108,18 +108,64 @@ std::vector<std::int32_t> uav_slots(const SwarmState& state) {
 
 namespace {
 
+/// The sensing of UAVs [begin, end) of `uav` into the same entries of ws: headings (a few at a
+/// time in SIMD lanes), positions and velocities.
+void sense_uavs(std::span<const VehicleState> uav, Workspace& ws, std::size_t begin, std::size_t end) {
+  headings_of(uav.subspan(begin, end - begin), std::span(ws.heading).subspan(begin, end - begin));
+  for (std::size_t k = begin; k < end; ++k) {
+    ws.q[k] = uav[k].position();
+    ws.p[k] = ws.heading[k].velocity(uav[k]);
+  }
+}
+
+/// The skin of the grid's cells for this scenario [m]: simulation.grid_skin of r.
+double grid_skin(const Scenario& scenario) {
+  return scenario.simulation.grid_skin * scenario.control.r;
+}
+
+/// Whether ws.grid's cells may still hold for `state`'s swarm, as its anchors tell: built
+/// with this scenario's radius and skin (> 0) for as many UAVs.
+bool cells_may_hold(const Scenario& scenario, const SwarmState& state, const Workspace& ws) {
+  const CellGeometry& built = ws.grid.geometry;
+  const std::size_t n = state.uav.size();
+  return ws.grid.skin > 0.0 && built.valid && built.n == n && built.r == scenario.control.r &&
+         built.skin == ws.grid.skin && ws.grid.anchor.size() == n;
+}
+
 /// sort_by_cell; with `sense`, where it gathers the UAVs into their new slots, it also takes
-/// their headings and velocities there, the sense pass's (ws.q it writes in any case). Returns
-/// whether it did: then ws holds the sensing of the sorted state.
+/// their headings and velocities there, the sense pass's (ws.q it writes in any case). With a
+/// skin, the UAVs keep their slots while every one is within it of its anchor (the grid's
+/// cells then hold): with `sense` the pass that tests it senses them too. Returns whether ws
+/// holds the sensing of the (sorted) state, with cells that hold for it.
 bool sort_into_cells(const Scenario& scenario, SwarmState& state, Workspace& ws, bool sense) {
   const std::size_t n = state.uav.size();
+  ws.grid.skin = grid_skin(scenario);
   if (n < cell_order_min_uav) return false;
   if (state.id.size() != n) {
     state.id.resize(n);
     std::iota(state.id.begin(), state.id.end(), 0);
   }
   ws.q.resize(n);
-  detail::parallel_for(n, [&](std::size_t k) { ws.q[k] = state.uav[k].position(); });
+  if (cells_may_hold(scenario, state, ws)) {
+    if (sense) {
+      ws.heading.resize(n);
+      ws.p.resize(n);
+    }
+    const double skin = ws.grid.skin;
+    const auto holds = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
+      if (sense) {
+        sense_uavs(state.uav, ws, begin, end);
+      } else {
+        for (std::size_t k = begin; k < end; ++k) ws.q[k] = state.uav[k].position();
+      }
+      bool all = true;
+      for (std::size_t k = begin; k < end; ++k) all = all && within_skin(ws.q[k], ws.grid.anchor[k], skin);
+      return static_cast<char>(all);
+    });
+    if (std::all_of(holds.begin(), holds.end(), [](char c) { return c != 0; })) return sense;
+  } else {
+    detail::parallel_for(n, [&](std::size_t k) { ws.q[k] = state.uav[k].position(); });
+  }
   if (cell_order(ws.q, scenario.control.r, ws.grid)) return false;
 
   // Gather into the workspace's next-state arrays (scratch until the step fills them), then
@@ -146,15 +192,12 @@ bool sort_into_cells(const Scenario& scenario, SwarmState& state, Workspace& ws,
       ws.q[k] = ws.next[k].position();
       order[k] = state.id[from];
     }
-    if (!sense) return;
-    headings_of(std::span(ws.next).subspan(begin, end - begin),
-                std::span(ws.heading).subspan(begin, end - begin));
-    for (std::size_t k = begin; k < end; ++k) ws.p[k] = ws.heading[k].velocity(ws.next[k]);
+    if (sense) sense_uavs(ws.next, ws, begin, end);
   }, detail::parallel_min_chunks);
   state.uav.swap(ws.next);
   state.nu.swap(ws.nu_next);
   state.id.swap(order);
-  adopt_cell_order(ws.grid);
+  adopt_cell_order(ws.grid, ws.q);
   return sense;
 }
 
@@ -196,23 +239,13 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws, boo
     return;
   }
   ws.q.resize(n);
-  // The headings of the UAVs [begin, end), a few at a time in SIMD lanes; then q and p of each.
-  const auto sense_headings = [&](std::size_t begin, std::size_t end) {
-    headings_of(std::span(state.uav).subspan(begin, end - begin),
-                std::span(ws.heading).subspan(begin, end - begin));
-  };
-  const auto sense_uav = [&](std::size_t i) {
-    ws.q[i] = state.uav[i].position();
-    ws.p[i] = ws.heading[i].velocity(state.uav[i]);
-  };
   ws.leader = sample_leader(scenario.leader, state.t);
   const Kinematics kin{ws.q, ws.p};
   if (n < grid_min_uav) {
     // A small swarm on one thread: one pass over the pairs finds the graph and every UAV's
     // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
     // for bit).
-    sense_headings(0, n);
-    for (std::size_t i = 0; i < n; ++i) sense_uav(i);
+    sense_uavs(state.uav, ws, 0, n);
     ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
     ws.sums.resize(n);
     neighbours_and_sums(scenario.control, kin, ws.sums, ws.graph_bits);
@@ -224,19 +257,22 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws, boo
     }
     return;
   }
-  // For the grid search: whether every position equals the one ws.q held (as values, so -0
-  // and +0 agree: they fall into the same cell, and the distance test reads the positions
-  // written here). Then the grid's cells, built on ws.q, hold for the snapshot, as
-  // sort_by_cell leaves them.
+  // For the grid search: whether the grid's cells hold for the snapshot. With a skin, where
+  // every UAV is within it of its anchor; without, where every position equals the one ws.q
+  // held (as values, so -0 and +0 agree: they fall into the same cell, and the distance test
+  // reads the positions written here), the cells having been built on ws.q, as sort_by_cell
+  // leaves them.
+  ws.grid.skin = grid_skin(scenario);
+  const bool anchored = cells_may_hold(scenario, state, ws);
   const auto unchanged = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
     bool same = true;
-    sense_headings(begin, end);
     for (std::size_t i = begin; i < end; ++i) {
-      const Vec3& before = ws.q[i];
       const VehicleState& v = state.uav[i];
-      same = same && v.x == before.x() && v.y == before.y() && v.h == before.z();
-      sense_uav(i);
+      const Vec3& before = ws.q[i];
+      same = same && (anchored ? within_skin(v.position(), ws.grid.anchor[i], ws.grid.skin)
+                               : v.x == before.x() && v.y == before.y() && v.h == before.z());
     }
+    sense_uavs(state.uav, ws, begin, end);
     return static_cast<char>(same);
   });
   const bool same_positions =

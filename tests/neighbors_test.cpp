@@ -80,7 +80,7 @@ void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what, i
   std::vector<Vec3> arranged;
   for (const std::int32_t i : scratch.order) arranged.push_back(q[static_cast<std::size_t>(i)]);
   // The cells of the sort, adopted for the positions in their new order.
-  adopt_cell_order(scratch);
+  adopt_cell_order(scratch, arranged);
   find_neighbors_brute_force(arranged, r, brute);
   find_neighbors_grid(arranged, r, grid, scratch, true, nearest2);
   expect_brute(arranged, "cells of the sort adopted, ");
@@ -328,7 +328,7 @@ TEST(NeighborsGrid, CellsAreReusedOnlyForTheSameCountAndRadius) {
   for (int k = 0; k < 600; ++k) q.emplace_back(uni(gen), uni(gen), 0.1 * uni(gen));
   NeighborGrid scratch;
   NeighborGraph grid, brute;
-  EXPECT_THROW(adopt_cell_order(scratch), std::logic_error);  // no cells yet
+  EXPECT_THROW(adopt_cell_order(scratch, q), std::logic_error);  // no cells yet
   find_neighbors_grid(q, 25.0, grid, scratch);
   // Another radius, then fewer UAVs: the cells are built anew, whatever the caller says.
   find_neighbors_grid(q, 12.0, grid, scratch, true);
@@ -339,6 +339,89 @@ TEST(NeighborsGrid, CellsAreReusedOnlyForTheSameCountAndRadius) {
   find_neighbors_brute_force(q, 12.0, brute);
   EXPECT_EQ(grid.offsets, brute.offsets);
   EXPECT_EQ(grid.indices, brute.indices);
+}
+
+TEST(NeighborsGrid, CellsWithASkinHoldWhileEveryUavStaysWithinIt) {
+  // A swarm, flat and deep, built once with a skin of 10 m; then every UAV moved anywhere
+  // within half the skin of where the build saw it (a few to the very edge, +-5 m exactly):
+  // the cells hold, and the search that takes them gives brute force's graph, bit for bit,
+  // with every distance test.
+  constexpr double r = 25.0, skin = 10.0;
+  for (const double depth : {0.02, 1.0}) {
+    std::mt19937_64 gen(21);
+    std::uniform_real_distribution<double> uni(-300.0, 300.0), move(-0.5 * skin, 0.5 * skin);
+    std::vector<Vec3> anchor;
+    for (int k = 0; k < 3000; ++k) anchor.emplace_back(uni(gen), uni(gen), 100.0 + depth * uni(gen));
+    for (const int lanes : lane_widths()) {
+      NeighborGrid scratch;
+      scratch.lanes = lanes;
+      scratch.skin = skin;
+      NeighborGraph grid, brute;
+      EXPECT_FALSE(cells_hold(anchor, r, scratch));  // no cells yet
+      find_neighbors_grid(anchor, r, grid, scratch);
+      ASSERT_EQ(scratch.anchor, anchor);
+      EXPECT_TRUE(cells_hold(anchor, r, scratch));
+      for (int round = 0; round < 12; ++round) {
+        std::vector<Vec3> q = anchor;
+        for (std::size_t i = 0; i < q.size(); ++i) {
+          for (Eigen::Index a = 0; a < 3; ++a) {
+            q[i](a) += i % 97 == 0 ? (gen() % 2 == 0 ? 0.5 : -0.5) * skin : move(gen);
+          }
+        }
+        ASSERT_TRUE(cells_hold(q, r, scratch)) << "depth " << depth << ", round " << round;
+        std::vector<double> nearest2(q.size(), -1.0);
+        find_neighbors_grid(q, r, grid, scratch, true, nearest2);
+        find_neighbors_brute_force(q, r, brute);
+        EXPECT_EQ(grid.offsets, brute.offsets) << "depth " << depth << ", " << lanes << " lanes";
+        EXPECT_EQ(grid.indices, brute.indices) << "depth " << depth << ", " << lanes << " lanes";
+        EXPECT_EQ(nearest2, test::nearest_of(q, brute)) << "depth " << depth << ", " << lanes << " lanes";
+        EXPECT_EQ(scratch.anchor, anchor);  // the cells were not built again
+      }
+      // One UAV a hair beyond half the skin, and they no longer hold.
+      std::vector<Vec3> q = anchor;
+      q[1234].y() = std::nextafter(anchor[1234].y() + 0.5 * skin, 1e9);
+      EXPECT_FALSE(cells_hold(q, r, scratch));
+    }
+  }
+}
+
+TEST(NeighborsGrid, CellsWithASkinFailAsSoonAsAPairCouldSlipBetweenThem) {
+  // Cells 35 m wide (r + skin; from x = 0, the first UAV). UAVs 1 and 2 lie in cells two
+  // apart, 35.2 m from each other. Each may move 5 m (half the skin) towards the other and
+  // stay out of range (25.2 m); at 6 m each they are within r (23.2 m), and the cells must
+  // not hold, since the search would not pair UAVs two cells apart.
+  constexpr double r = 25.0, skin = 10.0;
+  const std::vector<Vec3> anchor{{0, 0, 100}, {34.9, 0, 100}, {70.1, 0, 100}, {200, 0, 100}};
+  NeighborGrid scratch;
+  scratch.skin = skin;
+  NeighborGraph grid, brute;
+  find_neighbors_grid(anchor, r, grid, scratch);
+  for (const double by : {5.0, 6.0}) {
+    std::vector<Vec3> q = anchor;
+    q[1].x() += by;
+    q[2].x() -= by;
+    find_neighbors_brute_force(q, r, brute);
+    EXPECT_EQ(brute.degree(1), by == 6.0 ? 1u : 0u);
+    EXPECT_EQ(cells_hold(q, r, scratch), by == 5.0) << by << " m";
+    if (by == 5.0) {
+      find_neighbors_grid(q, r, grid, scratch, true);
+      EXPECT_EQ(grid.indices, brute.indices);
+    }
+  }
+  // Cells of another radius or skin, or of another count, never hold.
+  EXPECT_FALSE(cells_hold(anchor, 20.0, scratch));
+  scratch.skin = 5.0;
+  EXPECT_FALSE(cells_hold(anchor, r, scratch));
+  scratch.skin = skin;
+  EXPECT_FALSE(cells_hold(std::vector<Vec3>(anchor.begin(), anchor.end() - 1), r, scratch));
+  EXPECT_TRUE(cells_hold(anchor, r, scratch));
+  // Without a skin the grid keeps no anchors, and cells_hold is false.
+  scratch.skin = 0.0;
+  find_neighbors_grid(anchor, r, grid, scratch);
+  EXPECT_TRUE(scratch.anchor.empty());
+  EXPECT_FALSE(cells_hold(anchor, r, scratch));
+  scratch.skin = -1.0;
+  EXPECT_THROW(find_neighbors_grid(anchor, r, grid, scratch), std::invalid_argument);
 }
 
 TEST(NeighborsGrid, EveryoneInOneCellAndEdgeCases) {

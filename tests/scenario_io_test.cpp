@@ -62,6 +62,8 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
        "t.yaml:4:6: vehicle.g: `1e400` is out of the range of a double (expected a number > 0)"},
       {"dt zero", doc("simulation:\n  dt: 0\n"),
        "t.yaml:4:7: simulation.dt: 0 is out of range (expected a number > 0)"},
+      {"negative grid skin", doc("simulation:\n  grid_skin: -0.1\n"),
+       "t.yaml:4:14: simulation.grid_skin: -0.1 is out of range (expected a number in [0, 10])"},
       {"v_min >= v_max", doc("vehicle:\n  v_min: 15\n"),
        "t.yaml:4:10: vehicle.v_min: 15 is not below vehicle.v_max = 15 (expected v_min < v_max) "
        "[m/s]"},

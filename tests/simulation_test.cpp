@@ -252,6 +252,7 @@ TEST(CellOrder, SortingMovesUavsBetweenSlotsAndBack) {
   std::vector<Vec3> q;
   for (const VehicleState& v : s.uav) q.push_back(v.position());
   NeighborGrid grid;
+  grid.skin = sc.simulation.grid_skin * sc.control.r;  // the cells of the step's sort
   EXPECT_TRUE(cell_order(q, sc.control.r, grid));
   const std::vector<std::int32_t> id = s.id;
   sort_by_cell(sc, s, ws);
@@ -322,6 +323,46 @@ TEST(CellOrder, TheStepsSearchTakesTheSortsCellsOnlyForTheSamePositions) {
     find_neighbors_brute_force(ws.q, sc.control.r, brute);
     ASSERT_EQ(ws.graph.offsets, brute.offsets) << "step " << k;
     ASSERT_EQ(ws.graph.indices, brute.indices) << "step " << k;
+  }
+}
+
+TEST(CellOrder, TheSkinKeepsTheSlotsUntilAUavLeavesIt) {
+  // With the scale family's skin (0.4 r) a step sorts only where some UAV has moved more than
+  // half of it from where the last sort saw it; otherwise the slots, the anchors and the cells
+  // stay, and the graph is still brute force's. With no skin every step sorts.
+  for (const double skin : {0.4, 0.0}) {
+    Scenario sc = large_swarm();
+    sc.simulation.grid_skin = skin;
+    SwarmState s = initial_state(sc, 7);
+    Workspace ws = make_workspace(sc);
+    NeighborGraph brute;
+    int kept = 0, sorted = 0;
+    for (int k = 0; k < 30; ++k) {
+      std::vector<Vec3> q;
+      for (const VehicleState& v : s.uav) q.push_back(v.position());
+      const bool holds = cells_hold(q, sc.control.r, ws.grid);
+      const std::vector<std::int32_t> id = s.id;
+      const std::vector<Vec3> anchor = ws.grid.anchor;
+      sort_and_step(sc, s, ws);
+      const std::string at = "skin " + std::to_string(skin) + ", step " + std::to_string(k);
+      if (holds) {
+        ++kept;
+        ASSERT_EQ(s.id, id) << at;
+        ASSERT_EQ(ws.grid.anchor, anchor) << at;
+      } else {
+        ++sorted;
+        ASSERT_EQ(ws.grid.anchor, skin > 0.0 ? ws.q : std::vector<Vec3>{}) << at;
+      }
+      find_neighbors_brute_force(ws.q, sc.control.r, brute);
+      ASSERT_EQ(ws.graph.offsets, brute.offsets) << at;
+      ASSERT_EQ(ws.graph.indices, brute.indices) << at;
+    }
+    if (skin > 0.0) {
+      EXPECT_GE(kept, 20) << "the slots kept for most steps";
+      EXPECT_GE(sorted, 2) << "and sorted again when a UAV left the skin";
+    } else {
+      EXPECT_EQ(sorted, 30);
+    }
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -68,12 +69,14 @@ void graph_from_bits(const BitGraph& bits, NeighborGraph& graph);
 /// The bit matrix of a graph's rows.
 [[nodiscard]] BitGraph bit_graph_of(const NeighborGraph& graph);
 
-/// The cells of a grid search's last build, for a later search on the same positions.
+/// The cells of a grid search's last build, for a later search on the same positions, or on
+/// positions within the build's skin of them (cells_hold).
 struct CellGeometry {
   bool valid = false;          ///< false until a build completes
   std::size_t n = 0;           ///< UAVs
   double r = 0.0;              ///< the radius they were built for
-  double h = 0.0;              ///< cell width, a hair more than r
+  double skin = 0.0;           ///< the skin they were built with [m] (NeighborGrid::skin)
+  double h = 0.0;              ///< cell width, a hair more than r + skin
   Vec3 lo = Vec3::Zero();      ///< the lowest corner of the UAVs' bounding box
   std::array<std::uint64_t, 3> dims{1, 1, 1};  ///< cells along x, y, z, margins included
   bool in_order = false;       ///< the UAVs were in cell order: grid.order is the identity
@@ -91,6 +94,15 @@ struct NeighborGrid {
   std::vector<std::vector<std::int32_t>> strays;
   std::vector<std::vector<std::int32_t>> rows;  ///< buffers of the rows found per chunk of `order`, before they move into the graph
   CellGeometry geometry;                  ///< the cells of the last build
+  /// How much wider than r the cells are built [m], >= 0. A pair within r is then found in
+  /// neighbouring cells as long as neither UAV has moved more than skin / 2 along an axis
+  /// from where the build saw it (cells_hold), so a moving swarm keeps its cells, and its
+  /// order, for several steps. With 0 the cells are a hair wider than r and hold only for
+  /// the build's own positions.
+  double skin = 0.0;
+  /// (n_uav, with a skin) each UAV's position when the cells were built, by index of q (after
+  /// adopt_cell_order, by new place); the skin is measured from it. Empty without a skin.
+  std::vector<Vec3> anchor;
   /// Candidates the distance test takes at a time: 2 (SSE2), 8 (AVX-512, where grid_lanes()
   /// is 8), or 0 for grid_lanes(). Every width finds the same graph; tests and benchmarks set it.
   int lanes = 0;
@@ -108,20 +120,37 @@ struct NeighborGrid {
 [[nodiscard]] bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid);
 
 /// Tells the grid that the positions cell_order sorted now lie in grid.order's order (the
-/// caller moved position grid.order[k] to place k, for every k): its cells then hold for
-/// them, and grid.order becomes the identity.
-void adopt_cell_order(NeighborGrid& grid);
+/// caller moved position grid.order[k] to place k, for every k), as `q`: its cells then hold
+/// for them, and grid.order becomes the identity. With a skin the anchors become q.
+/// Throws std::invalid_argument for a q of another size.
+void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q);
+
+/// Whether q, a UAV's position now, lies within half the skin of `anchor`, its position when
+/// the cells were built, along every axis. The test of the rounded differences suffices: the
+/// cells' width has a margin of 1e-9 of itself beyond r + skin (find_neighbors_grid).
+[[nodiscard]] inline bool within_skin(const Vec3& q, const Vec3& anchor, double skin) {
+  const double half = 0.5 * skin;
+  return std::abs(q.x() - anchor.x()) <= half && std::abs(q.y() - anchor.y()) <= half &&
+         std::abs(q.z() - anchor.z()) <= half;
+}
+
+/// Whether the cells of the grid's last build hold for positions q: built with a skin for
+/// q.size() UAVs, radius r and grid.skin, and every UAV within_skin of its anchor. Then
+/// find_neighbors_grid may take them (same_positions). False without a skin: the grid keeps
+/// no positions then.
+[[nodiscard]] bool cells_hold(std::span<const Vec3> q, double r, const NeighborGrid& grid);
 
 /// The same graph as find_neighbors_brute_force, bit for bit (same test, same order), by a
-/// uniform grid of cubic cells a little larger than r: a UAV's neighbours lie in its own cell
-/// and the 26 around it. When the swarm's bounding box has at most a few cells per UAV, the
+/// uniform grid of cubic cells a little larger than r + grid.skin: a UAV's neighbours lie in
+/// its own cell and the 26 around it. When the swarm's bounding box has at most a few cells per UAV, the
 /// UAVs are counting-sorted into a dense cell table (O(n)); otherwise cell keys are sorted and
 /// searched (O(n log n)). Parallel over UAVs.
 ///
 /// same_positions: q holds the positions of the grid's last build, equal as values (by
-/// cell_order, adopt_cell_order or a search with the same radius), so the cells are reused
-/// instead of built again. The caller vouches for it; the grid only checks the count and the
-/// radius (with another count or radius it builds the cells anew). Throws
+/// cell_order, adopt_cell_order or a search with the same radius), or positions for which
+/// they hold (cells_hold), so the cells are reused instead of built again. The caller vouches
+/// for it; the grid only checks the count, the radius and the skin (with another it builds
+/// the cells anew). Throws
 /// std::invalid_argument for a grid.lanes this CPU cannot run, and for a position that is not
 /// finite, which has no cell (brute force leaves such a UAV without neighbours).
 ///

@@ -21,6 +21,11 @@ struct SimulationParams {
   Integrator integrator = Integrator::rk4; ///< scheme of the vehicle ODE over one step
   std::uint64_t seed = 1;                  ///< seed of the initial-state draw
   double max_distance = 1e7;               ///< envelope: |x|, |y|, |h| beyond it stop the run [m]
+  /// Swarms sorted by cell (4096 UAVs and more): the neighbour grid's cells are this much of
+  /// r wider than r, so that they, and the UAVs' order, hold until a UAV has moved half of
+  /// that from where the last sort saw it (NeighborGrid::skin). 0: a sort before every step.
+  /// The graph is exact either way; the order of the neighbour sums follows the slots.
+  double grid_skin = 0.4;
 
   /// Number of steps, round(duration / dt); validation ensures it is exact to 1e-9.
   [[nodiscard]] std::int64_t steps() const;

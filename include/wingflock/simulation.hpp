@@ -109,7 +109,10 @@ constexpr std::size_t cell_order_min_uav = 4096;
 /// the step reads its neighbours from cache. No UAV's state changes, only its slot; smaller
 /// swarms are left as they are. simulate() calls it before every step. It leaves the sorted
 /// positions in ws.q and their cells in ws.grid, which the step's search then takes instead of
-/// building them again (compute_commands checks that the positions are still the same).
+/// building them again (compute_commands checks that the positions are still the same). With
+/// a grid skin (simulation.grid_skin > 0) it sorts only where some UAV has moved more than
+/// half the skin from where the last sort saw it (cells_hold); until then the UAVs keep their
+/// slots and the grid its cells.
 /// Throws std::invalid_argument for a position that is not finite (which step never commits).
 void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
@@ -118,8 +121,10 @@ void sort_by_id(SwarmState& state);
 
 /// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph (and, for
 /// small swarms, ws.graph_bits; see Workspace::graph_rows), ws.leader, ws.command,
-/// ws.nu_next and the speed-command clamp bits. Reads `state` only. When every position equals
-/// the one ws.q held, the grid search takes the cells ws.grid holds for ws.q (sort_by_cell's).
+/// ws.nu_next and the speed-command clamp bits. Reads `state` only. When the cells ws.grid
+/// holds still hold for the snapshot (sort_by_cell's: with a grid skin, every UAV within half
+/// of it of where they were built; without, every position equal to the one ws.q held), the
+/// grid search takes them.
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
 /// One step from t_k to t_k+1: compute_commands' work, then advance every UAV under its held
