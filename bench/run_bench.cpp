@@ -244,6 +244,19 @@ void BM_ScaleRunStepsConnectivity(benchmark::State& state) {
   x.report(state);
 }
 
+/// BM_ScaleRunStepsConnectivity with the grid's skin at grid_skin / 100 of r: 0 sorts the
+/// swarm before every step, 40 (the default, 0.4 r) only when a UAV leaves the skin.
+void BM_ScaleRunStepsSkin(benchmark::State& state) {
+  ScaleSetup x(state.range(0), static_cast<int>(state.range(2)));
+  x.sc.simulation.grid_skin = static_cast<double>(state.range(1)) / 100.0;
+  x.run_step();
+  for (auto _ : state) {
+    x.run_step();
+    benchmark::DoNotOptimize(connected_components(x.ws.graph, x.components));
+  }
+  x.report(state);
+}
+
 /// Sense, decide and command only (neighbours, flocking, avoidance): the step less advance.
 void BM_ScaleCommands(benchmark::State& state) {
   ScaleSetup x(state.range(0), static_cast<int>(state.range(1)));
@@ -357,6 +370,11 @@ BENCHMARK(BM_ScaleRunSteps)
 BENCHMARK(BM_ScaleRunStepsConnectivity)
     ->ArgsProduct({{100000, 1000000}, {1, 2}})
     ->ArgNames({"N", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ScaleRunStepsSkin)
+    ->ArgsProduct({{100000, 1000000}, {0, 20, 40}, {2}})
+    ->ArgNames({"N", "grid_skin", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_ScaleCommands)->Apply(scale_args);
