@@ -665,16 +665,17 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q) {
   grid.geometry.in_order = true;
 }
 
-bool cells_hold(std::span<const Vec3> q, double r, const NeighborGrid& grid) {
+bool anchored(const NeighborGrid& grid, std::size_t n, double r) {
   const CellGeometry& built = grid.geometry;
-  const std::size_t n = q.size();
-  if (!built.valid || built.n != n || built.r != r || built.skin != grid.skin ||
-      !(built.skin > 0.0) || grid.anchor.size() != n) {
-    return false;
-  }
-  const auto holds = detail::parallel_chunks<char>(n, [&](std::size_t b, std::size_t e) {
+  return built.valid && built.n == n && built.r == r && built.skin == grid.skin &&
+         built.skin > 0.0 && grid.anchor.size() == n;
+}
+
+bool cells_hold(std::span<const Vec3> q, double r, const NeighborGrid& grid) {
+  if (!anchored(grid, q.size(), r)) return false;
+  const auto holds = detail::parallel_chunks<char>(q.size(), [&](std::size_t b, std::size_t e) {
     bool all = true;
-    for (std::size_t i = b; i < e; ++i) all = all && within_skin(q[i], grid.anchor[i], built.skin);
+    for (std::size_t i = b; i < e; ++i) all = all && within_skin(q[i], grid.anchor[i], grid.skin);
     return static_cast<char>(all);
   });
   return std::all_of(holds.begin(), holds.end(), [](char c) { return c != 0; });

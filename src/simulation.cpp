@@ -123,15 +123,6 @@ double grid_skin(const Scenario& scenario) {
   return scenario.simulation.grid_skin * scenario.control.r;
 }
 
-/// Whether ws.grid's cells may still hold for `state`'s swarm, as its anchors tell: built
-/// with this scenario's radius and skin (> 0) for as many UAVs.
-bool cells_may_hold(const Scenario& scenario, const SwarmState& state, const Workspace& ws) {
-  const CellGeometry& built = ws.grid.geometry;
-  const std::size_t n = state.uav.size();
-  return ws.grid.skin > 0.0 && built.valid && built.n == n && built.r == scenario.control.r &&
-         built.skin == ws.grid.skin && ws.grid.anchor.size() == n;
-}
-
 /// sort_by_cell; with `sense`, where it gathers the UAVs into their new slots, it also takes
 /// their headings and velocities there, the sense pass's (ws.q it writes in any case). With a
 /// skin, the UAVs keep their slots while every one is within it of its anchor (the grid's
@@ -146,7 +137,7 @@ bool sort_into_cells(const Scenario& scenario, SwarmState& state, Workspace& ws,
     std::iota(state.id.begin(), state.id.end(), 0);
   }
   ws.q.resize(n);
-  if (cells_may_hold(scenario, state, ws)) {
+  if (anchored(ws.grid, n, scenario.control.r)) {
     if (sense) {
       ws.heading.resize(n);
       ws.p.resize(n);
@@ -263,13 +254,13 @@ void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws, boo
   // reads the positions written here), the cells having been built on ws.q, as sort_by_cell
   // leaves them.
   ws.grid.skin = grid_skin(scenario);
-  const bool anchored = cells_may_hold(scenario, state, ws);
+  const bool has_anchors = anchored(ws.grid, n, scenario.control.r);
   const auto unchanged = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
     bool same = true;
     for (std::size_t i = begin; i < end; ++i) {
       const VehicleState& v = state.uav[i];
       const Vec3& before = ws.q[i];
-      same = same && (anchored ? within_skin(v.position(), ws.grid.anchor[i], ws.grid.skin)
+      same = same && (has_anchors ? within_skin(v.position(), ws.grid.anchor[i], ws.grid.skin)
                                : v.x == before.x() && v.y == before.y() && v.h == before.z());
     }
     sense_uavs(state.uav, ws, begin, end);

@@ -134,6 +134,10 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q);
          std::abs(q.z() - anchor.z()) <= half;
 }
 
+/// Whether the grid's last build kept anchors for n UAVs, radius r and its present skin (> 0):
+/// what cells_hold asks before it reads the positions.
+[[nodiscard]] bool anchored(const NeighborGrid& grid, std::size_t n, double r);
+
 /// Whether the cells of the grid's last build hold for positions q: built with a skin for
 /// q.size() UAVs, radius r and grid.skin, and every UAV within_skin of its anchor. Then
 /// find_neighbors_grid may take them (same_positions). False without a skin: the grid keeps
