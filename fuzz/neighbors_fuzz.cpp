@@ -1,7 +1,7 @@
 // libFuzzer target: any bytes as a swarm's positions. The grid search must find the graph of
 // brute force, bit for bit, and each UAV's nearest neighbour's squared distance, at every width
-// of its distance test this CPU runs, with the UAVs as given and in cell order; anything else
-// traps.
+// of its distance test this CPU runs, with the UAVs as given and in cell order, and with cells
+// of a skin kept for the UAVs moved within it; anything else traps.
 
 #include "wingflock/neighbors.hpp"
 
@@ -47,11 +47,41 @@ void check(const std::vector<Vec3>& q, double r, int lanes) {
   (void)wingflock::cell_order(q, r, scratch);
   std::vector<Vec3> arranged;
   for (const std::int32_t i : scratch.order) arranged.push_back(q[static_cast<std::size_t>(i)]);
-  wingflock::adopt_cell_order(scratch);
+  wingflock::adopt_cell_order(scratch, arranged);
   wingflock::find_neighbors_brute_force(arranged, r, brute);
   wingflock::find_neighbors_grid(arranged, r, grid, scratch, true, nearest2);
   expect(grid.offsets == brute.offsets && grid.indices == brute.indices);
   expect(nearest2 == nearest_of(arranged, brute));
+}
+
+/// With a skin: the cells built on q, then every UAV moved by `moves` (up to half the skin
+/// along each axis, the edge included). Where cells_hold says the cells hold, the search that
+/// takes them must find brute force's graph of the moved UAVs.
+void check_skin(const std::vector<Vec3>& q, const std::vector<Vec3>& moves, double r, double skin,
+                int lanes) {
+  if (q.empty()) return;  // no cells are built for no UAVs
+  NeighborGraph brute, grid;
+  NeighborGrid scratch;
+  scratch.lanes = lanes;
+  scratch.skin = skin;
+  wingflock::find_neighbors_grid(q, r, grid, scratch);
+  expect(scratch.anchor == q && wingflock::cells_hold(q, r, scratch));
+  std::vector<Vec3> moved = q;
+  bool within = true;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    moved[i] += moves[i];
+    within = within && moves[i].cwiseAbs().maxCoeff() <= 0.5 * skin;
+  }
+  const bool holds = wingflock::cells_hold(moved, r, scratch);
+  // A move of more than half the skin (three quarters of it at least) is more than a
+  // rounding beyond it: the cells must not hold.
+  expect(within || !holds);
+  if (!holds) return;
+  std::vector<double> nearest2(q.size());
+  wingflock::find_neighbors_brute_force(moved, r, brute);
+  wingflock::find_neighbors_grid(moved, r, grid, scratch, true, nearest2);
+  expect(grid.offsets == brute.offsets && grid.indices == brute.indices);
+  expect(nearest2 == nearest_of(moved, brute));
 }
 
 }  // namespace
@@ -63,19 +93,31 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // low bit of each nudging it by a few ulps.
   constexpr double radii[] = {25.0, 12.5, 1.0, 0.1, 40.0, 3.0, 1e-3, 1e3};
   const double r = radii[data[0] % 8];
-  std::vector<Vec3> q;
+  // The skin, from the same byte: 0.1 to 0.8 of r. Each UAV's move along an axis is -1, -1/2,
+  // 0, 1/2 or 1 times half the skin, from its coordinate's bits, or with the byte's bit 6 up
+  // to twice that, where the cells must not hold unless every move is within half the skin.
+  const double skin = r * 0.1 * static_cast<double>(1 + (data[0] / 8) % 8);
+  const bool wide = (data[0] & 64) != 0;
+  std::vector<Vec3> q, moves;
   for (std::size_t at = 1; at + 6 <= size && q.size() < 256; at += 6) {
-    Vec3 p;
+    Vec3 p, move;
     for (int k = 0; k < 3; ++k) {
       std::int16_t v;
       std::memcpy(&v, data + at + 2 * static_cast<std::size_t>(k), sizeof v);
       double c = (r / 4.0) * static_cast<double>(v >> 1);
       if ((v & 1) != 0) c = c * (1.0 + 4.0 * 2.220446049250313e-16) + 1e-300;
       p(k) = c;
+      const auto step = static_cast<std::uint16_t>(v) % (wide ? 9 : 5);
+      move(k) = 0.25 * skin * (static_cast<double>(step) - (wide ? 4.0 : 2.0));
     }
     q.push_back(p);
+    moves.push_back(move);
   }
   check(q, r, 2);
-  if (wingflock::grid_lanes() == 8) check(q, r, 8);
+  check_skin(q, moves, r, skin, 2);
+  if (wingflock::grid_lanes() == 8) {
+    check(q, r, 8);
+    check_skin(q, moves, r, skin, 8);
+  }
   return 0;
 }
