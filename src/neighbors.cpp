@@ -360,8 +360,9 @@ class RowsOut {
 /// one empty cell on every side, and the UAVs sorted by (cell key, index) into grid.order.
 class Cells {
  public:
-  /// Builds the cells of q.
-  Cells(std::span<const Vec3> q, double r, NeighborGrid& grid) : grid_(grid) {
+  /// Builds the cells of q; with `anchor` (and a skin) q becomes the grid's anchors, else
+  /// the anchors wait for adopt_cell_order.
+  Cells(std::span<const Vec3> q, double r, NeighborGrid& grid, bool anchor) : grid_(grid) {
     const std::size_t n = q.size();
     grid.geometry.valid = false;
     // With |dx| <= r the two cell indices differ by at most 1 even after the rounding of
@@ -405,13 +406,14 @@ class Cells {
     // The keys, and whether they ascend: UAVs already in cell order (as the step keeps them at
     // scale) need no sort and no copy. A chunk compares its first key with the key of the UAV
     // before it, taken again.
-    // With a skin the positions are the anchors too, copied in the same pass.
+    // With a skin the positions are the anchors too, copied in the same pass, unless the
+    // caller moves the UAVs and adopt_cell_order brings the anchors in their new places.
     std::uint64_t* const cell = grid.cell.data();
-    Vec3* anchor = nullptr;
-    if (skin > 0.0) {
+    Vec3* anchors = nullptr;
+    if (skin > 0.0 && anchor) {
       grid.anchor.resize(n);
-      anchor = grid.anchor.data();
-    } else {
+      anchors = grid.anchor.data();
+    } else if (skin == 0.0) {
       grid.anchor.clear();
     }
     const auto sorted = detail::parallel_chunks<char>(n, [&](std::size_t b, std::size_t e) {
@@ -422,7 +424,7 @@ class Cells {
         ascending = ascending && before <= cell[i];
         before = cell[i];
       }
-      if (anchor != nullptr) std::copy(q.data() + b, q.data() + e, anchor + b);
+      if (anchors != nullptr) std::copy(q.data() + b, q.data() + e, anchors + b);
       return static_cast<char>(ascending);
     });
     in_order_ = std::all_of(sorted.begin(), sorted.end(), [](char c) { return c != 0; });
@@ -434,7 +436,7 @@ class Cells {
     } else {
       sort_keys();
     }
-    grid.geometry = {true, n, r, skin, h_, lo_, dims_, in_order_, dense_};
+    grid.geometry = {true, n, r, skin, anchors != nullptr, h_, lo_, dims_, in_order_, dense_};
   }
 
   /// The cells of the grid's last build.
@@ -644,7 +646,7 @@ bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid) {
     grid.geometry = {true, 0, r};
     return true;
   }
-  return Cells(q, r, grid).in_order();
+  return Cells(q, r, grid, false).in_order();
 }
 
 void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q) {
@@ -659,6 +661,7 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q) {
   if (grid.geometry.skin > 0.0) {
     grid.anchor.resize(q.size());
     detail::parallel_for(q.size(), [&](std::size_t k) { grid.anchor[k] = q[k]; });
+    grid.geometry.anchored = true;
   }
   // The table's places and the sorted keys are those of the new order already.
   detail::parallel_for(grid.order.size(), [&](std::size_t k) { grid.order[k] = static_cast<std::int32_t>(k); });
@@ -668,7 +671,7 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q) {
 bool anchored(const NeighborGrid& grid, std::size_t n, double r) {
   const CellGeometry& built = grid.geometry;
   return built.valid && built.n == n && built.r == r && built.skin == grid.skin &&
-         built.skin > 0.0 && grid.anchor.size() == n;
+         built.skin > 0.0 && built.anchored && grid.anchor.size() == n;
 }
 
 bool cells_hold(std::span<const Vec3> q, double r, const NeighborGrid& grid) {
@@ -705,7 +708,7 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
   }
   const bool built = same_positions && grid.geometry.valid && grid.geometry.n == n &&
                      grid.geometry.r == r && grid.geometry.skin == grid.skin;
-  const Cells cells = built ? Cells(grid) : Cells(q, r, grid);
+  const Cells cells = built ? Cells(grid) : Cells(q, r, grid, true);
 
   // Positions in cell order (exact copies), so a cell's candidates lie next to each other.
   const Vec3* sorted_q = q.data();

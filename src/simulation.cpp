@@ -157,7 +157,10 @@ bool sort_into_cells(const Scenario& scenario, SwarmState& state, Workspace& ws,
   } else {
     detail::parallel_for(n, [&](std::size_t k) { ws.q[k] = state.uav[k].position(); });
   }
-  if (cell_order(ws.q, scenario.control.r, ws.grid)) return false;
+  if (cell_order(ws.q, scenario.control.r, ws.grid)) {
+    adopt_cell_order(ws.grid, ws.q);  // in order already: the anchors are where the UAVs are
+    return false;
+  }
 
   // Gather into the workspace's next-state arrays (scratch until the step fills them), then
   // swap. UAVs move a fraction of a cell per step, so after the first sort the gather reads

@@ -415,6 +415,14 @@ TEST(NeighborsGrid, CellsWithASkinFailAsSoonAsAPairCouldSlipBetweenThem) {
   scratch.skin = skin;
   EXPECT_FALSE(cells_hold(std::vector<Vec3>(anchor.begin(), anchor.end() - 1), r, scratch));
   EXPECT_TRUE(cells_hold(anchor, r, scratch));
+  // cell_order's cells have their anchors only once adopt_cell_order brings them.
+  (void)cell_order(anchor, r, scratch);
+  EXPECT_FALSE(cells_hold(anchor, r, scratch));
+  std::vector<Vec3> arranged;
+  for (const std::int32_t i : scratch.order) arranged.push_back(anchor[static_cast<std::size_t>(i)]);
+  adopt_cell_order(scratch, arranged);
+  EXPECT_TRUE(cells_hold(arranged, r, scratch));
+  EXPECT_EQ(scratch.anchor, arranged);
   // Without a skin the grid keeps no anchors, and cells_hold is false.
   scratch.skin = 0.0;
   find_neighbors_grid(anchor, r, grid, scratch);

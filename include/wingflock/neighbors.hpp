@@ -76,6 +76,7 @@ struct CellGeometry {
   std::size_t n = 0;           ///< UAVs
   double r = 0.0;              ///< the radius they were built for
   double skin = 0.0;           ///< the skin they were built with [m] (NeighborGrid::skin)
+  bool anchored = false;       ///< NeighborGrid::anchor holds these cells' anchors
   double h = 0.0;              ///< cell width, a hair more than r + skin
   Vec3 lo = Vec3::Zero();      ///< the lowest corner of the UAVs' bounding box
   std::array<std::uint64_t, 3> dims{1, 1, 1};  ///< cells along x, y, z, margins included
@@ -100,8 +101,9 @@ struct NeighborGrid {
   /// order, for several steps. With 0 the cells are a hair wider than r and hold only for
   /// the build's own positions.
   double skin = 0.0;
-  /// (n_uav, with a skin) each UAV's position when the cells were built, by index of q (after
-  /// adopt_cell_order, by new place); the skin is measured from it. Empty without a skin.
+  /// (n_uav, with a skin) each UAV's position when the cells were built, by index of q (a
+  /// search's own build), or by new place (cell_order's build, once adopt_cell_order has
+  /// them); the skin is measured from it. Empty without a skin.
   std::vector<Vec3> anchor;
   /// Candidates the distance test takes at a time: 2 (SSE2), 8 (AVX-512, where grid_lanes()
   /// is 8), or 0 for grid_lanes(). Every width finds the same graph; tests and benchmarks set it.
@@ -115,7 +117,8 @@ struct NeighborGrid {
 /// Sorts the UAVs by the cells of the grid search below: afterwards grid.order lists the
 /// indices by (cell, index), cells in (x, y, z) order. UAVs stored in that order lie near the
 /// UAVs they meet, and the search then needs no sort and no copy of positions. Returns
-/// whether they are in that order already. The grid keeps the cells for a search on q.
+/// whether they are in that order already. The grid keeps the cells for a search on q; with a
+/// skin, their anchors come with adopt_cell_order.
 /// Throws std::invalid_argument for a position that is not finite.
 [[nodiscard]] bool cell_order(std::span<const Vec3> q, double r, NeighborGrid& grid);
 
