@@ -409,7 +409,7 @@ class Cells {
     // With a skin the positions are the anchors too, copied in the same pass, unless the
     // caller moves the UAVs and adopt_cell_order brings the anchors in their new places.
     std::uint64_t* const cell = grid.cell.data();
-    Vec3* anchors = nullptr;
+    Eigen::Vector3f* anchors = nullptr;
     if (skin > 0.0 && anchor) {
       grid.anchor.resize(n);
       anchors = grid.anchor.data();
@@ -424,7 +424,9 @@ class Cells {
         ascending = ascending && before <= cell[i];
         before = cell[i];
       }
-      if (anchors != nullptr) std::copy(q.data() + b, q.data() + e, anchors + b);
+      if (anchors != nullptr) {
+        for (std::size_t i = b; i < e; ++i) anchors[i] = q[i].cast<float>();
+      }
       return static_cast<char>(ascending);
     });
     in_order_ = std::all_of(sorted.begin(), sorted.end(), [](char c) { return c != 0; });
@@ -660,7 +662,7 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q) {
   }
   if (grid.geometry.skin > 0.0) {
     grid.anchor.resize(q.size());
-    detail::parallel_for(q.size(), [&](std::size_t k) { grid.anchor[k] = q[k]; });
+    detail::parallel_for(q.size(), [&](std::size_t k) { grid.anchor[k] = q[k].cast<float>(); });
     grid.geometry.anchored = true;
   }
   // The table's places and the sorted keys are those of the new order already.

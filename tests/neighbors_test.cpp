@@ -343,9 +343,9 @@ TEST(NeighborsGrid, CellsAreReusedOnlyForTheSameCountAndRadius) {
 
 TEST(NeighborsGrid, CellsWithASkinHoldWhileEveryUavStaysWithinIt) {
   // A swarm, flat and deep, built once with a skin of 10 m; then every UAV moved anywhere
-  // within half the skin of where the build saw it (a few to the very edge, +-5 m exactly):
-  // the cells hold, and the search that takes them gives brute force's graph, bit for bit,
-  // with every distance test.
+  // within half the skin of where the build saw it (a few to the edge, +-5 m less the
+  // anchors' float rounding): the cells hold, and the search that takes them gives brute
+  // force's graph, bit for bit, with every distance test.
   constexpr double r = 25.0, skin = 10.0;
   for (const double depth : {0.02, 1.0}) {
     std::mt19937_64 gen(21);
@@ -359,13 +359,13 @@ TEST(NeighborsGrid, CellsWithASkinHoldWhileEveryUavStaysWithinIt) {
       NeighborGraph grid, brute;
       EXPECT_FALSE(cells_hold(anchor, r, scratch));  // no cells yet
       find_neighbors_grid(anchor, r, grid, scratch);
-      ASSERT_EQ(scratch.anchor, anchor);
+      ASSERT_EQ(scratch.anchor, test::floats_of(anchor));
       EXPECT_TRUE(cells_hold(anchor, r, scratch));
       for (int round = 0; round < 12; ++round) {
         std::vector<Vec3> q = anchor;
         for (std::size_t i = 0; i < q.size(); ++i) {
           for (Eigen::Index a = 0; a < 3; ++a) {
-            q[i](a) += i % 97 == 0 ? (gen() % 2 == 0 ? 0.5 : -0.5) * skin : move(gen);
+            q[i](a) += i % 97 == 0 ? (gen() % 2 == 0 ? 0.4999 : -0.4999) * skin : move(gen);
           }
         }
         ASSERT_TRUE(cells_hold(q, r, scratch)) << "depth " << depth << ", round " << round;
@@ -375,11 +375,15 @@ TEST(NeighborsGrid, CellsWithASkinHoldWhileEveryUavStaysWithinIt) {
         EXPECT_EQ(grid.offsets, brute.offsets) << "depth " << depth << ", " << lanes << " lanes";
         EXPECT_EQ(grid.indices, brute.indices) << "depth " << depth << ", " << lanes << " lanes";
         EXPECT_EQ(nearest2, test::nearest_of(q, brute)) << "depth " << depth << ", " << lanes << " lanes";
-        EXPECT_EQ(scratch.anchor, anchor);  // the cells were not built again
+        EXPECT_EQ(scratch.anchor, test::floats_of(anchor));  // the cells were not built again
       }
-      // One UAV a hair beyond half the skin, and they no longer hold.
+      // One UAV half the skin from its float anchor, on the side away from where it was: a
+      // hair (the float's rounding) beyond half the skin, and they no longer hold.
       std::vector<Vec3> q = anchor;
-      q[1234].y() = std::nextafter(anchor[1234].y() + 0.5 * skin, 1e9);
+      const double rounded = static_cast<double>(scratch.anchor[1234].y());
+      ASSERT_NE(rounded, anchor[1234].y());
+      q[1234].y() = rounded + std::copysign(0.5 * skin, rounded - anchor[1234].y());
+      ASSERT_GT(std::abs(q[1234].y() - anchor[1234].y()), 0.5 * skin);
       EXPECT_FALSE(cells_hold(q, r, scratch));
     }
   }
@@ -388,22 +392,23 @@ TEST(NeighborsGrid, CellsWithASkinHoldWhileEveryUavStaysWithinIt) {
 TEST(NeighborsGrid, CellsWithASkinFailAsSoonAsAPairCouldSlipBetweenThem) {
   // Cells 35 m wide (r + skin; from x = 0, the first UAV). UAVs 1 and 2 lie in cells two
   // apart, 35.2 m from each other. Each may move 5 m (half the skin) towards the other and
-  // stay out of range (25.2 m); at 6 m each they are within r (23.2 m), and the cells must
-  // not hold, since the search would not pair UAVs two cells apart.
+  // stay out of range (25.2 m; 4.999 m, as the anchors' float rounding allows); at 6 m each
+  // they are within r (23.2 m), and the cells must not hold, since the search would not pair
+  // UAVs two cells apart.
   constexpr double r = 25.0, skin = 10.0;
   const std::vector<Vec3> anchor{{0, 0, 100}, {34.9, 0, 100}, {70.1, 0, 100}, {200, 0, 100}};
   NeighborGrid scratch;
   scratch.skin = skin;
   NeighborGraph grid, brute;
   find_neighbors_grid(anchor, r, grid, scratch);
-  for (const double by : {5.0, 6.0}) {
+  for (const double by : {4.999, 6.0}) {
     std::vector<Vec3> q = anchor;
     q[1].x() += by;
     q[2].x() -= by;
     find_neighbors_brute_force(q, r, brute);
     EXPECT_EQ(brute.degree(1), by == 6.0 ? 1u : 0u);
-    EXPECT_EQ(cells_hold(q, r, scratch), by == 5.0) << by << " m";
-    if (by == 5.0) {
+    EXPECT_EQ(cells_hold(q, r, scratch), by < 5.0) << by << " m";
+    if (by < 5.0) {
       find_neighbors_grid(q, r, grid, scratch, true);
       EXPECT_EQ(grid.indices, brute.indices);
     }
@@ -422,7 +427,7 @@ TEST(NeighborsGrid, CellsWithASkinFailAsSoonAsAPairCouldSlipBetweenThem) {
   for (const std::int32_t i : scratch.order) arranged.push_back(anchor[static_cast<std::size_t>(i)]);
   adopt_cell_order(scratch, arranged);
   EXPECT_TRUE(cells_hold(arranged, r, scratch));
-  EXPECT_EQ(scratch.anchor, arranged);
+  EXPECT_EQ(scratch.anchor, test::floats_of(arranged));
   // Without a skin the grid keeps no anchors, and cells_hold is false.
   scratch.skin = 0.0;
   find_neighbors_grid(anchor, r, grid, scratch);

@@ -342,7 +342,7 @@ TEST(CellOrder, TheSkinKeepsTheSlotsUntilAUavLeavesIt) {
       for (const VehicleState& v : s.uav) q.push_back(v.position());
       const bool holds = cells_hold(q, sc.control.r, ws.grid);
       const std::vector<std::int32_t> id = s.id;
-      const std::vector<Vec3> anchor = ws.grid.anchor;
+      const std::vector<Eigen::Vector3f> anchor = ws.grid.anchor;
       sort_and_step(sc, s, ws);
       const std::string at = "skin " + std::to_string(skin) + ", step " + std::to_string(k);
       if (holds) {
@@ -351,7 +351,7 @@ TEST(CellOrder, TheSkinKeepsTheSlotsUntilAUavLeavesIt) {
         ASSERT_EQ(ws.grid.anchor, anchor) << at;
       } else {
         ++sorted;
-        ASSERT_EQ(ws.grid.anchor, skin > 0.0 ? ws.q : std::vector<Vec3>{}) << at;
+        ASSERT_EQ(ws.grid.anchor, skin > 0.0 ? test::floats_of(ws.q) : std::vector<Eigen::Vector3f>{}) << at;
       }
       find_neighbors_brute_force(ws.q, sc.control.r, brute);
       ASSERT_EQ(ws.graph.offsets, brute.offsets) << at;

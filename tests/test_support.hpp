@@ -44,6 +44,14 @@ inline std::vector<double> nearest_of(std::span<const Vec3> q, const NeighborGra
   return nearest2;
 }
 
+/// Positions rounded to float, as the grid keeps its anchors (NeighborGrid::anchor).
+inline std::vector<Eigen::Vector3f> floats_of(std::span<const Vec3> q) {
+  std::vector<Eigen::Vector3f> f;
+  f.reserve(q.size());
+  for (const Vec3& p : q) f.push_back(p.cast<float>());
+  return f;
+}
+
 /// The bits of every number in a step's metrics, in order.
 inline std::vector<std::uint64_t> bits_of(const StepMetrics& m) {
   std::vector<std::uint64_t> bits;

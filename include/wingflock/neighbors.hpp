@@ -101,10 +101,11 @@ struct NeighborGrid {
   /// order, for several steps. With 0 the cells are a hair wider than r and hold only for
   /// the build's own positions.
   double skin = 0.0;
-  /// (n_uav, with a skin) each UAV's position when the cells were built, by index of q (a
-  /// search's own build), or by new place (cell_order's build, once adopt_cell_order has
-  /// them); the skin is measured from it. Empty without a skin.
-  std::vector<Vec3> anchor;
+  /// (n_uav, with a skin) each UAV's position when the cells were built, rounded to float (12 B
+  /// a UAV; within_skin allows for the rounding), by index of q (a search's own build), or by
+  /// new place (cell_order's build, once adopt_cell_order has them); the skin is measured from
+  /// it. Empty without a skin.
+  std::vector<Eigen::Vector3f> anchor;
   /// Candidates the distance test takes at a time: 2 (SSE2), 8 (AVX-512, where grid_lanes()
   /// is 8), or 0 for grid_lanes(). Every width finds the same graph; tests and benchmarks set it.
   int lanes = 0;
@@ -128,13 +129,19 @@ struct NeighborGrid {
 /// Throws std::invalid_argument for a q of another size.
 void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q);
 
-/// Whether q, a UAV's position now, lies within half the skin of `anchor`, its position when
-/// the cells were built, along every axis. The test of the rounded differences suffices: the
-/// cells' width has a margin of 1e-9 of itself beyond r + skin (find_neighbors_grid).
-[[nodiscard]] inline bool within_skin(const Vec3& q, const Vec3& anchor, double skin) {
+/// Whether q, a UAV's position now, lies within half the skin of its position when the cells
+/// were built, along every axis, given that position rounded to float (`anchor`). Each axis
+/// is tested against half the skin less 2^-23 |anchor|, which bounds the float's rounding;
+/// the double difference's own rounding and the test's are covered by the cells' width, which
+/// keeps a margin of 1e-9 of itself beyond r + skin (find_neighbors_grid). A far UAV (|anchor|
+/// of 2^23 half-skins) never holds, and is sorted again.
+[[nodiscard]] inline bool within_skin(const Vec3& q, const Eigen::Vector3f& anchor, double skin) {
   const double half = 0.5 * skin;
-  return std::abs(q.x() - anchor.x()) <= half && std::abs(q.y() - anchor.y()) <= half &&
-         std::abs(q.z() - anchor.z()) <= half;
+  const auto near = [half](double now, float then) {
+    const double at = static_cast<double>(then);
+    return std::abs(now - at) <= half - 0x1p-23 * std::abs(at);
+  };
+  return near(q.x(), anchor.x()) && near(q.y(), anchor.y()) && near(q.z(), anchor.z());
 }
 
 /// Whether the grid's last build kept anchors for n UAVs, radius r and its present skin (> 0):
