@@ -133,8 +133,8 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q);
 /// were built, along every axis, given that position rounded to float (`anchor`). Each axis
 /// is tested against half the skin less 2^-23 |anchor|, which bounds the float's rounding;
 /// the double difference's own rounding and the test's are covered by the cells' width, which
-/// keeps a margin of 1e-9 of itself beyond r + skin (find_neighbors_grid). A far UAV (|anchor|
-/// of 2^23 half-skins) never holds, and is sorted again.
+/// keeps a margin of 1e-9 of itself beyond r + skin (find_neighbors_grid). A UAV farther out
+/// than 2^23 half-skins never holds, and is sorted again at every step.
 [[nodiscard]] inline bool within_skin(const Vec3& q, const Eigen::Vector3f& anchor, double skin) {
   const double half = 0.5 * skin;
   const auto near = [half](double now, float then) {
