@@ -41,6 +41,19 @@ inline void set_threads(int threads) {
 #endif
 }
 
+/// Limits the calling thread's parallel loops to `threads` until it goes out of scope, then
+/// restores the limit it found.
+class ScopedThreads {
+ public:
+  explicit ScopedThreads(int threads) : before_(max_threads()) { set_threads(threads); }
+  ScopedThreads(const ScopedThreads&) = delete;
+  ScopedThreads& operator=(const ScopedThreads&) = delete;
+  ~ScopedThreads() { set_threads(before_); }
+
+ private:
+  int before_;
+};
+
 /// One thread's share of a parallel_for: the grains [front, back) not yet taken, in one word
 /// that its owner takes from the front of and the other threads from the back of.
 class Share {

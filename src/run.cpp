@@ -340,13 +340,21 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   SwarmState before;  // snapshot k for the sink, kept while the state moves on to k + 1
   StepMeasurer measurer(scenario, hooks, result);
-  // A swarm small enough to step on one thread is measured on a second one, if there is one.
+  // A swarm small enough to step on one thread, whose lambda2 is solved at every step (dense:
+  // as costly as the step), is measured on a second thread, if there is one. Above
+  // lambda2_max_n the metrics cost a fraction of the step, and handing the steps over costs
+  // more than measuring them in line.
+  const MetricsParams& mp = scenario.metrics;
   std::optional<MeasuringThread> beside;
-  if (hooks.measure_beside && n < detail::parallel_min_items && detail::max_threads() >= 2) {
+  // The steps then keep to one thread: an OpenMP team would spin on the measurer's core after
+  // each of its loops (at 128-255 UAVs the grid's search has two), and both threads stall.
+  std::optional<detail::ScopedThreads> stepping_alone;
+  if (hooks.measure_beside && n < detail::parallel_min_items &&
+      static_cast<std::int64_t>(n) <= mp.lambda2_max_n && detail::max_threads() >= 2) {
+    stepping_alone.emplace(1);
     beside.emplace(measurer, state.uav);
   }
   // A swarm measured in line solves its sparse lambda2 samples beside the steps.
-  const MetricsParams& mp = scenario.metrics;
   if (hooks.measure_beside && !beside && detail::max_threads() >= 2 &&
       static_cast<std::int64_t>(n) > mp.lambda2_max_n && mp.lambda2_sparse_every > 0) {
     measurer.sample_beside();

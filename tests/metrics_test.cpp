@@ -4,9 +4,6 @@
 
 #include <Eigen/Eigenvalues>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "test_support.hpp"
 
@@ -425,9 +422,7 @@ TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
     std::size_t first_of_best = 0;
     while (label[first_of_best] != best) ++first_of_best;
     for (const int threads : {1, 2, 3, 4}) {
-#ifdef _OPENMP
-      omp_set_num_threads(threads);
-#endif
+      const test::Threads use(threads);
       EXPECT_EQ(connected_components(g), size.size()) << threads;
       for (const int lanes : row_search_widths()) {
         ComponentSearch search;
@@ -444,9 +439,6 @@ TEST(Connectivity, BlocksOfVerticesAgreeWithASerialSearchForAnyThreadCount) {
         return e;
       }()) << threads;
     }
-#ifdef _OPENMP
-    omp_set_num_threads(omp_get_num_procs());
-#endif
   }
 }
 
@@ -512,20 +504,13 @@ TEST(MeasureStep, ChunkedMetricsAreTheSameForAnyThreadCountAndMatchSerialSums) {
   NeighborGraph g;
   find_neighbors_brute_force(q, sc.control.r, g);
   const auto measure = [&](int threads) {
-#ifdef _OPENMP
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    const test::Threads use(threads);
     std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
     const StepMetrics m = measure_step(sc, 0, now, g, {{0, 0, 100}, {}}, next, collisions);
     return std::pair{m, collisions};
   };
   const auto [one, c1] = measure(1);
   const auto [two, c2] = measure(2);
-#ifdef _OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
   // Each UAV's nearest neighbour handed in, as a step leaves them: the same bits, the same
   // collisions, with only the close UAVs' rows walked.
   const std::vector<double> nearest2 = test::nearest_of(q, g);

@@ -11,9 +11,6 @@
 #include <random>
 #include <stdexcept>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace wingflock {
 namespace {
@@ -126,9 +123,7 @@ TEST(NeighborsGrid, CountingSortByPartsIsOneStableSortForAnyThreadCount) {
   }
   for (const auto* q : {&random, &stirred}) {
     for (const int threads : {1, 2, 3, 4}) {
-#ifdef _OPENMP
-      omp_set_num_threads(threads);
-#endif
+      const test::Threads use(threads);
       NeighborGrid grid;
       EXPECT_FALSE(cell_order(*q, 25.0, grid));
       std::vector<std::int32_t> reference(q->size());
@@ -147,9 +142,6 @@ TEST(NeighborsGrid, CountingSortByPartsIsOneStableSortForAnyThreadCount) {
       }
     }
   }
-#ifdef _OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
 }
 
 TEST(NeighborsGrid, MatchesBruteForceOnRandomSwarms) {
@@ -285,12 +277,8 @@ TEST(NeighborsGrid, RowsStraightIntoTheGraphForAnyThreadCountAndRoomLeft) {
   find_neighbors_brute_force(dense, 25.0, dense_brute);
   find_neighbors_brute_force(sparse, 25.0, sparse_brute);
   ASSERT_GT(dense_brute.indices.size(), 20 * sparse_brute.indices.size());
-#ifdef _OPENMP
   for (const int threads : {1, 2, 3, 4}) {
-    omp_set_num_threads(threads);
-#else
-  for (const int threads : {1}) {
-#endif
+    const test::Threads use(threads);
     NeighborGraph graph;
     NeighborGrid scratch;
     for (const bool is_dense : {true, true, false, true, false, false}) {
@@ -300,9 +288,6 @@ TEST(NeighborsGrid, RowsStraightIntoTheGraphForAnyThreadCountAndRoomLeft) {
       ASSERT_EQ(graph.indices, brute.indices) << threads << " threads";
     }
   }
-#ifdef _OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
 }
 
 TEST(NeighborsGrid, DenseAndSparseTablesAgree) {

@@ -12,16 +12,7 @@ namespace wingflock::detail {
 namespace {
 
 /// Runs the test body with `threads` OpenMP threads, and restores the limit after.
-class Threads {
- public:
-  explicit Threads(int threads) : before_(max_threads()) { set_threads(threads); }
-  Threads(const Threads&) = delete;
-  Threads& operator=(const Threads&) = delete;
-  ~Threads() { set_threads(before_); }
-
- private:
-  int before_;
-};
+using Threads = ScopedThreads;
 
 TEST(ParallelFor, CallsEveryItemOnceForAnyCountAndThreads) {
   for (const int threads : {1, 2, 3, 4, 7}) {

@@ -9,9 +9,6 @@
 #include <stdexcept>
 #include <thread>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace wingflock {
 namespace {
@@ -90,13 +87,8 @@ TEST(Run, SameScenarioAndSeedGiveTheSameRun) {
 /// so even a one-core machine takes the second path).
 template <class Check>
 void in_line_and_beside(Check&& check) {
-#ifdef _OPENMP
-  omp_set_num_threads(2);
-#endif
+  const test::Threads use(2);
   for (const bool beside : {false, true}) check(beside);
-#ifdef _OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
 }
 
 TEST(Run, ReportsItsTimesMemoryAndRate) {
@@ -144,10 +136,34 @@ TEST(Run, ReportsItsTimesMemoryAndRate) {
   // Under the dense solver lambda2 is part of every step: no samples to time apart.
   const RunResult dense = simulate(load_scenario_file(
       test::source_dir() / "scenarios" / "scale" / "case1.yaml",
-      {{"swarm.n_uav", "300"}, {"simulation.duration", "0.1"}}));
+      {{"swarm.n_uav", "50"}, {"simulation.duration", "0.1"}}));
   EXPECT_EQ(dense.metrics.lambda2_samples, 4);
   EXPECT_EQ(dense.lambda2_sample_wall_s, 0.0);
-  EXPECT_GT(dense.agent_steps_per_s(300, 4), 0.0);
+  EXPECT_GT(dense.agent_steps_per_s(50, 4), 0.0);
+}
+
+TEST(Run, LambdaTwoEveryStepUpToFiftyUavsAndEveryFortiethAbove) {
+  // The defaults: the paper's 20 UAVs and 50 get lambda2 at every step (dense), 51 and 1000
+  // every 40th step (sparse), starting at step 0; 10 s are 400 steps.
+  for (const auto& [n_uav, samples] : {std::pair{20, 400}, {50, 400}, {51, 10}, {1000, 10}}) {
+    const Scenario sc = load_scenario_file(
+        test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+        {{"swarm.n_uav", std::to_string(n_uav)}, {"simulation.duration", "10"}});
+    const RunResult r = simulate(sc);
+    EXPECT_EQ(r.metrics.lambda2_samples, samples) << n_uav;
+    for (std::size_t k = 0; k < r.series.size(); ++k) {
+      EXPECT_EQ(std::isnan(r.series[k].lambda2), samples == 10 && k % 40 != 0) << n_uav << " " << k;
+    }
+  }
+}
+
+TEST(Run, LeavesTheThreadCountAsItFoundIt) {
+  // A swarm measured beside its steps steps on one thread meanwhile, then gives the rest back.
+  const test::Threads two(2);
+  const RunResult r = simulate(load_scenario_file(test::paper_scenario("case1"),
+                                                  {{"simulation.duration", "1"}}));
+  EXPECT_EQ(r.metrics.steps, 40);
+  EXPECT_EQ(detail::max_threads(), 2);
 }
 
 /// The bits of every number in a run's metrics, in order.
@@ -167,14 +183,15 @@ std::vector<std::uint64_t> bits_of(const RunMetrics& m) {
 }
 
 TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
-  // 20 UAVs hand the graph over as bits, 150 (searched by the grid) as rows; 396 steps are
-  // no whole number of the batches in which steps are handed over.
+  // 20 UAVs hand the graph over as bits, 150 (searched by the grid; lambda2 at every step, so
+  // measured beside) as rows; 396 steps are no whole number of the batches in which steps are
+  // handed over.
   for (const auto& [method, n_uav] : {std::pair{"normal", 20}, std::pair{"altitude-consensus", 20},
                                       std::pair{"altitude-consensus", 150}}) {
     const Scenario sc = load_scenario_file(
         test::paper_scenario("case2"),
         {{"control.flocking", method}, {"control.avoidance", "lm-apf"}, {"simulation.seed", "3"},
-         {"swarm.n_uav", std::to_string(n_uav)},
+         {"swarm.n_uav", std::to_string(n_uav)}, {"metrics.lambda2_max_n", "200"},
          {"simulation.duration", n_uav > 20 ? "9.9" : "80"}});
     std::vector<std::vector<std::uint64_t>> series[2], sunk[2];
     std::vector<std::uint64_t> metrics[2];

@@ -5,9 +5,6 @@
 
 #include "test_support.hpp"
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include <algorithm>
 #include <cstring>
@@ -115,13 +112,12 @@ template <class F>
 void expect_same_for_one_two_and_four_threads(F&& run) {
 #ifdef _OPENMP
   const auto on = [&](int threads) {
-    omp_set_num_threads(threads);
+    const test::Threads use(threads);
     return run();
   };
   const auto one = on(1);
   EXPECT_EQ(on(2), one);
   EXPECT_EQ(on(4), one);
-  omp_set_num_threads(omp_get_num_procs());
 #else
   GTEST_SKIP() << "built without OpenMP";
 #endif
@@ -505,9 +501,7 @@ TEST(Step, TheFirstFailingSlotIsReportedWhateverTheThreads) {
   // Two failures in different chunks of the parallel check: the first slot's is reported.
   const Scenario sc = large_swarm();
   for (const int threads : {1, 2}) {
-#ifdef _OPENMP
-    omp_set_num_threads(threads);
-#endif
+    const test::Threads use(threads);
     SwarmState s = initial_state(sc, 1);
     Workspace ws = make_workspace(sc);
     s.uav[4500].y = -1e9;  // both beyond simulation.max_distance, far from every other UAV
@@ -520,9 +514,6 @@ TEST(Step, TheFirstFailingSlotIsReportedWhateverTheThreads) {
       EXPECT_EQ(e.quantity, "x") << threads;
     }
   }
-#ifdef _OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
 }
 
 TEST(Step, NonFiniteStateStopsWithTheStepTimeUavAndQuantity) {

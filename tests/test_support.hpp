@@ -7,6 +7,8 @@
 #include "wingflock/scenario.hpp"
 #include "wingflock/vehicle.hpp"
 
+#include "../src/parallel.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -26,6 +28,10 @@
 #include <unistd.h>
 
 namespace wingflock::test {
+
+/// Runs the rest of the scope with this many OpenMP threads, then restores the count it found
+/// (also when an assertion leaves the scope early).
+using Threads = detail::ScopedThreads;
 
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
 inline std::filesystem::path paper_scenario(const std::string& name) {

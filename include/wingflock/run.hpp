@@ -29,12 +29,13 @@ struct RunHooks {
   StepSink on_step;          ///< every step's metrics (optional)
   ProgressSink on_progress;  ///< progress (optional)
   bool keep_series = true;   ///< keep every step's metrics in RunResult::series (memory O(steps))
-  /// A swarm too small to step on several threads (under 256 UAVs) is measured on a thread of
-  /// its own, a few steps behind, when OpenMP allows more than one thread; the results are the
-  /// same, and on_step is then called from that thread, in step order. A larger swarm's sparse
-  /// lambda2 samples are solved on a thread of their own, beside the next steps (on one OpenMP
-  /// thread fewer meanwhile); the steps measured meanwhile are reported, in step order, once
-  /// the sample's value is in. Off where runs already share the cores (run_batch).
+  /// A swarm too small to step on several threads (under 256 UAVs) whose lambda2 is solved at
+  /// every step (up to metrics.lambda2_max_n UAVs) is measured on a thread of its own, a few
+  /// steps behind, when OpenMP allows more than one thread; the steps then keep to one thread.
+  /// The results are the same, and on_step is then called from that thread, in step order. A
+  /// swarm measured in line solves its sparse lambda2 samples on a thread of their own, beside
+  /// the next steps (on one OpenMP thread fewer meanwhile); the steps measured meanwhile are
+  /// reported, in step order, once the sample's value is in. Off where runs already share the cores (run_batch).
   bool measure_beside = true;
 };
 

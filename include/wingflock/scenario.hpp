@@ -55,7 +55,9 @@ struct SwarmParams {
 /// Parameters of the metrics that are not the paper's (SPEC 6).
 struct MetricsParams {
   double collision_radius = 1.0;  ///< two UAVs closer than this collide [m], <= r
-  std::int64_t lambda2_max_n = 1000;  ///< lambda2 by the dense solver (O(N^3)) up to this many UAVs
+  /// lambda2 at every step, by the dense solver (O(N^3)), up to this many UAVs: the paper's 20
+  /// and up to 50, where it costs at most a third of a step; above, it would dominate.
+  std::int64_t lambda2_max_n = 50;
   std::int64_t lambda2_sparse_every = 40;  ///< above lambda2_max_n: sparse lambda2 every k-th step; 0: never
 };
 

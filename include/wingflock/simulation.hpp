@@ -102,7 +102,7 @@ class NumericalError : public std::runtime_error {
 
 /// From this many UAVs on, sort_by_cell reorders the slots: below it the swarm's arrays fit in
 /// the caches and order does not matter for speed.
-constexpr std::size_t cell_order_min_uav = 4096;
+constexpr std::size_t cell_order_min_uav = 256;
 
 /// Moves the UAVs of a swarm of at least cell_order_min_uav into the order of the neighbour
 /// grid's cells (cell_order), so that UAVs near in space are near in memory and every stage of
