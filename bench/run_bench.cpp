@@ -13,11 +13,12 @@
 #include <filesystem>
 #include <string>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "wingflock/rng.hpp"
+
+#include "../src/parallel.hpp"
+
+#include <optional>
 
 namespace {
 
@@ -62,7 +63,6 @@ void BM_PaperSteps(benchmark::State& state, const char* name, const char* method
   for (auto _ : state) {
     SwarmState s = initial_state(sc, sc.simulation.seed);
     Workspace ws = make_workspace(sc);
-    ws.graph_rows = false;  // as beside the metrics
     for (std::int64_t k = 0; k < sc.simulation.steps(); ++k) step(sc, s, ws);
     benchmark::DoNotOptimize(s.uav.data());
   }
@@ -123,21 +123,17 @@ struct ScaleSetup {
   Workspace ws;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
   ComponentSearch components;
+  std::optional<detail::ScopedThreads> threads_;  ///< the benchmark's threads while it runs
   ScaleSetup(std::int64_t n, int threads) {
     sc = load_scenario_file(
         std::filesystem::path(WINGFLOCK_SOURCE_DIR) / "scenarios" / "scale" / "case1.yaml",
         {{"swarm.n_uav", std::to_string(n)}});
-#ifdef _OPENMP
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    threads_.emplace(threads);
     s = initial_state(sc, 1);
     ws = make_workspace(sc);
-    ws.keep_commands = false;  // as a run without a snapshot sink
   }
-  /// One step as a run takes it: the slots sorted by cell, then the step.
-  void run_step() { sort_and_step(sc, s, ws); }
+  /// One step as a run takes it (re-sorted into cells where a UAV left its skin).
+  void run_step() { step(sc, s, ws); }
   /// The per-step metrics of the step just taken from time t, as a run's measurer takes them
   /// (its collision list and component search kept from call to call): the components.
   std::int64_t measure(double t) {
@@ -153,11 +149,6 @@ struct ScaleSetup {
   }
   ScaleSetup(const ScaleSetup&) = delete;
   ScaleSetup& operator=(const ScaleSetup&) = delete;
-  ~ScaleSetup() {
-#ifdef _OPENMP
-    omp_set_num_threads(omp_get_num_procs());
-#endif
-  }
   /// Agent-steps per second, neighbours per UAV and bytes per UAV of state and workspace.
   void report(benchmark::State& state) const {
     const auto n = static_cast<double>(sc.swarm.n_uav);
@@ -295,25 +286,6 @@ void BM_ScaleNeighboursLanes(benchmark::State& state) {
 BENCHMARK(BM_ScaleNeighboursLanes)
     ->ArgsProduct({{100000, 1000000}, {2, 8}, {1, 2}})
     ->ArgNames({"N", "lanes", "threads"})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-
-/// compute_commands by the commands' build for any x86-64 (avx2:0) and for AVX2 (avx2:1,
-/// skipped where the CPU has none): the same commands (tested), in VEX's encoding.
-void BM_ScaleCommandsBuild(benchmark::State& state) {
-  ScaleSetup x(state.range(0), static_cast<int>(state.range(2)));
-  x.run_step();
-  if (state.range(1) == 1 && rk4_lanes() < 4) {
-    state.SkipWithError("no AVX2 on this CPU");
-    return;
-  }
-  x.ws.commands_avx2 = state.range(1) == 1;
-  for (auto _ : state) compute_commands(x.sc, x.s, x.ws);
-  x.report(state);
-}
-BENCHMARK(BM_ScaleCommandsBuild)
-    ->ArgsProduct({{100000, 1000000}, {0, 1}, {1, 2}})
-    ->ArgNames({"N", "avx2", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -338,7 +338,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   Workspace ws = make_workspace(scenario);
   result.setup_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  SwarmState before;  // snapshot k for the sink, kept while the state moves on to k + 1
+  SwarmState before;  // snapshot k for the sink, once the state has moved on to k + 1
   StepMeasurer measurer(scenario, hooks, result);
   // A swarm small enough to step on one thread, whose lambda2 is solved at every step (dense:
   // as costly as the step), is measured on a second thread, if there is one. Above
@@ -359,23 +359,22 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
       static_cast<std::int64_t>(n) > mp.lambda2_max_n && mp.lambda2_sparse_every > 0) {
     measurer.sample_beside();
   }
-  ws.graph_rows = static_cast<bool>(on_snapshot);  // the metrics take the bits of a small swarm
-  ws.keep_commands = static_cast<bool>(on_snapshot);  // the sink sees the commands applied
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
   try {
     for (std::int64_t k = 0; k < steps && !(beside && beside->failed()); ++k) {
       const double t_k = state.t;
-      // Large swarms sorted by cell first: neighbours near in memory.
+      step(scenario, state, ws);
+      // The sink sees snapshot k in the slots the step took it in, where its commands are
+      // those the step applied (ws holds its states and damping after the commit).
       if (on_snapshot) {
-        sort_by_cell(scenario, state, ws);
-        before = state;  // reuses its storage after the first step
-        step(scenario, state, ws);
-      } else {
-        sort_and_step(scenario, state, ws);
+        before.step = state.step - 1;
+        before.t = t_k;
+        before.uav = ws.next;  // reuses its storage after the first step
+        before.nu = ws.nu_next;
+        before.id = state.id;
+        on_snapshot(before);
       }
-      // The sink sees snapshot k with the commands that were applied from it.
-      if (on_snapshot) on_snapshot(before, ws);
       // The step left snapshot k's states in ws.next, in the slots of the new ones.
       if (beside) {
         StepRecord& r = beside->next_record();
@@ -409,11 +408,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
     throw;
   }
   if (beside) beside->finish();
-  if (on_snapshot) {
-    // The final snapshot, with the commands the controllers would issue at T.
-    compute_commands(scenario, state, ws);
-    on_snapshot(state, ws);
-  }
+  if (on_snapshot) on_snapshot(state);  // the final snapshot, at T
 
   result.metrics = measurer.result();
   result.lambda2_sample_wall_s = measurer.lambda2_sample_wall_s();

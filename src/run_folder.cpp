@@ -176,8 +176,9 @@ RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
     hooks.on_progress = on_progress;
     hooks.keep_series = false;
     if (record) {
-      hooks.on_snapshot = [&](const SwarmState& s, const Workspace& ws) {
+      hooks.on_snapshot = [&, ws = make_workspace(scenario)](const SwarmState& s) mutable {
         if (s.step % out.states_every != 0 && s.step != last) return;
+        compute_commands(scenario, s, ws);
         auto& buf = states->buffer();
         const std::vector<std::int32_t> slots = uav_slots(s);  // rows in UAV order
         for (std::size_t i = 0; i < slots.size(); ++i) {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -24,12 +25,13 @@ std::size_t bytes(const std::vector<T>& v) {
 
 MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
   MemoryUse m;
-  m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu) + bytes(state.id);
+  m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu) + bytes(state.id) +
+            bytes(state.anchor);
   m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.heading) +
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.nearest2) + bytes(ws.clamp_bits) +
                 bytes(ws.next) + bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
-                bytes(ws.graph_bits.bits) + bytes(ws.grid.anchor);
+                bytes(ws.graph_bits.bits) + bytes(ws.grid.anchor);  // the grid's own anchors: below cell order
   for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
   for (const auto& strays : ws.grid.strays) m.workspace += sizeof(strays) + bytes(strays);
   m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
@@ -123,59 +125,66 @@ double grid_skin(const Scenario& scenario) {
   return scenario.simulation.grid_skin * scenario.control.r;
 }
 
-/// sort_by_cell; with `sense`, where it gathers the UAVs into their new slots, it also takes
-/// their headings and velocities there, the sense pass's (ws.q it writes in any case). With a
-/// skin, the UAVs keep their slots while every one is within it of its anchor (the grid's
-/// cells then hold): with `sense` the pass that tests it senses them too. Returns whether ws
-/// holds the sensing of the (sorted) state, with cells that hold for it.
-bool sort_into_cells(const Scenario& scenario, SwarmState& state, Workspace& ws, bool sense) {
-  const std::size_t n = state.uav.size();
-  ws.grid.skin = grid_skin(scenario);
-  if (n < cell_order_min_uav) return false;
-  if (state.id.size() != n) {
-    state.id.resize(n);
-    std::iota(state.id.begin(), state.id.end(), 0);
-  }
-  ws.q.resize(n);
-  if (anchored(ws.grid, n, scenario.control.r)) {
-    if (sense) {
-      ws.heading.resize(n);
-      ws.p.resize(n);
-    }
-    const double skin = ws.grid.skin;
-    const auto holds = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
-      if (sense) {
-        sense_uavs(state.uav, ws, begin, end);
-      } else {
-        for (std::size_t k = begin; k < end; ++k) ws.q[k] = state.uav[k].position();
+/// A key of the anchors' bits (FNV-1a over their words, by fixed chunks, then over the
+/// chunks'), never 0: a workspace's cells serve a state whose anchors have the key they were
+/// built for.
+std::uint64_t anchor_key(std::span<const Eigen::Vector3f> anchor) {
+  constexpr std::uint64_t prime = 0x100000001b3ull, basis = 0xcbf29ce484222325ull;
+  const auto parts = detail::parallel_chunks<std::uint64_t>(anchor.size(), [&](std::size_t b, std::size_t e) {
+    std::uint64_t h = basis;
+    for (std::size_t k = b; k < e; ++k) {
+      for (const float x : {anchor[k].x(), anchor[k].y(), anchor[k].z()}) {
+        h = (h ^ std::bit_cast<std::uint32_t>(x)) * prime;
       }
-      bool all = true;
-      for (std::size_t k = begin; k < end; ++k) all = all && within_skin(ws.q[k], ws.grid.anchor[k], skin);
-      return static_cast<char>(all);
-    });
-    if (std::all_of(holds.begin(), holds.end(), [](char c) { return c != 0; })) return sense;
-  } else {
-    detail::parallel_for(n, [&](std::size_t k) { ws.q[k] = state.uav[k].position(); });
-  }
-  if (cell_order(ws.q, scenario.control.r, ws.grid)) {
-    adopt_cell_order(ws.grid, ws.q);  // in order already: the anchors are where the UAVs are
-    return false;
-  }
+    }
+    return h;
+  });
+  std::uint64_t h = basis;
+  for (const std::uint64_t part : parts) h = (h ^ part) * prime;
+  return h | 1;
+}
 
-  // Gather into the workspace's next-state arrays (scratch until the step fills them), then
-  // swap. UAVs move a fraction of a cell per step, so after the first sort the gather reads
-  // memory almost in sequence. The order array turns into the new ids in place; the ids'
-  // array then becomes the grid's order, which adopt_cell_order makes the identity. The
-  // positions are gathered too: the grid's cells, and ws.q, then hold for the new slots, and
-  // the step's search takes the cells as they are. A chunk at a time, so that the headings
-  // are taken in lanes while the chunk's states are in cache.
+/// Senses the snapshot `state` as it lies, for any size of swarm: the double-integrator view
+/// (positions, headings, velocities), the leader and the neighbour graph: below 128 UAVs by
+/// one pass over the pairs, which also sums each UAV's neighbour terms (the graph of brute
+/// force and the sums of its rows, bit for bit), above by the grid, with cells of its own.
+/// Each UAV writes only its own entries, so any number of threads gives the same bits.
+void sense_in_place(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
+  const std::size_t n = state.uav.size();
+  ws.q.resize(n);
+  ws.p.resize(n);
+  ws.heading.resize(n);
+  ws.leader = sample_leader(scenario.leader, state.t);
+  detail::parallel_for((n + detail::reduction_chunk - 1) / detail::reduction_chunk, [&](std::size_t c) {
+    sense_uavs(state.uav, ws, c * detail::reduction_chunk, std::min(n, (c + 1) * detail::reduction_chunk));
+  }, detail::parallel_min_chunks);
+  if (n < grid_min_uav) {
+    ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
+    ws.sums.resize(n);
+    neighbours_and_sums(scenario.control, Kinematics{ws.q, ws.p}, ws.sums, ws.graph_bits);
+    ws.graph.offsets.clear();
+    ws.graph.indices.clear();
+    return;
+  }
+  ws.graph_bits = {};
+  ws.grid.skin = grid_skin(scenario);
+  ws.cells_key = 0;  // the cells are the search's own, not those of the state's anchors
+  ws.nearest2.resize(n);
+  find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, false, ws.nearest2);
+}
+
+/// Gathers the UAVs into the order cell_order left in ws.grid.order and senses them there.
+/// The states go through the workspace's next-state arrays (scratch until the step fills
+/// them), then are swapped in. UAVs move a fraction of a cell per step, so after the first
+/// sort the gather reads memory almost in sequence. The order array turns into the new ids in
+/// place; the ids' array then becomes the grid's order, which adopt_cell_order makes the
+/// identity. A chunk at a time, so that the headings are taken in lanes while the chunk's
+/// states are in cache.
+void gather_into_cell_order(SwarmState& state, Workspace& ws) {
+  const std::size_t n = state.uav.size();
   std::vector<std::int32_t>& order = ws.grid.order;
   ws.next.resize(n);
   ws.nu_next.resize(n);
-  if (sense) {
-    ws.heading.resize(n);
-    ws.p.resize(n);
-  }
   constexpr std::size_t chunk = 512;
   detail::parallel_for((n + chunk - 1) / chunk, [&](std::size_t c) {
     const std::size_t begin = c * chunk, end = std::min(n, begin + chunk);
@@ -183,98 +192,72 @@ bool sort_into_cells(const Scenario& scenario, SwarmState& state, Workspace& ws,
       const auto from = static_cast<std::size_t>(order[k]);
       ws.next[k] = state.uav[from];
       ws.nu_next[k] = state.nu[from];
-      ws.q[k] = ws.next[k].position();
       order[k] = state.id[from];
     }
-    if (sense) sense_uavs(ws.next, ws, begin, end);
+    sense_uavs(ws.next, ws, begin, end);
   }, detail::parallel_min_chunks);
   state.uav.swap(ws.next);
   state.nu.swap(ws.nu_next);
   state.id.swap(order);
-  adopt_cell_order(ws.grid, ws.q);
-  return sense;
 }
 
-}  // namespace
-
-void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
-  (void)sort_into_cells(scenario, state, ws, false);
-}
-
-void sort_by_id(SwarmState& state) {
-  if (state.id.empty()) return;
-  const std::vector<std::int32_t> slots = uav_slots(state);
-  std::vector<VehicleState> uav(slots.size());
-  std::vector<double> nu(slots.size());
-  for (std::size_t i = 0; i < slots.size(); ++i) {
-    uav[i] = state.uav[static_cast<std::size_t>(slots[i])];
-    nu[i] = state.nu[static_cast<std::size_t>(slots[i])];
-  }
-  state.uav.swap(uav);
-  state.nu.swap(nu);
-  std::iota(state.id.begin(), state.id.end(), 0);
-}
-
-namespace {
-
-/// Sense: the double-integrator view of the snapshot, the leader and the neighbour graph (for
-/// small swarms, with every UAV's neighbour sums). Every per-UAV loop is parallel: each UAV
-/// writes only its own entries and reads the snapshot, so the result is the same bit for bit
-/// for any number of threads.
-///
-/// sensed: the sort's gather took the positions, headings and velocities of `state` into ws
-/// (sort_into_cells), and its cells hold for them; only the leader and the graph are left.
-void sense(const Scenario& scenario, const SwarmState& state, Workspace& ws, bool sensed = false) {
+/// Senses a swarm of cell_order_min_uav UAVs or more as sense_in_place does, but in the order
+/// of the grid's cells, so that UAVs near in space are near in memory and every stage reads
+/// its neighbours from cache. The slots change only where some UAV has moved more than half
+/// the grid's skin from its anchor (its position at the last sort, kept in the state), or
+/// where the state has no anchors: then the swarm is sorted into cells built on its
+/// positions, which become the anchors. Until then the slots stay, and the cells of the last
+/// sort serve the search where the workspace still holds them (else the search builds its
+/// own). Whether the slots change is thus decided by the state alone.
+void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   const std::size_t n = state.uav.size();
-  if (sensed) {
-    ws.leader = sample_leader(scenario.leader, state.t);
-    ws.nearest2.resize(n);
-    find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, true, ws.nearest2);
-    return;
+  const double r = scenario.control.r;
+  const double skin = grid_skin(scenario);
+  if (state.id.size() != n) {
+    state.id.resize(n);
+    std::iota(state.id.begin(), state.id.end(), 0);
   }
   ws.q.resize(n);
+  ws.p.resize(n);
+  ws.heading.resize(n);
+  ws.graph_bits = {};
+  ws.grid.skin = skin;
+  ws.nearest2.resize(n);
   ws.leader = sample_leader(scenario.leader, state.t);
-  const Kinematics kin{ws.q, ws.p};
-  if (n < grid_min_uav) {
-    // A small swarm on one thread: one pass over the pairs finds the graph and every UAV's
-    // neighbour sums, each pair once (the graph of brute force and the sums of the rows, bit
-    // for bit).
-    sense_uavs(state.uav, ws, 0, n);
-    ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
-    ws.sums.resize(n);
-    neighbours_and_sums(scenario.control, kin, ws.sums, ws.graph_bits);
-    if (ws.graph_rows) {
-      graph_from_bits(ws.graph_bits, ws.graph);
-    } else {
-      ws.graph.offsets.clear();
-      ws.graph.indices.clear();
-    }
+  const bool anchored = skin > 0.0 && state.anchor.size() == n;
+  const auto held = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
+    sense_uavs(state.uav, ws, begin, end);
+    bool all = anchored;
+    for (std::size_t k = begin; k < end && all; ++k) all = within_skin(ws.q[k], state.anchor[k], skin);
+    return static_cast<char>(all);
+  });
+  if (anchored && std::all_of(held.begin(), held.end(), [](char c) { return c != 0; })) {
+    const CellGeometry& built = ws.grid.geometry;
+    const bool cells_of_the_anchors = ws.cells_key == state.anchor_key && built.valid &&
+                                      built.n == n && built.r == r && built.skin == skin;
+    if (!cells_of_the_anchors) ws.cells_key = 0;
+    find_neighbors_grid(ws.q, r, ws.graph, ws.grid, cells_of_the_anchors, ws.nearest2);
     return;
   }
-  // For the grid search: whether the grid's cells hold for the snapshot. With a skin, where
-  // every UAV is within it of its anchor; without, where every position equals the one ws.q
-  // held (as values, so -0 and +0 agree: they fall into the same cell, and the distance test
-  // reads the positions written here), the cells having been built on ws.q, as sort_by_cell
-  // leaves them.
-  ws.grid.skin = grid_skin(scenario);
-  const bool has_anchors = anchored(ws.grid, n, scenario.control.r);
-  const auto unchanged = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
-    bool same = true;
-    for (std::size_t i = begin; i < end; ++i) {
-      const VehicleState& v = state.uav[i];
-      const Vec3& before = ws.q[i];
-      same = same && (has_anchors ? within_skin(v.position(), ws.grid.anchor[i], ws.grid.skin)
-                               : v.x == before.x() && v.y == before.y() && v.h == before.z());
-    }
-    sense_uavs(state.uav, ws, begin, end);
-    return static_cast<char>(same);
-  });
-  const bool same_positions =
-      std::all_of(unchanged.begin(), unchanged.end(), [](char c) { return c != 0; });
-  // Both searches give the same graph bit for bit; the grid is linear in the swarm. Its
-  // distance test also finds each UAV's nearest neighbour, for the metrics.
-  ws.nearest2.resize(n);
-  find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, same_positions, ws.nearest2);
+  if (!cell_order(ws.q, r, ws.grid)) gather_into_cell_order(state, ws);
+  adopt_cell_order(ws.grid, ws.q);  // the cells hold for the positions in their slots
+  // The grid's anchors become the state's; the grid keeps none (its next build writes them).
+  state.anchor.swap(ws.grid.anchor);
+  ws.grid.anchor.clear();
+  ws.grid.geometry.anchored = false;
+  state.anchor_key = state.anchor.empty() ? 0 : anchor_key(state.anchor);
+  ws.cells_key = state.anchor_key;
+  find_neighbors_grid(ws.q, r, ws.graph, ws.grid, true, ws.nearest2);
+}
+
+/// Sense: sort_and_sense for a swarm large enough to be kept in cell order, else
+/// sense_in_place.
+void sense(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  if (state.uav.size() >= cell_order_min_uav) {
+    sort_and_sense(scenario, state, ws);
+  } else {
+    sense_in_place(scenario, state, ws);
+  }
 }
 
 /// UAVs a block of the step: decided, commanded and advanced together.
@@ -283,32 +266,21 @@ constexpr std::size_t block = 64;
 /// Decide and command, a block of UAVs at a time, on the sensed snapshot: UAV i's flocking
 /// terms plus the obstacle term (eq. 8 or eq. 18 + 21), its damping nu after Algorithm 1 to
 /// ws.nu_next, and the autopilot commands for that acceleration (eq. 14-16, the speed command
-/// clamped) to the block's commands and clamp bits. The block's accelerations are all taken before
-/// its commands: a command read its acceleration's stores still in flight, which stalled the
-/// loads (the paper run's steps took 14 % longer). Each UAV reads the snapshot and writes its
-/// own entries only.
+/// clamped) to the block's commands and clamp bits. The block's accelerations are all taken
+/// before its commands: a command that read its acceleration's stores still in flight stalled
+/// the loads. Each UAV reads the snapshot and writes its own entries only.
 class Commander {
  public:
   Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
       : scenario_(scenario), state_(state), ws_(ws), kin_{ws.q, ws.p},
-        small_(state.uav.size() < grid_min_uav),
-        avx2_(ws.commands_avx2 && detail::has_avx2_lanes()) {}
+        small_(state.uav.size() < grid_min_uav) {}
 
   /// UAVs [from, to), at most a block; UAV i's command and clamp bits to command[i - from]
-  /// and clamp_bits[i - from]. By the build for AVX2 where the CPU has it (and the workspace
-  /// does not ask for the other), else by the build for any x86-64: the same operations in
-  /// the same order, so the same bits (the build contracts no multiply and add into an FMA).
-  void operator()(std::size_t from, std::size_t to, Command* command, unsigned* clamp_bits) const {
-#ifdef WINGFLOCK_AVX2_LANES
-    if (avx2_) return command_avx2(from, to, command, clamp_bits);
-#endif
-    command_baseline(from, to, command, clamp_bits);
-  }
-
- private:
-  /// The block's commands, compiled twice below.
-  [[gnu::always_inline]] void command_block(std::size_t from, std::size_t to, Command* command,
-                                            unsigned* clamp_bits) const {
+  /// and clamp_bits[i - from]. Everything it calls is inlined (`flatten`: the flocking sums
+  /// and laws, the obstacle field and the autopilot), but it is not inlined into the step's
+  /// pass over blocks, where the commands left the flocking law out of line.
+  [[gnu::noinline, gnu::flatten]] void operator()(std::size_t from, std::size_t to, Command* command,
+                                                  unsigned* clamp_bits) const {
     const ControlParams& cp = scenario_.control;
     std::array<Vec3, block> u;
     for (std::size_t i = from; i < to; ++i) {
@@ -324,37 +296,41 @@ class Commander {
                                                     u[i - from], bits);
     }
   }
-  /// The two builds. Each inlines everything it calls (`flatten`): the flocking sums and
-  /// laws, the obstacle field and the autopilot, which GCC otherwise inlines into no AVX2
-  /// function, since they are built for any x86-64. Neither is inlined into the step's pass
-  /// over blocks: there the commands left the flocking law and the obstacle field out of line,
-  /// and the step took 3 % longer.
-  [[gnu::noinline, gnu::flatten]] void command_baseline(std::size_t from, std::size_t to,
-                                                        Command* command, unsigned* clamp_bits) const {
-    command_block(from, to, command, clamp_bits);
-  }
-#ifdef WINGFLOCK_AVX2_LANES
-  /// The same in AVX2's encoding (three-operand forms, no register copies): about 1 % off a
-  /// large swarm's step, `flatten` another 1 % (docs/performance.md).
-  [[gnu::noinline, gnu::flatten, gnu::target("avx2")]] void command_avx2(
-      std::size_t from, std::size_t to, Command* command, unsigned* clamp_bits) const {
-    command_block(from, to, command, clamp_bits);
-  }
-#endif
 
+ private:
   const Scenario& scenario_;
   const SwarmState& state_;
   Workspace& ws_;
   Kinematics kin_;
   bool small_;  ///< the sums of the pass over pairs, not the rows of the grid's graph
-  bool avx2_;   ///< command_avx2, not command_baseline
 };
 
 }  // namespace
 
+void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  if (state.uav.size() >= cell_order_min_uav) sort_and_sense(scenario, state, ws);
+}
+
+void sort_by_id(SwarmState& state) {
+  if (state.id.empty()) return;
+  const std::vector<std::int32_t> slots = uav_slots(state);
+  std::vector<VehicleState> uav(slots.size());
+  std::vector<double> nu(slots.size());
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    uav[i] = state.uav[static_cast<std::size_t>(slots[i])];
+    nu[i] = state.nu[static_cast<std::size_t>(slots[i])];
+  }
+  state.uav.swap(uav);
+  state.nu.swap(nu);
+  std::iota(state.id.begin(), state.id.end(), 0);
+  state.anchor.clear();  // the next step sorts again
+  state.anchor_key = 0;
+}
+
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
-  sense(scenario, state, ws);
+  sense_in_place(scenario, state, ws);
   const std::size_t n = state.uav.size();
+  ws.nu_next.resize(n);
   ws.command.resize(n);
   ws.clamp_bits.resize(n);
   const Commander command(scenario, state, ws);
@@ -396,25 +372,20 @@ const char* non_finite_field(const VehicleState& v) {
   throw std::logic_error("throw_failure: the state is healthy");
 }
 
-/// step; sensed: as sense() takes it.
-void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, bool sensed) {
+/// Decide, command, advance and check in one pass over blocks of UAVs, so that a block's
+/// commands are still in cache when it advances. Advance: every UAV under its held command
+/// (zero-order hold), into ws.next; RK4 takes the block several UAVs at a time in the lanes
+/// of SIMD registers (the same bits as one at a time, on any CPU). Check: the only throw of
+/// the step is a numerical-health failure (non-finite, or beyond the envelope, where a run
+/// means nothing), reported for the first failing slot whatever the thread count; clamps are
+/// counted into ws.clamps. Both folds are exact, so the chunks' size changes no bit.
+void command_and_advance(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const std::size_t n = state.uav.size();
   const double dt = scenario.simulation.dt;
-  sense(scenario, state, ws, sensed);
-
-  // Decide, command, advance and check in one pass over blocks of UAVs, so that a block's
-  // commands are still in cache when it advances. Advance: every UAV under its held command
-  // (zero-order hold), into separate storage; RK4 takes the block several UAVs at a time in
-  // the lanes of SIMD registers (the same bits as one at a time, on any CPU). Check: the only
-  // throw of the step is a numerical-health failure (non-finite, or beyond the envelope, where
-  // a run means nothing), reported for the first failing slot whatever the thread count;
-  // clamps are counted. Both folds are exact, so the chunks' size changes no bit.
-  const Commander command(scenario, state, ws);
-  if (ws.keep_commands) {
-    ws.command.resize(n);
-    ws.clamp_bits.resize(n);
-  }
   const double reach = scenario.simulation.max_distance;
+  ws.next.resize(n);
+  ws.nu_next.resize(n);
+  const Commander command(scenario, state, ws);
   const auto healthy = [&](std::size_t i) {
     const VehicleState& v = ws.next[i];
     return !non_finite_field(v) && std::isfinite(ws.nu_next[i]) && std::abs(v.x) <= reach &&
@@ -428,29 +399,26 @@ void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, boo
   constexpr std::size_t chunk = 8 * block;
   const auto checks = detail::parallel_chunks<ChunkCheck, chunk>(n, [&](std::size_t begin, std::size_t end) {
     ChunkCheck c;
-    // A block's commands and clamp bits, where the workspace keeps none.
-    std::array<Command, block> block_commands;
-    std::array<unsigned, block> block_clamps;
+    std::array<Command, block> commands;
+    std::array<unsigned, block> clamp_bits;
     for (std::size_t from = begin; from < end; from += block) {
       const std::size_t to = std::min(end, from + block), count = to - from;
-      const std::span<Command> commands =
-          ws.keep_commands ? std::span(ws.command).subspan(from, count) : std::span(block_commands).first(count);
-      const std::span<unsigned> clamp_bits =
-          ws.keep_commands ? std::span(ws.clamp_bits).subspan(from, count) : std::span(block_clamps).first(count);
       command(from, to, commands.data(), clamp_bits.data());
+      const auto held = std::span(commands).first(count);
+      const auto bits = std::span(clamp_bits).first(count);
       if (scenario.simulation.integrator == Integrator::rk4) {
         advance_rk4(scenario.vehicle, std::span(state.uav).subspan(from, count),
-                    std::span(ws.heading).subspan(from, count), commands, dt,
-                    std::span(ws.next).subspan(from, count), clamp_bits);
+                    std::span(ws.heading).subspan(from, count), held, dt,
+                    std::span(ws.next).subspan(from, count), bits);
       } else {
         for (std::size_t i = from; i < to; ++i) {
           ws.next[i] = advance(scenario.vehicle, Integrator::euler, state.uav[i], ws.heading[i],
-                               commands[i - from], dt, clamp_bits[i - from]);
+                               held[i - from], dt, bits[i - from]);
         }
       }
       for (std::size_t i = from; i < to; ++i) {
         if (c.first_failure == none && !healthy(i)) c.first_failure = i;
-        c.clamps.add(clamp_bits[i - from]);
+        c.clamps.add(bits[i - from]);
       }
     }
     return c;
@@ -462,22 +430,23 @@ void step_sensed(const Scenario& scenario, SwarmState& state, Workspace& ws, boo
     }
     ws.clamps += c.clamps;
   }
+}
 
-  // Commit. Time is k dt, not a running sum, so it never drifts.
+/// Commit: the new states and damping in, the snapshot's into ws.next and ws.nu_next. Time is
+/// k dt, not a running sum, so it never drifts.
+void commit(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   state.uav.swap(ws.next);
   state.nu.swap(ws.nu_next);
   ++state.step;
-  state.t = static_cast<double>(state.step) * dt;
+  state.t = static_cast<double>(state.step) * scenario.simulation.dt;
 }
 
 }  // namespace
 
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
-  step_sensed(scenario, state, ws, false);
-}
-
-void sort_and_step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
-  step_sensed(scenario, state, ws, sort_into_cells(scenario, state, ws, true));
+  sense(scenario, state, ws);  // a large swarm re-sorted into cells first, where one left its skin
+  command_and_advance(scenario, state, ws);  // decide, command, advance, check
+  commit(scenario, state, ws);
 }
 
 }  // namespace wingflock

@@ -29,8 +29,10 @@ TEST(Run, ConstraintsHoldAtEveryStepOfFullPaperRuns) {
       const VehicleParams& vp = sc.vehicle;
       std::vector<VehicleState> previous;
       std::int64_t snapshots = 0;
-      const auto check = [&](const SwarmState& s, const Workspace& ws) {
+      Workspace ws = make_workspace(sc);
+      const auto check = [&](const SwarmState& s) {
         ++snapshots;
+        compute_commands(sc, s, ws);
         for (std::size_t i = 0; i < s.uav.size(); ++i) {
           const VehicleState& v = s.uav[i];
           ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.h) &&
@@ -127,9 +129,10 @@ TEST(Run, ReportsItsTimesMemoryAndRate) {
                      2000.0 * static_cast<double>(20 - r.steps_beside_lambda2) / stepping);
   });
   const RunResult r = simulate(sc);
-  // The state: six doubles, the damping and the id per UAV (the vectors hold just those).
-  EXPECT_GE(r.memory.state, 2000u * 60u);
-  EXPECT_LT(r.memory.state, 2000u * 60u + 1024u);
+  // The state: six doubles, the damping, the id and the anchor (three floats) per UAV (the
+  // vectors hold just those).
+  EXPECT_GE(r.memory.state, 2000u * 72u);
+  EXPECT_LT(r.memory.state, 2000u * 72u + 1024u);
   EXPECT_GT(r.memory.workspace, 2000u * 100u);
   EXPECT_GE(r.memory.graph, 8u * 2001u);
 
@@ -257,22 +260,25 @@ TEST(Run, LambdaTwoSamplesSolvedBesideTheStepsGiveTheSameBits) {
   }
 }
 
-TEST(Run, ASnapshotSinkSeesTheGraphsRowsAlsoWithTheMetricsBeside) {
-  // Beside the steps the metrics take the pass's bits; a snapshot sink still gets the rows.
+TEST(Run, ASnapshotSinkSeesEverySnapshotInStepOrder) {
+  // Snapshots 0 .. steps, each with its step and time, also with the metrics beside, and the
+  // last is the final state.
   const Scenario sc = load_scenario_file(test::paper_scenario("case1"), {{"simulation.duration", "2"}});
   in_line_and_beside([&](bool beside) {
     RunHooks hooks;
     hooks.measure_beside = beside;
     std::int64_t snapshots = 0;
-    hooks.on_snapshot = [&](const SwarmState& s, const Workspace& ws) {
+    std::uint64_t last = 0;
+    hooks.on_snapshot = [&](const SwarmState& s) {
+      ASSERT_EQ(s.step, snapshots) << beside;
+      ASSERT_EQ(s.t, static_cast<double>(snapshots) * sc.simulation.dt) << beside;
+      ASSERT_EQ(s.uav.size(), 20u) << beside;
+      last = hash_state(s);
       ++snapshots;
-      NeighborGraph from_bits;
-      graph_from_bits(ws.graph_bits, from_bits);
-      ASSERT_EQ(ws.graph.size(), s.uav.size()) << beside;
-      ASSERT_EQ(ws.graph.indices, from_bits.indices) << beside;
     };
-    (void)simulate(sc, hooks);
+    const RunResult r = simulate(sc, hooks);
     EXPECT_EQ(snapshots, sc.simulation.steps() + 1) << beside;
+    EXPECT_EQ(last, r.state_hash) << beside;
   });
 }
 

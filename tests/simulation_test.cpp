@@ -60,22 +60,24 @@ TEST(Step, TimeIsStepTimesDtAndStatesMove) {
   for (std::size_t i = 0; i < s.uav.size(); ++i) EXPECT_EQ(ws.next[i].x, before.uav[i].x);
 }
 
-TEST(Step, WithoutTheGraphsRowsTheStepsAreTheSameAndTheBitsHoldTheGraph) {
+TEST(Step, ASmallSwarmsGraphIsItsBitMatrix) {
+  // Below 128 UAVs the step leaves the graph as the pass over the pairs found it, bits only:
+  // brute force's graph at every step.
   const Scenario sc;
-  SwarmState with = initial_state(sc, 4), without = with;
-  Workspace rows = make_workspace(sc), bits_only = make_workspace(sc);
-  bits_only.graph_rows = false;
+  SwarmState s = initial_state(sc, 4);
+  Workspace ws = make_workspace(sc);
+  std::size_t edges = 0;
   for (int k = 0; k < 60; ++k) {
-    step(sc, with, rows);
-    step(sc, without, bits_only);
-    ASSERT_EQ(bits_only.graph.size(), 0u) << k;
-    NeighborGraph from_bits;
-    graph_from_bits(bits_only.graph_bits, from_bits);
-    ASSERT_EQ(from_bits.offsets, rows.graph.offsets) << k;
-    ASSERT_EQ(from_bits.indices, rows.graph.indices) << k;
+    step(sc, s, ws);
+    ASSERT_EQ(ws.graph.size(), 0u) << k;
+    NeighborGraph from_bits, brute;
+    graph_from_bits(ws.graph_bits, from_bits);
+    find_neighbors_brute_force(ws.q, sc.control.r, brute);
+    ASSERT_EQ(from_bits.offsets, brute.offsets) << k;
+    ASSERT_EQ(from_bits.indices, brute.indices) << k;
+    edges += brute.edge_count();
   }
-  EXPECT_GT(rows.graph.edge_count(), 0u);
-  EXPECT_EQ(hash_state(without), hash_state(with));
+  EXPECT_GT(edges, 0u);
 }
 
 TEST(Step, RelabellingUavsPermutesTheNextState) {
@@ -140,14 +142,11 @@ TEST(Step, StateAndWorkspaceStayUnder300BytesPerUav) {
                                          {{"swarm.n_uav", "10000"}});
   SwarmState s = initial_state(sc, 1);
   Workspace ws = make_workspace(sc);
-  for (int k = 0; k < 3; ++k) {  // as simulate() takes them
-    sort_by_cell(sc, s, ws);
-    step(sc, s, ws);
-  }
+  for (int k = 0; k < 3; ++k) step(sc, s, ws);
   const MemoryUse m = memory_use(s, ws);
   const double n = 1e4;
   EXPECT_LT(static_cast<double>(m.state + m.workspace) / n, 300.0);
-  EXPECT_GE(static_cast<double>(m.state) / n, 60.0);  // 6 doubles of VehicleState, nu, the id
+  EXPECT_GE(static_cast<double>(m.state) / n, 72.0);  // 6 doubles of VehicleState, nu, the id, the anchor
   // The graph: offsets and one int32 per neighbour (at least what it holds).
   EXPECT_GE(m.graph, 8 * (10000 + 1) + 4 * ws.graph.indices.size());
   // ... and not much more, step after step (a vector grown from its size doubles).
@@ -168,31 +167,6 @@ bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
 }
 
-/// One step of each of two copies of a swarm, as a run takes it: sorted by cell (a swarm of
-/// at least cell_order_min_uav) and stepped.
-void step_both(const Scenario& sc, SwarmState& a, Workspace& wa, SwarmState& b, Workspace& wb) {
-  if (a.uav.size() >= cell_order_min_uav) {
-    sort_and_step(sc, a, wa);
-    sort_and_step(sc, b, wb);
-  } else {
-    step(sc, a, wa);
-    step(sc, b, wb);
-  }
-}
-
-/// Asserts that two copies of a swarm hold the same states, damping and ids, and their last
-/// steps the same clamp counts, byte for byte; `at` names the step.
-void expect_same_swarms(const SwarmState& a, const Workspace& wa, const SwarmState& b,
-                        const Workspace& wb, const std::string& at) {
-  ASSERT_TRUE(same_bytes(a.uav, b.uav)) << at;
-  ASSERT_TRUE(same_bytes(a.nu, b.nu)) << at;
-  ASSERT_EQ(a.id, b.id) << at;
-  ASSERT_EQ(wa.clamps.speed_command, wb.clamps.speed_command) << at;
-  ASSERT_EQ(wa.clamps.turn_rate, wb.clamps.turn_rate) << at;
-  ASSERT_EQ(wa.clamps.climb_rate, wb.clamps.climb_rate) << at;
-  ASSERT_EQ(wa.clamps.speed_state, wb.clamps.speed_state) << at;
-}
-
 TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
   // A large swarm (the grid's search), both flocking laws, a few steps in: ws.nearest2 is the
   // smallest squared distance over the UAV's row of the step's graph, infinity for a UAV
@@ -205,10 +179,7 @@ TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
       SwarmState s = initial_state(sc, 3);
       Workspace ws = make_workspace(sc);
       s.uav[7].x += 1e4;  // alone, far from the swarm
-      for (int k = 0; k < 3; ++k) {
-        sort_by_cell(sc, s, ws);
-        step(sc, s, ws);
-      }
+      for (int k = 0; k < 3; ++k) step(sc, s, ws);
       if (n == 20) {
         EXPECT_TRUE(ws.nearest2.empty()) << to_string(method);
         continue;
@@ -278,29 +249,6 @@ TEST(CellOrder, IdsMustBeAPermutation) {
   EXPECT_EQ(uav_slots(s)[7], 7);
 }
 
-TEST(CellOrder, SortedStepsAgreeWithUnsortedOnesUpToRoundOff) {
-  // The same swarm stepped in the initial slots and in cell order, 20 steps: the order of the
-  // neighbour sums differs, nothing else.
-  const Scenario sc = large_swarm();
-  SwarmState plain = initial_state(sc, 4);
-  SwarmState sorted = plain;
-  Workspace wp = make_workspace(sc), ws = make_workspace(sc);
-  for (int k = 0; k < 20; ++k) {
-    step(sc, plain, wp);
-    sort_by_cell(sc, sorted, ws);
-    step(sc, sorted, ws);
-  }
-  EXPECT_EQ(ws.graph.edge_count(), wp.graph.edge_count());
-  sort_by_id(sorted);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < plain.uav.size(); ++i) {
-    worst = std::max({worst, std::abs(plain.uav[i].x - sorted.uav[i].x),
-                      std::abs(plain.uav[i].h - sorted.uav[i].h),
-                      std::abs(plain.uav[i].psi - sorted.uav[i].psi)});
-  }
-  EXPECT_LT(worst, 1e-9);
-}
-
 TEST(CellOrder, TheStepsSearchTakesTheSortsCellsOnlyForTheSamePositions) {
   // sort_by_cell leaves the grid's cells for the sorted slots; the step's search takes them
   // when the snapshot's positions are the ones sorted, and builds them anew when not. Either
@@ -324,8 +272,8 @@ TEST(CellOrder, TheStepsSearchTakesTheSortsCellsOnlyForTheSamePositions) {
 
 TEST(CellOrder, TheSkinKeepsTheSlotsUntilAUavLeavesIt) {
   // With the scale family's skin (0.4 r) a step sorts only where some UAV has moved more than
-  // half of it from where the last sort saw it; otherwise the slots, the anchors and the cells
-  // stay, and the graph is still brute force's. With no skin every step sorts.
+  // half of it from its anchor in the state (where the last sort saw it); otherwise the slots
+  // and the anchors stay, and the graph is still brute force's. With no skin every step sorts.
   for (const double skin : {0.4, 0.0}) {
     Scenario sc = large_swarm();
     sc.simulation.grid_skin = skin;
@@ -336,18 +284,21 @@ TEST(CellOrder, TheSkinKeepsTheSlotsUntilAUavLeavesIt) {
     for (int k = 0; k < 30; ++k) {
       std::vector<Vec3> q;
       for (const VehicleState& v : s.uav) q.push_back(v.position());
-      const bool holds = cells_hold(q, sc.control.r, ws.grid);
+      bool holds = !s.anchor.empty();
+      for (std::size_t i = 0; i < q.size() && holds; ++i) {
+        holds = within_skin(q[i], s.anchor[i], skin * sc.control.r);
+      }
       const std::vector<std::int32_t> id = s.id;
-      const std::vector<Eigen::Vector3f> anchor = ws.grid.anchor;
-      sort_and_step(sc, s, ws);
+      const std::vector<Eigen::Vector3f> anchor = s.anchor;
+      step(sc, s, ws);
       const std::string at = "skin " + std::to_string(skin) + ", step " + std::to_string(k);
       if (holds) {
         ++kept;
         ASSERT_EQ(s.id, id) << at;
-        ASSERT_EQ(ws.grid.anchor, anchor) << at;
+        ASSERT_EQ(s.anchor, anchor) << at;
       } else {
         ++sorted;
-        ASSERT_EQ(ws.grid.anchor, skin > 0.0 ? test::floats_of(ws.q) : std::vector<Eigen::Vector3f>{}) << at;
+        ASSERT_EQ(s.anchor, skin > 0.0 ? test::floats_of(ws.q) : std::vector<Eigen::Vector3f>{}) << at;
       }
       find_neighbors_brute_force(ws.q, sc.control.r, brute);
       ASSERT_EQ(ws.graph.offsets, brute.offsets) << at;
@@ -362,100 +313,72 @@ TEST(CellOrder, TheSkinKeepsTheSlotsUntilAUavLeavesIt) {
   }
 }
 
-TEST(CellOrder, SortAndStepIsTheSortThenTheStepBitForBit) {
-  // sort_and_step takes the headings and velocities in the sort's gather, and the step senses
-  // no further: the same states, damping, ids, sensing, graph, commands and clamps as
-  // sort_by_cell then step, under both flocking laws, also on a step whose swarm is in cell
-  // order already (the sort gathers nothing).
-  for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
-    Scenario sc = large_swarm();
-    sc.control.flocking = method;
-    SwarmState apart = initial_state(sc, 6);
-    SwarmState fused = apart;
-    Workspace wa = make_workspace(sc), wf = make_workspace(sc);
-    for (int k = 0; k < 12; ++k) {
-      if (k == 7) {  // sorted already: the fused step's sort gathers nothing
-        sort_by_cell(sc, apart, wa);
-        sort_by_cell(sc, fused, wf);
+TEST(Step, AStateCopiedMidRunGoesOnWithAFreshWorkspaceBitForBit) {
+  // Everything that decides a run's future is in its state: a copy taken at step k and
+  // stepped with a new workspace (as a resumed run is) ends with the bits of the run that
+  // went on, at the default grid skin, under both flocking laws, small (the pass over the
+  // pairs) and large (re-sorted into cells) swarms; a workspace that served another state
+  // serves it too.
+  for (const int n : {20, 5000, 50000}) {
+    for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+      Scenario sc = large_swarm(n);
+      sc.control.flocking = method;
+      const std::string what = std::to_string(n) + " UAVs, " + to_string(method);
+      SwarmState run = initial_state(sc, 3);
+      Workspace ws = make_workspace(sc);
+      const int steps = n > 5000 ? 24 : 60;
+      for (int k = 0; k < steps / 2; ++k) step(sc, run, ws);
+      SwarmState copy = run, other = initial_state(sc, 4);
+      for (int k = steps / 2; k < steps; ++k) step(sc, run, ws);
+      Workspace fresh = make_workspace(sc), used = make_workspace(sc);
+      step(sc, other, used);  // cells of another swarm's anchors
+      SwarmState copy2 = copy;
+      for (int k = steps / 2; k < steps; ++k) {
+        step(sc, copy, fresh);
+        step(sc, copy2, used);
       }
-      sort_by_cell(sc, apart, wa);
-      step(sc, apart, wa);
-      sort_and_step(sc, fused, wf);
-      const std::string at = "step " + std::to_string(k);
-      ASSERT_TRUE(same_bytes(fused.uav, apart.uav)) << at;
-      ASSERT_TRUE(same_bytes(fused.nu, apart.nu)) << at;
-      ASSERT_EQ(fused.id, apart.id) << at;
-      ASSERT_TRUE(same_bytes(wf.q, wa.q)) << at;
-      ASSERT_TRUE(same_bytes(wf.p, wa.p)) << at;
-      ASSERT_TRUE(same_bytes(wf.heading, wa.heading)) << at;
-      ASSERT_TRUE(same_bytes(wf.nearest2, wa.nearest2)) << at;
-      ASSERT_EQ(wf.graph.offsets, wa.graph.offsets) << at;
-      ASSERT_EQ(wf.graph.indices, wa.graph.indices) << at;
-      ASSERT_TRUE(same_bytes(wf.command, wa.command)) << at;
-      ASSERT_EQ(wf.clamp_bits, wa.clamp_bits) << at;
+      EXPECT_EQ(hash_state(copy), hash_state(run)) << what;
+      EXPECT_EQ(hash_state(copy2), hash_state(run)) << what;
+      EXPECT_EQ(copy.id, run.id) << what;
+      EXPECT_EQ(copy.anchor, run.anchor) << what;
+      if (n > 20) {
+        EXPECT_NE(run.id, initial_state(sc, 3).id) << what;  // the slots were sorted
+      }
     }
-    EXPECT_NE(fused.id, initial_state(sc, 6).id);  // the slots were sorted
   }
 }
 
-TEST(Step, CommandsHeldABlockAtATimeGiveTheSameSteps) {
-  // Without keep_commands the step holds each block's commands and clamp bits in its own
-  // arrays: the same states, damping, ids and clamp counts as with them kept in the
-  // workspace, for a large swarm (sort_and_step) and the paper's (step, RK4 and Euler); the
-  // workspace's two arrays stay empty, 28 B a UAV less.
+TEST(Step, ComputeCommandsGivesTheCommandsTheStepApplied) {
+  // The snapshot a step started from (in the slots it left: ws.next, ws.nu_next, the ids),
+  // advanced one UAV at a time under compute_commands' commands, gives the step's new states
+  // and damping bit for bit: for a large swarm (the grid, sorted), the paper's (the pass over
+  // the pairs), by RK4 and Euler.
   Scenario euler;
   euler.simulation.integrator = Integrator::euler;
   for (const Scenario& sc : {large_swarm(), Scenario{}, euler}) {
-    SwarmState kept = initial_state(sc, 8), held = kept;
-    Workspace wk = make_workspace(sc), wh = make_workspace(sc);
-    wh.keep_commands = false;
+    SwarmState s = initial_state(sc, 8);
+    Workspace ws = make_workspace(sc), sink = make_workspace(sc);
     std::int64_t clamped = 0;
     for (int k = 0; k < 30; ++k) {
-      step_both(sc, kept, wk, held, wh);
+      step(sc, s, ws);
+      SwarmState snapshot = s;
+      snapshot.uav = ws.next;
+      snapshot.nu = ws.nu_next;
+      snapshot.step = s.step - 1;
+      snapshot.t = static_cast<double>(snapshot.step) * sc.simulation.dt;
+      compute_commands(sc, snapshot, sink);
       const std::string at = std::to_string(sc.swarm.n_uav) + " UAVs, step " + std::to_string(k);
-      ASSERT_NO_FATAL_FAILURE(expect_same_swarms(held, wh, kept, wk, at));
-      ASSERT_TRUE(same_bytes(wh.next, wk.next)) << at;
-      clamped += wk.clamps.speed_command + wk.clamps.turn_rate + wk.clamps.climb_rate;
+      ASSERT_TRUE(same_bytes(sink.nu_next, s.nu)) << at;
+      for (std::size_t i = 0; i < s.uav.size(); ++i) {
+        unsigned bits = sink.clamp_bits[i];
+        const VehicleState next = advance(sc.vehicle, sc.simulation.integrator, snapshot.uav[i],
+                                          sink.command[i], sc.simulation.dt, bits);
+        ASSERT_EQ(std::memcmp(&next, &s.uav[i], sizeof next), 0) << at << ", slot " << i;
+      }
+      clamped += ws.clamps.speed_command + ws.clamps.turn_rate + ws.clamps.climb_rate;
     }
     EXPECT_GT(clamped, 0);  // the clamps were counted, not all zero
-    const auto n = static_cast<std::size_t>(sc.swarm.n_uav);
-    EXPECT_EQ(wk.command.size(), n);
-    EXPECT_EQ(wh.command.capacity() + wh.clamp_bits.capacity(), 0u);
-    // 28 B a UAV in memory_use (within one workspace: the search's scratch grows by timing).
-    const std::size_t without = memory_use(held, wh).workspace;
-    wh.command.resize(n);
-    wh.clamp_bits.resize(n);
-    EXPECT_EQ(memory_use(held, wh).workspace - without, n * (sizeof(Command) + sizeof(unsigned)));
-  }
-}
-
-TEST(Step, CommandsBuiltForAvx2GiveTheSameSteps) {
-  // The commands' two builds (Workspace::commands_avx2): the same commands, states, damping,
-  // ids and clamp counts, for both flocking laws with both avoidance laws and the saturated
-  // leader feedback, on a large swarm (sort_and_step, the grid's rows) and one of the paper's
-  // size (step, the pass over the pairs).
-  if (rk4_lanes() < 4) GTEST_SKIP() << "no AVX2 on this CPU or in this build";
-  for (const int n : {20, 5000}) {
-    for (const bool proposed : {false, true}) {
-      Scenario sc = large_swarm(n);
-      sc.control.flocking = proposed ? FlockingMethod::altitude_consensus : FlockingMethod::normal;
-      sc.control.avoidance = proposed ? AvoidanceMethod::lm_apf : AvoidanceMethod::apf;
-      if (proposed) sc.control.leader_saturation = 40.0;
-      SwarmState wide = initial_state(sc, 5), baseline = wide;
-      Workspace ww = make_workspace(sc), wb = make_workspace(sc);
-      wb.commands_avx2 = false;
-      compute_commands(sc, wide, ww);
-      compute_commands(sc, baseline, wb);
-      const std::string what = std::to_string(n) + (proposed ? " UAVs, proposed" : " UAVs, normal");
-      ASSERT_TRUE(same_bytes(wb.command, ww.command)) << what;
-      ASSERT_TRUE(same_bytes(wb.nu_next, ww.nu_next)) << what;
-      for (int k = 0; k < 30; ++k) {
-        step_both(sc, wide, ww, baseline, wb);
-        const std::string at = what + ", step " + std::to_string(k);
-        ASSERT_NO_FATAL_FAILURE(expect_same_swarms(baseline, wb, wide, ww, at));
-        ASSERT_TRUE(same_bytes(wb.command, ww.command)) << at;
-      }
-    }
+    EXPECT_EQ(ws.command.capacity() + ws.clamp_bits.capacity(), 0u);  // the step keeps none
   }
 }
 
@@ -473,7 +396,7 @@ TEST(CellOrder, RunsReportUavsNotSlots) {
   sc.simulation.duration = 0.1;
   std::int64_t permuted = 0;
   RunHooks hooks;
-  hooks.on_snapshot = [&](const SwarmState& s, const Workspace&) {
+  hooks.on_snapshot = [&](const SwarmState& s) {
     permuted += s.id != initial_state(sc, sc.simulation.seed).id ? 1 : 0;
   };
   const RunResult r = simulate(sc, hooks);
@@ -510,8 +433,12 @@ TEST(Step, TheFirstFailingSlotIsReportedWhateverTheThreads) {
       step(sc, s, ws);
       FAIL() << "no NumericalError";
     } catch (const NumericalError& e) {
-      EXPECT_EQ(e.uav, 12u) << threads;
-      EXPECT_EQ(e.quantity, "x") << threads;
+      // The step sorted the swarm before it advanced it: the UAV in the earlier slot fails first.
+      const std::vector<std::int32_t> slots = uav_slots(s);
+      ASSERT_NE(slots[12] < slots[4500], slots[4500] < slots[12]);
+      const bool twelve = slots[12] < slots[4500];
+      EXPECT_EQ(e.uav, twelve ? 12u : 4500u) << threads;
+      EXPECT_EQ(e.quantity, twelve ? "x" : "y") << threads;
     }
   }
 }

@@ -12,10 +12,10 @@
 
 namespace wingflock {
 
-/// Called with every snapshot k = 0 .. steps and the workspace whose commands were computed
-/// on it (the last snapshot's commands are computed but never applied). Both are by slot: the
-/// UAV in slot k is state.uav_id(k), and a large swarm's slots change from step to step.
-using SnapshotSink = std::function<void(const SwarmState&, const Workspace&)>;
+/// Called with every snapshot k = 0 .. steps, by slot: the UAV in slot k is state.uav_id(k),
+/// and a large swarm's slots change from step to step. compute_commands on the snapshot gives
+/// the commands the step applied from it (the last snapshot's are never applied).
+using SnapshotSink = std::function<void(const SwarmState&)>;
 
 /// Called now and then with the number of steps done and the total.
 using ProgressSink = std::function<void(std::int64_t done, std::int64_t total)>;
@@ -25,7 +25,7 @@ using StepSink = std::function<void(const StepMetrics&)>;
 
 /// What a run reports while it goes, and what it keeps.
 struct RunHooks {
-  SnapshotSink on_snapshot;  ///< every snapshot with its commands (optional)
+  SnapshotSink on_snapshot;  ///< every snapshot (optional)
   StepSink on_step;          ///< every step's metrics (optional)
   ProgressSink on_progress;  ///< progress (optional)
   bool keep_series = true;   ///< keep every step's metrics in RunResult::series (memory O(steps))

@@ -12,15 +12,22 @@
 
 namespace wingflock {
 
-/// Everything that evolves, and nothing else. The UAVs sit in slots: slot k holds UAV id[k]
-/// (its index in the initial draw). initial_state puts UAV k in slot k; sort_by_cell moves
-/// large swarms into the order of space, and sort_by_id puts them back.
+/// Everything that decides the future of a run, and nothing else: a state copied at step k
+/// and stepped with a fresh workspace gives the same bits as the run it came from. The UAVs
+/// sit in slots: slot k holds UAV id[k] (its index in the initial draw). initial_state puts
+/// UAV k in slot k; from cell_order_min_uav UAVs on, step keeps them in the order of the
+/// neighbour grid's cells, and sort_by_id puts them back.
 struct SwarmState {
   std::int64_t step = 0;            ///< index k of the current snapshot
   double t = 0.0;                   ///< time t_k = k dt [s]
   std::vector<VehicleState> uav;    ///< (n_uav) vehicle states at t_k, by slot
-  std::vector<double> nu;           ///< (n_uav) Levenberg-Marquardt damping nu [1/s^2] (SPEC 4), by slot
+  std::vector<double> nu;           ///< (n_uav) Levenberg-Marquardt damping nu [1/s^2] (docs/model.md), by slot
   std::vector<std::int32_t> id;     ///< (n_uav) the UAV in each slot; empty: slot k holds UAV k
+  /// (n_uav, by slot; empty until the first sort, below cell_order_min_uav UAVs and without a
+  /// grid skin) each UAV's position at the last sort into cells, rounded to float: the swarm
+  /// is sorted again once a UAV has moved half the skin from it (within_skin). Kept by step.
+  std::vector<Eigen::Vector3f> anchor;
+  std::uint64_t anchor_key = 0;     ///< a key of `anchor`'s bits, for the workspace's cells; 0: none
 
   /// The UAV held in slot k.
   [[nodiscard]] std::size_t uav_id(std::size_t k) const {
@@ -28,43 +35,36 @@ struct SwarmState {
   }
 };
 
-
-/// Scratch storage of one step, reused from step to step. After compute_commands it holds
-/// the snapshot's sensing and decisions; after step, also the new states' clamp record.
+/// Scratch storage of one step, reused from step to step: nothing in it changes a result, so
+/// any workspace made for the scenario serves any state. After step it holds the sensing of
+/// the snapshot the step started from (in the slots of the new state), the graph, the leader,
+/// the snapshot's states and damping (`next`, `nu_next`) and the step's clamp count; after
+/// compute_commands, the snapshot's commands.
 struct Workspace {
-  std::vector<Vec3> q;              ///< (n_uav) positions [x, y, h] [m] at t_k; ws.grid's cells hold for them
+  std::vector<Vec3> q;              ///< (n_uav) positions [x, y, h] [m] at t_k
   std::vector<Vec3> p;              ///< (n_uav) velocities [m/s] at t_k
   std::vector<Heading> heading;     ///< (n_uav) cos psi, sin psi at t_k (for p, the commands and the first rate)
-  NeighborGraph graph;              ///< neighbour graph of t_k (eq. 6)
-  NeighborGrid grid;                ///< scratch of the grid neighbour search
-  std::vector<NeighbourSums> sums;  ///< (n_uav, small swarms only) neighbour sums of each UAV
-  /// Small swarms: the graph of t_k as the pass over the pairs left it, a bit matrix; empty
-  /// for swarms searched by the grid.
+  /// Neighbour graph of t_k (eq. 6), from 128 UAVs on (the grid's search); empty below.
+  NeighborGraph graph;
+  /// Below 128 UAVs: the graph of t_k as a bit matrix, as the pass over the pairs leaves it
+  /// (the metrics walk it); empty from 128 on.
   BitGraph graph_bits;
-  /// Small swarms: whether compute_commands also writes the graph's rows into `graph`; when
-  /// false, `graph` is left empty and the graph is in `graph_bits` only. The step itself needs
-  /// no rows, nor do the metrics: simulate() clears it unless a snapshot sink looks on.
-  bool graph_rows = true;
+  NeighborGrid grid;                ///< scratch of the grid neighbour search
+  /// The key of the state's anchors that grid's cells were built for (SwarmState::anchor_key);
+  /// 0: cells of no anchors. Where it matches, the step's search takes the cells as they are.
+  std::uint64_t cells_key = 0;
+  std::vector<NeighbourSums> sums;  ///< (n_uav, below 128 UAVs) neighbour sums of each UAV
   LeaderSample leader;              ///< leader at t_k
-  /// (n_uav) autopilot commands held over [t_k, t_k+1] (compute_commands; the step, where it
-  /// keeps them)
+  /// (n_uav) autopilot commands to be held over [t_k, t_k+1], written by compute_commands (the
+  /// step holds them a block of UAVs at a time, and keeps none)
   std::vector<Command> command;
-  std::vector<double> nu_next;      ///< (n_uav) damping after Algorithm 1 [1/s^2]
-  /// (n_uav; empty for small swarms, whose bit matrix the metrics walk) squared distance from
+  std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of compute_commands' commands
+  std::vector<double> nu_next;      ///< (n_uav) damping after Algorithm 1 [1/s^2]; after step, that of t_k
+  /// (n_uav; empty below 128 UAVs, whose bit matrix the metrics walk) squared distance from
   /// each UAV to its nearest neighbour at t_k [m^2] (infinity: none), as the grid's search
   /// found it (find_neighbors_grid), for measure_step
   std::vector<double> nearest2;
-  std::vector<unsigned> clamp_bits; ///< (n_uav) ClampBit set of the step (as `command`)
-  /// Whether the step keeps every UAV's commands and clamp bits in `command` and `clamp_bits`
-  /// (a snapshot sink reads them). When false the step holds them a block of UAVs at a time,
-  /// and leaves both arrays as they were: 28 B a UAV that are neither held nor written back to
-  /// memory every step. The states, the damping and `clamps` are the same bit for bit either
-  /// way. simulate() clears it unless a snapshot sink looks on.
-  bool keep_commands = true;
-  /// Whether the commands run their build for AVX2 where the CPU has AVX2 (false: the build
-  /// for any x86-64, as on a CPU without it). Both give the same bits; tests compare them.
-  bool commands_avx2 = true;
-  std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, the states of t_k they replaced
+  std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, those of t_k
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
 };
 
@@ -100,48 +100,34 @@ class NumericalError : public std::runtime_error {
 /// std::invalid_argument if id is not a permutation of 0 .. n_uav - 1.
 [[nodiscard]] std::vector<std::int32_t> uav_slots(const SwarmState& state);
 
-/// From this many UAVs on, sort_by_cell reorders the slots: below it the swarm's arrays fit in
-/// the caches and order does not matter for speed.
+/// From this many UAVs on, step keeps the swarm in the order of the neighbour grid's cells:
+/// UAVs near in space are then near in memory, and the grid's cells serve several steps.
 constexpr std::size_t cell_order_min_uav = 256;
 
 /// Moves the UAVs of a swarm of at least cell_order_min_uav into the order of the neighbour
-/// grid's cells (cell_order), so that UAVs near in space are near in memory and every stage of
-/// the step reads its neighbours from cache. No UAV's state changes, only its slot; smaller
-/// swarms are left as they are. simulate() calls it before every step. It leaves the sorted
-/// positions in ws.q and their cells in ws.grid, which the step's search then takes instead of
-/// building them again (compute_commands checks that the positions are still the same). With
-/// a grid skin (simulation.grid_skin > 0) it sorts only where some UAV has moved more than
-/// half the skin from where the last sort saw it (cells_hold); until then the UAVs keep their
-/// slots and the grid its cells.
+/// grid's cells where step would (a UAV has left its skin, or the state has no anchors), and
+/// leaves the sensing of the sorted state in ws; smaller swarms are left as they are. No
+/// UAV's state changes, only its slot. Step calls it first; alone it serves tests.
 /// Throws std::invalid_argument for a position that is not finite (which step never commits).
 void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
-/// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...).
+/// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...), and drops the anchors.
 void sort_by_id(SwarmState& state);
 
-/// Sense, decide and command on the snapshot `state`: fills ws.q, ws.p, ws.graph (and, for
-/// small swarms, ws.graph_bits; see Workspace::graph_rows), ws.leader, ws.command,
-/// ws.nu_next and the speed-command clamp bits. Reads `state` only. When the cells ws.grid
-/// holds still hold for the snapshot (sort_by_cell's: with a grid skin, every UAV within half
-/// of it of where they were built; without, every position equal to the one ws.q held), the
-/// grid search takes them.
+/// Sense, decide and command on the snapshot `state` as its slots lie, for a snapshot sink:
+/// fills ws.q, ws.p, ws.graph (or, below 128 UAVs, ws.graph_bits), ws.leader, ws.command,
+/// ws.nu_next and the speed-command clamp bits. Reads `state` only. The commands are those
+/// step applies from this snapshot, bit for bit, when the slots are those step left.
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
-/// One step from t_k to t_k+1: compute_commands' work, then advance every UAV under its held
-/// command (a block of UAVs decided, commanded and advanced in one pass), check that the new
-/// states are finite and within simulation.max_distance of the origin (throws
-/// NumericalError), and commit them with the new damping. Every stage works slot by
-/// slot and keeps the slots; the order of the slots changes only the round-off of sums over
-/// UAVs (neighbour sums follow slot order), so a run is reproducible bit for bit. A given
-/// state with a position that is not finite throws std::invalid_argument from the grid's
-/// search (swarms of 128 UAVs or more; smaller ones reach the NumericalError).
+/// One step from t_k to t_k+1, in stages: sense (a large swarm is first re-sorted into the
+/// grid's cells where a UAV has left its skin), decide and command (a block of UAVs at a
+/// time), advance every UAV under its held command, check that the new states are finite and
+/// within simulation.max_distance of the origin (throws NumericalError), and commit them with
+/// the new damping. Every stage works slot by slot; the order of the slots changes only the
+/// round-off of sums over neighbours, so a run is reproducible bit for bit. A given state
+/// with a position that is not finite throws std::invalid_argument from the grid's search
+/// (swarms of 128 UAVs or more; smaller ones reach the NumericalError).
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws);
-
-/// sort_by_cell, then step, the way a run takes them: the same bits as the two calls. Where the
-/// sort gathers the UAVs into new slots, it takes their headings and velocities there too,
-/// while their states are in cache, and the step uses them, and the sort's positions and
-/// cells, without sensing the swarm again (after sort_by_cell alone, step must: the state may
-/// have changed in between).
-void sort_and_step(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
 }  // namespace wingflock
