@@ -86,6 +86,7 @@ add_library(wingflock
   src/replay.cpp
   src/reproduce.cpp
   src/run.cpp
+  src/checkpoint.cpp
   src/run_folder.cpp
   src/scenario.cpp
   src/scenario_io.cpp

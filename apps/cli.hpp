@@ -23,6 +23,7 @@ enum Exit : int {
   exit_missing = 4,    ///< an input file is missing or cannot be read
   exit_io = 5,         ///< an output folder or file could not be created or written
   exit_numerical = 6,  ///< the run diverged or left the envelope (the folder is marked failed)
+  exit_finished = 7,   ///< resume: the run is complete or failed already; nothing to go on with
 };
 
 /// Progress on stderr, only when it is a terminal and the work has taken over a second.

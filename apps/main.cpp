@@ -97,7 +97,7 @@ void print_metrics(const Scenario& sc, const RunResult& r) {
   // The rate at the neighbours per UAV it was reached with.
   fmt::print("  {:.3g} agent-steps/s in the steps, metrics and outputs at {:.2f} mean neighbours "
              "(setup {:.3f} s and {:.3f} s of lambda2 samples apart)\n",
-             r.agent_steps_per_s(sc.swarm.n_uav, sc.simulation.steps()), m.mean_neighbors,
+             r.agent_steps_per_s(sc.swarm.n_uav, sc.simulation.steps() - r.first_step), m.mean_neighbors,
              r.setup_wall_s, r.lambda2_window_wall_s);
   if (r.steps_beside_lambda2 > 0) {
     fmt::print("  lambda2 samples: {:.3f} s on a thread of their own, beside {} steps that ran "
@@ -110,17 +110,37 @@ void print_metrics(const Scenario& sc, const RunResult& r) {
              static_cast<double>(r.memory.graph) / n);
 }
 
-int cmd_run(const ScenarioOptions& opts, const std::string& out) {
+int cmd_run(const ScenarioOptions& opts, const std::string& out,
+            std::optional<double> checkpoint_every) {
   const Scenario sc = opts.load();
   const std::filesystem::path folder =
       out.empty() ? default_run_folder("runs", sc) : std::filesystem::path(out);
   RunResult result;
   {
     cli::Progress progress("step");
-    result = run_to_folder(sc, folder, std::ref(progress));
+    FolderRunOptions options;
+    options.on_progress = std::ref(progress);
+    if (checkpoint_every) {
+      options.checkpoint_every_steps =
+          std::max<std::int64_t>(1, std::llround(*checkpoint_every / sc.simulation.dt));
+    }
+    result = run_to_folder(sc, folder, options);
   }
   print_metrics(sc, result);
   fmt::print("  run folder: {}\n", folder.string());
+  return cli::exit_ok;
+}
+
+int cmd_resume(const std::string& folder) {
+  RunResult result;
+  {
+    cli::Progress progress("step");
+    result = resume_run_folder(folder, std::ref(progress));
+  }
+  const Scenario sc = load_scenario_file(std::filesystem::path(folder) / "scenario.yaml");
+  fmt::print("resumed at step {} of {}\n", result.first_step, sc.simulation.steps());
+  print_metrics(sc, result);
+  fmt::print("  run folder: {}\n", folder);
   return cli::exit_ok;
 }
 
@@ -139,7 +159,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "wingflock: fixed-wing UAV swarm flocking with altitude consensus (Zhang & Duan, 2016).\n"
       "Exit codes: 0 ok, 1 internal error, 2 usage, 3 bad scenario, 4 missing input file, "
-      "5 output I/O error, 6 numerical failure."};
+      "5 output I/O error, 6 numerical failure, 7 nothing to resume."};
   app.require_subcommand(1);
 
   ScenarioOptions run_opts;
@@ -149,6 +169,17 @@ int main(int argc, char** argv) {
   run->add_option("--out", out,
                   "Run folder to create (must not exist; default: a new folder under runs/ named "
                   "after the scenario, method and seed)");
+  std::optional<double> checkpoint_every;
+  run->add_option("--checkpoint-every", checkpoint_every,
+                  "Write a checkpoint into the run folder every S seconds of simulated time, "
+                  "from which `wingflock resume` goes on after a kill")
+      ->check(CLI::PositiveNumber);
+
+  std::string resume_folder;
+  CLI::App* resume = app.add_subcommand(
+      "resume", "Go on with a killed run from the last checkpoint in its folder (written with "
+                "--checkpoint-every); ends with the files of the run that was not interrupted");
+  resume->add_option("RUN_FOLDER", resume_folder, "The run folder")->required();
 
   ScenarioOptions check_opts;
   CLI::App* check = app.add_subcommand("check", "Validate a scenario without running it");
@@ -210,7 +241,8 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*run) return cmd_run(run_opts, out);
+    if (*run) return cmd_run(run_opts, out, checkpoint_every);
+    if (*resume) return cmd_resume(resume_folder);
     if (*check) return cmd_check(check_opts);
     if (*reproduce) return cli::run_reproduce(repro);
     if (*view) return cli::run_view(view_opts);
@@ -220,6 +252,11 @@ int main(int argc, char** argv) {
   } catch (const ScenarioError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return cli::exit_data;
+  } catch (const ResumeError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return e.kind == ResumeError::missing  ? cli::exit_missing
+           : e.kind == ResumeError::corrupt ? cli::exit_data
+                                            : cli::exit_finished;
   } catch (const OutputError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return cli::exit_io;

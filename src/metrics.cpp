@@ -1007,6 +1007,18 @@ void solve_sample(const Lambda2Sample& sample, StepMetrics& m) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
 }
 
+RunMetricsAccumulator::RunMetricsAccumulator(std::size_t n_uav, const Sums& sums)
+    : n_uav_(n_uav),
+      sum_(sums.sum),
+      degree_sum_(sums.degree_sum),
+      lambda2_steps_(sums.lambda2_steps),
+      connected_steps_(sums.connected_steps),
+      pairs_(sums.pairs.begin(), sums.pairs.end()) {}
+
+RunMetricsAccumulator::Sums RunMetricsAccumulator::sums() const {
+  return {sum_, degree_sum_, lambda2_steps_, connected_steps_, {pairs_.begin(), pairs_.end()}};
+}
+
 void RunMetricsAccumulator::add(const StepMetrics& m,
                                 std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
                                 const ClampCounts& clamps) {

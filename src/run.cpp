@@ -8,6 +8,8 @@
 #include <chrono>
 #include <deque>
 #include <exception>
+#include <stdexcept>
+#include <string>
 #include <optional>
 #include <thread>
 #include <tuple>
@@ -62,9 +64,10 @@ static_assert(detail::parallel_min_items <= cell_order_min_uav);
 /// data.
 class alignas(cache_line) StepMeasurer {
  public:
-  StepMeasurer(const Scenario& scenario, const RunHooks& hooks, RunResult& result)
+  StepMeasurer(const Scenario& scenario, const RunHooks& hooks, RunResult& result,
+               const RunMetricsAccumulator::Sums& before)
       : scenario_(scenario), hooks_(hooks), result_(result),
-        accumulator_(static_cast<std::size_t>(scenario.swarm.n_uav)) {
+        accumulator_(static_cast<std::size_t>(scenario.swarm.n_uav), before) {
     if (hooks.keep_series) result.series.reserve(static_cast<std::size_t>(scenario.simulation.steps()));
   }
 
@@ -144,6 +147,7 @@ class alignas(cache_line) StepMeasurer {
   }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
+  [[nodiscard]] RunMetricsAccumulator::Sums sums() const { return accumulator_.sums(); }
   [[nodiscard]] double lambda2_sample_wall_s() const { return lambda2_sample_wall_s_; }
   /// Wall time while a sparse sample ran: in line, the samples; beside the steps, from each
   /// sample's start to its value [s].
@@ -266,6 +270,17 @@ class alignas(cache_line) MeasuringThread {
     if (++handed_ % publish_every == 0) publish();
   }
 
+  /// Waits until every step handed over is measured; rethrows what the measurer threw.
+  void drain() {
+    publish();
+    wait_until([&] { return tail_.load(std::memory_order_acquire) == handed_ || failed_.load(); });
+    measured_seen_ = handed_;
+    if (failed_.load()) {
+      stop();
+      std::rethrow_exception(error_);
+    }
+  }
+
   /// Waits until every step handed over is measured, stops the thread, and rethrows what the
   /// measurer threw.
   void finish() {
@@ -327,19 +342,31 @@ class alignas(cache_line) MeasuringThread {
 }  // namespace
 
 RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
+  return resume(scenario, {initial_state(scenario, scenario.simulation.seed), {}}, hooks);
+}
+
+RunResult resume(const Scenario& scenario, const RunCheckpoint& from, const RunHooks& hooks) {
   const SnapshotSink& on_snapshot = hooks.on_snapshot;
   const ProgressSink& on_progress = hooks.on_progress;
   const auto start = std::chrono::steady_clock::now();
   const std::int64_t steps = scenario.simulation.steps();
   const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
+  if (from.state.uav.size() != n || from.state.nu.size() != n || from.state.step < 0 ||
+      from.state.step > steps || from.state.t != static_cast<double>(from.state.step) * scenario.simulation.dt) {
+    throw std::invalid_argument("resume: the checkpoint (" + std::to_string(from.state.uav.size()) +
+                                " UAVs at step " + std::to_string(from.state.step) +
+                                ") is not of a run of this scenario (" + std::to_string(n) +
+                                " UAVs, " + std::to_string(steps) + " steps)");
+  }
+  (void)uav_slots(from.state);  // the ids are a permutation
 
   RunResult result;
-  SwarmState state = initial_state(scenario, scenario.simulation.seed);
+  SwarmState state = from.state;
   Workspace ws = make_workspace(scenario);
   result.setup_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   SwarmState before;  // snapshot k for the sink, once the state has moved on to k + 1
-  StepMeasurer measurer(scenario, hooks, result);
+  StepMeasurer measurer(scenario, hooks, result, from.metrics);
   // A swarm small enough to step on one thread, whose lambda2 is solved at every step (dense:
   // as costly as the step), is measured on a second thread, if there is one. Above
   // lambda2_max_n the metrics cost a fraction of the step, and handing the steps over costs
@@ -362,7 +389,13 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   const std::int64_t progress_every = std::max<std::int64_t>(1, steps / 100);
 
   try {
-    for (std::int64_t k = 0; k < steps && !(beside && beside->failed()); ++k) {
+    for (std::int64_t k = state.step; k < steps && !(beside && beside->failed()); ++k) {
+      if (hooks.on_checkpoint && hooks.checkpoint_every > 0 && k > from.state.step &&
+          k % hooks.checkpoint_every == 0) {
+        if (beside) beside->drain();
+        measurer.finish_sample();
+        hooks.on_checkpoint({state, measurer.sums()});
+      }
       const double t_k = state.t;
       step(scenario, state, ws);
       // The sink sees snapshot k in the slots the step took it in, where its commands are
@@ -415,6 +448,7 @@ RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
   result.lambda2_window_wall_s = measurer.lambda2_window_wall_s();
   result.steps_beside_lambda2 = measurer.steps_beside_lambda2();
   result.memory = memory_use(state, ws);
+  result.first_step = from.state.step;
   sort_by_id(state);
   result.state_hash = hash_state(state);
   result.final_state = std::move(state);

@@ -2,12 +2,17 @@
 
 #include "wingflock/scenario_io.hpp"
 
+#include "checkpoint.hpp"
 #include "text_file.hpp"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <system_error>
 
@@ -112,6 +117,12 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
         {"climb_rate", m.clamps.climb_rate}}},
   };
   j["state_hash"] = fmt::format("{:016x}", result.state_hash);
+  return j.dump(2) + "\n";
+}
+
+std::string resources_json(const Scenario& scenario, const RunResult& result) {
+  nlohmann::ordered_json j;
+  j["schema"] = 1;
   const auto n = static_cast<double>(scenario.swarm.n_uav);
   const auto per_uav = [n](std::size_t bytes) {
     return n > 0.0 ? static_cast<double>(bytes) / n : 0.0;
@@ -119,20 +130,161 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
   j["memory"] = {{"state_B_per_uav", per_uav(result.memory.state)},
                  {"workspace_B_per_uav", per_uav(result.memory.workspace)},
                  {"graph_B_per_uav", per_uav(result.memory.graph)}};
-  // The only key that differs between two runs of the same scenario and seed.
+  const std::int64_t stepped = scenario.simulation.steps() - result.first_step;
   j["timing"] = {
+      {"first_step", result.first_step},
       {"wall_time_s", result.wall_time_s},
       {"setup_wall_s", result.setup_wall_s},
       {"lambda2_sample_wall_s", result.lambda2_sample_wall_s},
       {"lambda2_window_wall_s", result.lambda2_window_wall_s},
       {"steps_beside_lambda2", result.steps_beside_lambda2},
-      {"agent_steps_per_s",
-       result.agent_steps_per_s(scenario.swarm.n_uav, scenario.simulation.steps())}};
+      {"agent_steps_per_s", result.agent_steps_per_s(scenario.swarm.n_uav, stepped)}};
   return j.dump(2) + "\n";
 }
 
+namespace {
+
+constexpr const char* checkpoint_name = "checkpoint.bin";
+
+/// Whether the run records states.csv.
+bool records_states(const Scenario& scenario) {
+  return scenario.output.states_every > 0 && scenario.swarm.n_uav <= scenario.output.states_max_uav;
+}
+
+std::string read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ResumeError(ResumeError::missing, fmt::format("{}: cannot be read", path.string()));
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// A test hook: the environment variable's whole-number value, or -1 where it is unset.
+std::int64_t pause_hook(const char* name) {
+  const char* value = std::getenv(name);
+  return value == nullptr ? -1 : std::strtoll(value, nullptr, 10);
+}
+
+/// Stops the process until it gets SIGCONT (or SIGKILL: what the kill tests send).
+void pause_here() { std::raise(SIGSTOP); }
+
+/// A run writing its folder: states.csv and timeseries.csv streamed while it goes, a
+/// checkpoint now and then, and at the end resources.json and summary.json. Fresh or resumed
+/// from a checkpoint, which the files then continue from the bytes it recorded.
+class FolderRun {
+ public:
+  FolderRun(const Scenario& scenario, fs::path folder, const detail::CheckpointFile* from)
+      : scenario_(scenario), folder_(std::move(folder)), record_(records_states(scenario)),
+        key_(detail::fnv1a(read_bytes(folder_ / "scenario.yaml"))),
+        series_(from ? detail::TextFile(folder_ / "timeseries.csv", from->timeseries_bytes)
+                     : detail::TextFile(folder_ / "timeseries.csv")) {
+    if (record_) {
+      if (from) {
+        states_.emplace(folder_ / "states.csv", from->states_bytes);
+      } else {
+        states_.emplace(folder_ / "states.csv");
+        fmt::format_to(std::back_inserter(states_->buffer()), "t,uav,x,y,h,V,psi,hdot,V_c,psi_c,h_c,nu\n");
+      }
+    }
+    if (!from) {
+      fmt::format_to(std::back_inserter(series_.buffer()),
+                     "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
+                     "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L,"
+                     "xdot_L,ydot_L,hdot_L,lambda2_largest\n");
+    }
+  }
+
+  RunResult run(const FolderRunOptions& options, const RunCheckpoint* from) {
+    const OutputParams& out = scenario_.output;
+    const std::int64_t last = scenario_.simulation.steps();
+    RunHooks hooks;
+    hooks.on_progress = options.on_progress;
+    hooks.keep_series = false;
+    if (record_) {
+      hooks.on_snapshot = [&, ws = make_workspace(scenario_)](const SwarmState& s) mutable {
+        if (s.step % out.states_every != 0 && s.step != last) return;
+        compute_commands(scenario_, s, ws);
+        auto& buf = states_->buffer();
+        const std::vector<std::int32_t> slots = uav_slots(s);  // rows in UAV order
+        for (std::size_t i = 0; i < slots.size(); ++i) {
+          const auto k = static_cast<std::size_t>(slots[i]);
+          const VehicleState& v = s.uav[k];
+          const Command& c = ws.command[k];
+          fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, i,
+                         v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[k]);
+        }
+        states_->flush_if_large();
+      };
+    }
+    const double n = static_cast<double>(scenario_.swarm.n_uav);
+    const std::int64_t pause_at_step = pause_hook("WINGFLOCK_PAUSE_AT_STEP");
+    hooks.on_step = [&, step = from ? from->state.step : 0](const StepMetrics& m) mutable {
+      fmt::format_to(std::back_inserter(series_.buffer()),
+                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t, m.e_q, m.e_h,
+                     m.kappa, m.lambda2, m.connected ? 1 : 0, m.components, m.min_separation,
+                     m.min_clearance, m.inside, static_cast<double>(m.degree_sum) / n,
+                     m.leader.x(), m.leader.y(), m.leader.z(), m.leader_velocity.x(),
+                     m.leader_velocity.y(), m.leader_velocity.z(), m.lambda2_largest);
+      series_.flush_if_large();
+      if (step++ == pause_at_step) pause_here();
+    };
+    if (options.checkpoint_every_steps > 0) {
+      hooks.checkpoint_every = options.checkpoint_every_steps;
+      hooks.on_checkpoint = [&](const RunCheckpoint& c) { write_checkpoint(c, options.checkpoint_every_steps); };
+    }
+
+    RunResult result;
+    try {
+      result = from ? resume(scenario_, *from, hooks) : simulate(scenario_, hooks);
+    } catch (const NumericalError& e) {
+      // Keep what was written (the .partial files hold the run up to the failure) and mark
+      // the folder as failed; it never gets a summary.
+      if (states_) states_->flush();
+      series_.flush();
+      detail::write_text_file(folder_ / "failed.json", failure_json(scenario_, e.what(), &e));
+      throw;
+    }
+    if (states_) states_->close();
+    series_.close();
+    detail::write_text_file(folder_ / "resources.json", resources_json(scenario_, result));
+    // Last: the summary marks the folder as holding a complete run; the checkpoint goes then.
+    detail::write_text_file(folder_ / "summary.json", summary_json(scenario_, result));
+    std::error_code ec;
+    fs::remove(folder_ / checkpoint_name, ec);
+    return result;
+  }
+
+ private:
+  /// checkpoint.bin, replaced whole: the streamed files are on the disk up to the checkpoint
+  /// first, then the new checkpoint is written beside the old one and renamed over it, so a
+  /// kill at any moment leaves one or the other.
+  void write_checkpoint(const RunCheckpoint& c, std::int64_t every) {
+    detail::CheckpointFile file;
+    file.scenario_key = key_;
+    file.every = every;
+    file.run = c;
+    file.timeseries_bytes = series_.sync();
+    file.states_bytes = states_ ? states_->sync() : 0;
+    detail::TextFile out(folder_ / checkpoint_name);
+    const std::string bytes = detail::encode_checkpoint(file);
+    out.buffer().append(bytes.data(), bytes.data() + bytes.size());
+    (void)out.sync();
+    if (++checkpoints_ == pause_in_checkpoint_) pause_here();  // the new one written, not in place
+    out.close();
+  }
+
+  const Scenario& scenario_;
+  fs::path folder_;
+  bool record_;
+  std::uint64_t key_;  ///< of scenario.yaml as the run found it
+  detail::TextFile series_;
+  std::optional<detail::TextFile> states_;
+  std::int64_t checkpoints_ = 0;
+  std::int64_t pause_in_checkpoint_ = pause_hook("WINGFLOCK_PAUSE_IN_CHECKPOINT");
+};
+
+}  // namespace
+
 RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
-                        const ProgressSink& on_progress) {
+                        const FolderRunOptions& options) {
   std::error_code ec;
   if (fs::exists(folder, ec)) {
     throw OutputError(fmt::format("{}: the run folder exists already (choose another --out, or "
@@ -161,71 +313,83 @@ RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
 
   try {
     detail::write_text_file(folder / "scenario.yaml", to_yaml(scenario));
+    return FolderRun(scenario, folder, nullptr).run(options, nullptr);
+  } catch (const detail::WriteError& e) {
+    throw OutputError(e.what());
+  }
+}
 
-    // states.csv: one row per UAV per recorded snapshot, streamed while the run goes.
-    const OutputParams& out = scenario.output;
-    const bool record = out.states_every > 0 && scenario.swarm.n_uav <= out.states_max_uav;
-    std::optional<detail::TextFile> states;
-    if (record) {
-      states.emplace(folder / "states.csv");
-      fmt::format_to(std::back_inserter(states->buffer()),
-                     "t,uav,x,y,h,V,psi,hdot,V_c,psi_c,h_c,nu\n");
+RunResult resume_run_folder(const fs::path& folder, const ProgressSink& on_progress) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    throw ResumeError(ResumeError::missing, fmt::format("{}: no such run folder", folder.string()));
+  }
+  if (fs::exists(folder / "summary.json", ec)) {
+    throw ResumeError(ResumeError::finished,
+                      fmt::format("{}: the run is complete (summary.json): nothing to resume", folder.string()));
+  }
+  if (fs::exists(folder / "failed.json", ec)) {
+    throw ResumeError(ResumeError::finished,
+                      fmt::format("{}: the run failed (failed.json) and would fail again at the same step",
+                                  folder.string()));
+  }
+  const fs::path yaml = folder / "scenario.yaml";
+  const fs::path checkpoint = folder / checkpoint_name;
+  if (!fs::exists(yaml, ec)) {
+    throw ResumeError(ResumeError::missing,
+                      fmt::format("{}: not a run folder (no scenario.yaml)", folder.string()));
+  }
+  if (!fs::exists(checkpoint, ec)) {
+    throw ResumeError(ResumeError::missing,
+                      fmt::format("{}: the run left no checkpoint (run it with --checkpoint-every)",
+                                  folder.string()));
+  }
+  const std::string bytes = read_bytes(checkpoint);
+  detail::CheckpointFile file;
+  try {
+    file = detail::decode_checkpoint(bytes);
+  } catch (const detail::CheckpointFormatError& e) {
+    throw ResumeError(ResumeError::corrupt, fmt::format("{}: cannot resume from it: {}", checkpoint.string(), e.what()));
+  }
+  const std::string yaml_text = read_bytes(yaml);
+  if (detail::fnv1a(yaml_text) != file.scenario_key) {
+    throw ResumeError(ResumeError::corrupt,
+                      fmt::format("{}: edited since the checkpoint was written; the run cannot go on "
+                                  "from it (run the edited scenario anew)", yaml.string()));
+  }
+  const Scenario scenario = load_scenario_file(yaml);
+  const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
+  if (file.run.state.uav.size() != n || file.run.state.step > scenario.simulation.steps()) {
+    throw ResumeError(ResumeError::corrupt,
+                      fmt::format("{}: holds {} UAVs at step {}, not a state of this run ({} UAVs, {} steps)",
+                                  checkpoint.string(), file.run.state.uav.size(), file.run.state.step, n,
+                                  scenario.simulation.steps()));
+  }
+  // The streamed files as the checkpoint left them: under their .partial names (or their own,
+  // if the run was killed between their renames at the end), at least as long as recorded.
+  const bool record = records_states(scenario);
+  for (const auto& [name, size] : {std::pair{"timeseries.csv", file.timeseries_bytes},
+                                   std::pair{"states.csv", file.states_bytes}}) {
+    if (std::string(name) == "states.csv" && !record) continue;
+    const fs::path partial = folder / (std::string(name) + ".partial");
+    const fs::path whole = folder / name;
+    const fs::path& there = fs::exists(partial, ec) ? partial : whole;
+    const std::uintmax_t have = fs::exists(there, ec) ? fs::file_size(there, ec) : 0;
+    if (!fs::exists(there, ec) || have < size) {
+      throw ResumeError(ResumeError::corrupt,
+                        fmt::format("{}: {} bytes where the checkpoint recorded {}: the folder lost "
+                                    "data since", there.string(), have, size));
     }
-    const std::int64_t last = scenario.simulation.steps();
-    RunHooks hooks;
-    hooks.on_progress = on_progress;
-    hooks.keep_series = false;
-    if (record) {
-      hooks.on_snapshot = [&, ws = make_workspace(scenario)](const SwarmState& s) mutable {
-        if (s.step % out.states_every != 0 && s.step != last) return;
-        compute_commands(scenario, s, ws);
-        auto& buf = states->buffer();
-        const std::vector<std::int32_t> slots = uav_slots(s);  // rows in UAV order
-        for (std::size_t i = 0; i < slots.size(); ++i) {
-          const auto k = static_cast<std::size_t>(slots[i]);
-          const VehicleState& v = s.uav[k];
-          const Command& c = ws.command[k];
-          fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, i,
-                         v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[k]);
-        }
-        states->flush_if_large();
-      };
+  }
+  try {
+    for (const char* name : {"timeseries.csv", "states.csv"}) {
+      const fs::path partial = folder / (std::string(name) + ".partial");
+      if (!fs::exists(partial, ec) && fs::exists(folder / name, ec)) fs::rename(folder / name, partial);
     }
-
-    // timeseries.csv: one row per step, streamed too.
-    detail::TextFile series(folder / "timeseries.csv");
-    fmt::format_to(std::back_inserter(series.buffer()),
-                   "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
-                   "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L,"
-                   "xdot_L,ydot_L,hdot_L,lambda2_largest\n");
-    const double n = static_cast<double>(scenario.swarm.n_uav);
-    hooks.on_step = [&](const StepMetrics& m) {
-      fmt::format_to(std::back_inserter(series.buffer()),
-                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t, m.e_q, m.e_h,
-                     m.kappa, m.lambda2, m.connected ? 1 : 0, m.components, m.min_separation,
-                     m.min_clearance, m.inside, static_cast<double>(m.degree_sum) / n,
-                     m.leader.x(), m.leader.y(), m.leader.z(), m.leader_velocity.x(),
-                     m.leader_velocity.y(), m.leader_velocity.z(), m.lambda2_largest);
-      series.flush_if_large();
-    };
-
-    RunResult result;
-    try {
-      result = simulate(scenario, hooks);
-    } catch (const NumericalError& e) {
-      // Keep what was written (the .partial files hold the run up to the failure) and mark
-      // the folder as failed; it never gets a summary.
-      if (states) states->flush();
-      series.flush();
-      detail::write_text_file(folder / "failed.json", failure_json(scenario, e.what(), &e));
-      throw;
-    }
-    if (states) states->close();
-    series.close();
-
-    // Last: the summary marks the folder as holding a complete run.
-    detail::write_text_file(folder / "summary.json", summary_json(scenario, result));
-    return result;
+    FolderRunOptions options;
+    options.on_progress = on_progress;
+    options.checkpoint_every_steps = file.every;
+    return FolderRun(scenario, folder, &file).run(options, &file.run);
   } catch (const detail::WriteError& e) {
     throw OutputError(e.what());
   }

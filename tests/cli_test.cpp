@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 #include <sys/wait.h>
@@ -213,44 +214,176 @@ TEST_F(Cli, DivergedRunIsMarkedFailedAndKeepsItsData) {
   EXPECT_FALSE(fs::exists(dir_ / "failed" / "timeseries.csv"));
 }
 
+/// Starts `wingflock ARGS...` in dir with the environment variable `hook` set to `value`
+/// (a pause hook: the run stops itself there), output to /dev/null, and waits until it has
+/// stopped or exited. Returns its pid and whether it stopped.
+std::pair<pid_t, bool> start_until_paused(const fs::path& dir, std::vector<std::string> args,
+                                          const char* hook, std::int64_t value) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (chdir(dir.c_str()) != 0) _exit(97);
+    setenv(hook, std::to_string(value).c_str(), 1);
+    if (freopen("/dev/null", "w", stdout) == nullptr || freopen("/dev/null", "w", stderr) == nullptr) _exit(99);
+    std::vector<char*> argv{const_cast<char*>("wingflock")};
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(WINGFLOCK_CLI, argv.data());
+    _exit(98);
+  }
+  int status = 0;
+  waitpid(pid, &status, WUNTRACED);
+  return {pid, WIFSTOPPED(status)};
+}
+
+/// Kills a process that start_until_paused left stopped.
+void kill_stopped(pid_t pid) {
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+}
+
 TEST_F(Cli, KilledRunNeverLeavesTheSummaryOfAnIncompleteRun) {
-  // A run of about a second, killed by SIGKILL at random moments (and some never).
+  // A run stopped at random steps (its pause hook) and killed there by SIGKILL: no summary,
+  // and no file under its real name but scenario.yaml. Independent of the machine's speed.
   std::mt19937_64 gen(2026);
-  std::uniform_int_distribution<int> delay_ms(0, 1600);
-  int complete = 0, incomplete = 0;
-  for (int trial = 0; trial < 10; ++trial) {
-    const fs::path out = dir_ / ("k" + std::to_string(trial));
-    const pid_t pid = fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) {
-      const std::string scenario = case1();
-      const std::string folder = out.string();
-      if (freopen("/dev/null", "w", stdout) == nullptr || freopen("/dev/null", "w", stderr) == nullptr) _exit(99);
-      execl(WINGFLOCK_CLI, "wingflock", "run", scenario.c_str(), "--set", "swarm.n_uav=150",
-            "--set", "simulation.duration=16", "--out", folder.c_str(), static_cast<char*>(nullptr));
-      _exit(98);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(gen)));
-    kill(pid, SIGKILL);
-    int status = 0;
-    waitpid(pid, &status, 0);
-    if (fs::exists(out / "summary.json")) {
-      ++complete;
-      // A summary means every file is complete: 640 steps, 641 snapshots of 150 UAVs.
-      const std::string series = slurp(out / "timeseries.csv");
-      EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 1 + 640) << trial;
-      const std::string states = slurp(out / "states.csv");
-      EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 150 * 641) << trial;
-      EXPECT_NE(slurp(out / "summary.json").find("\"wall_time_s\""), std::string::npos) << trial;
-    } else {
-      ++incomplete;
-      EXPECT_FALSE(fs::exists(out / "timeseries.csv") && fs::exists(out / "states.csv") &&
-                   fs::exists(out / "summary.json.partial"))
-          << trial;
+  std::uniform_int_distribution<std::int64_t> step(0, 639);
+  for (int trial = 0; trial < 6; ++trial) {
+    const std::string folder = "k" + std::to_string(trial);
+    const auto [pid, stopped] = start_until_paused(
+        dir_, {"run", case1(), "--set", "swarm.n_uav=150", "--set", "simulation.duration=16", "--out", folder},
+        "WINGFLOCK_PAUSE_AT_STEP", step(gen));
+    ASSERT_TRUE(stopped) << trial;
+    kill_stopped(pid);
+    const fs::path out = dir_ / folder;
+    EXPECT_TRUE(fs::exists(out / "scenario.yaml")) << trial;
+    EXPECT_FALSE(fs::exists(out / "summary.json")) << trial;
+    EXPECT_FALSE(fs::exists(out / "timeseries.csv")) << trial;
+    EXPECT_FALSE(fs::exists(out / "states.csv")) << trial;
+  }
+  // Not killed: every file complete, 640 steps, 641 snapshots of 150 UAVs.
+  ASSERT_EQ(run("run " + case1() + " --set swarm.n_uav=150 --set simulation.duration=16 --out whole").code, 0);
+  const std::string series = slurp(dir_ / "whole" / "timeseries.csv");
+  EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 1 + 640);
+  const std::string states = slurp(dir_ / "whole" / "states.csv");
+  EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 150 * 641);
+  EXPECT_NE(slurp(dir_ / "whole" / "resources.json").find("\"wall_time_s\""), std::string::npos);
+}
+
+TEST_F(Cli, AKilledRunResumesToTheBytesOfAnUninterruptedOne) {
+  // Killed -9 at random steps and inside a checkpoint's writing (the new file written, not yet
+  // in place), then resumed, again and again: summary.json, timeseries.csv and states.csv are
+  // byte for byte those of the run never killed, at 20 UAVs (the metrics on a thread of their
+  // own) and 5000 (sorted into cells, lambda2 sampled).
+  const std::string scale = (test::source_dir() / "scenarios" / "scale" / "case1.yaml").string();
+  struct Case {
+    std::vector<std::string> args;
+    std::int64_t steps;
+  };
+  const Case cases[] = {
+      {{"run", case1(), "--set", "simulation.duration=20", "--checkpoint-every", "2"}, 800},
+      {{"run", scale, "--n-uav", "5000", "--duration", "3", "--checkpoint-every", "0.5"}, 120},
+  };
+  std::mt19937_64 gen(7);
+  int c = 0;
+  for (const Case& cs : cases) {
+    const std::string name = "c" + std::to_string(c++);
+    std::vector<std::string> whole = cs.args;
+    whole.insert(whole.end(), {"--out", name + "-whole"});
+    std::string line;
+    for (const std::string& a : whole) line += "'" + a + "' ";
+    ASSERT_EQ(run(line).code, 0) << name;
+    for (int trial = 0; trial < 3; ++trial) {
+      const std::string folder = name + "-" + std::to_string(trial);
+      std::vector<std::string> args = cs.args;
+      args.insert(args.end(), {"--out", folder});
+      std::uniform_int_distribution<std::int64_t> step(cs.steps / 8, cs.steps - 1);
+      // First kill: at a random step, or (odd trials) inside the second checkpoint's write.
+      auto [pid, stopped] = trial % 2 == 1
+                                ? start_until_paused(dir_, args, "WINGFLOCK_PAUSE_IN_CHECKPOINT", 2)
+                                : start_until_paused(dir_, args, "WINGFLOCK_PAUSE_AT_STEP", step(gen));
+      ASSERT_TRUE(stopped) << folder;
+      kill_stopped(pid);
+      ASSERT_TRUE(fs::exists(dir_ / folder / "checkpoint.bin")) << folder;
+      // Resumed, and killed again later in the resumed run, then resumed to the end.
+      std::tie(pid, stopped) = start_until_paused(dir_, {"resume", folder}, "WINGFLOCK_PAUSE_AT_STEP",
+                                                  cs.steps - 2);
+      if (stopped) kill_stopped(pid);
+      const Outcome resumed = run("resume " + folder);
+      ASSERT_EQ(resumed.code, 0) << folder << ": " << resumed.err;
+      for (const char* file : {"summary.json", "timeseries.csv", "states.csv"}) {
+        const bool has = fs::exists(dir_ / (name + "-whole") / file);
+        ASSERT_EQ(fs::exists(dir_ / folder / file), has) << folder << " " << file;
+        if (has) {
+          EXPECT_TRUE(slurp(dir_ / folder / file) == slurp(dir_ / (name + "-whole") / file))
+              << folder << " " << file;
+        }
+      }
+      EXPECT_FALSE(fs::exists(dir_ / folder / "checkpoint.bin")) << folder;
     }
   }
-  EXPECT_GT(incomplete, 0) << "no kill landed mid-run; the run may have become too fast";
-  RecordProperty("complete_runs", complete);
+}
+
+TEST_F(Cli, AFolderThatCannotBeResumedIsRefusedAndLeftAsItWas) {
+  // Each case: a message naming the folder or file and why, the exit code of docs/cli.md, and
+  // every file of the folder as it was.
+  const auto listing = [&](const fs::path& folder) {
+    std::map<std::string, std::string> files;
+    for (const auto& e : fs::directory_iterator(folder)) files[e.path().filename().string()] = slurp(e.path());
+    return files;
+  };
+  const auto expect_refused = [&](const std::string& folder, int code, const std::string& says) {
+    const auto before = listing(dir_ / folder);
+    const Outcome o = run("resume " + folder);
+    EXPECT_EQ(o.code, code) << folder << ": " << o.err;
+    EXPECT_NE(o.err.find(says), std::string::npos) << folder << ": " << o.err;
+    EXPECT_EQ(listing(dir_ / folder), before) << folder;
+  };
+  // A killed run with a checkpoint, copied for each way to spoil it.
+  const auto [pid, stopped] = start_until_paused(
+      dir_, {"run", case1(), "--set", "simulation.duration=20", "--checkpoint-every", "2", "--out", "killed"},
+      "WINGFLOCK_PAUSE_AT_STEP", 500);
+  ASSERT_TRUE(stopped);
+  kill_stopped(pid);
+  const auto copy = [&](const std::string& to) {
+    fs::copy(dir_ / "killed", dir_ / to, fs::copy_options::recursive);
+    return dir_ / to;
+  };
+  const std::string checkpoint = slurp(dir_ / "killed" / "checkpoint.bin");
+  ASSERT_GT(checkpoint.size(), 1000u);
+  const auto overwrite = [](const fs::path& path, const std::string& bytes) {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  };
+
+  EXPECT_EQ(run("resume nowhere").code, 4);
+  fs::create_directories(dir_ / "empty");
+  expect_refused("empty", 4, "not a run folder");
+  ASSERT_EQ(run("run " + case1() + " --set simulation.duration=1 --out plain").code, 0);
+  fs::remove(dir_ / "plain" / "summary.json");
+  expect_refused("plain", 4, "left no checkpoint");
+  ASSERT_EQ(run("run " + case1() + " --set simulation.duration=1 --out done").code, 0);
+  expect_refused("done", 7, "the run is complete");
+
+  overwrite(copy("cut") / "checkpoint.bin", checkpoint.substr(0, checkpoint.size() / 2));
+  expect_refused("cut", 3, "checksum");
+  std::string flipped = checkpoint;
+  flipped[checkpoint.size() / 2] ^= 0x40;
+  overwrite(copy("altered") / "checkpoint.bin", flipped);
+  expect_refused("altered", 3, "checksum");
+  std::string other = checkpoint;
+  other[8] = 9;  // the version, after the magic
+  overwrite(copy("version") / "checkpoint.bin", other);
+  expect_refused("version", 3, "version 9");
+  overwrite(copy("foreign") / "checkpoint.bin", "not a checkpoint at all");
+  expect_refused("foreign", 3, "not a wingflock checkpoint");
+  const fs::path edited = copy("edited");
+  overwrite(edited / "scenario.yaml", slurp(edited / "scenario.yaml") + "# a comment\n");
+  expect_refused("edited", 3, "edited since the checkpoint");
+  const fs::path lost = copy("lost");
+  overwrite(lost / "timeseries.csv.partial", "t\n");
+  expect_refused("lost", 3, "lost data");
+
+  // The spoiled copies aside, the killed run itself still resumes.
+  EXPECT_EQ(run("resume killed").code, 0);
 }
 
 TEST_F(Cli, UsageErrorsExitTwoAndHelpExitsZero) {

@@ -23,12 +23,6 @@ std::string first_line(const fs::path& p) {
   return line;
 }
 
-/// summary.json without its timing block, the one part that differs between identical runs.
-std::string summary_without_timing(const fs::path& p) {
-  const std::string s = read(p);
-  return s.substr(0, s.find("\"timing\""));
-}
-
 Scenario short_case(const char* name, double duration) {
   return load_scenario_file(test::paper_scenario(name),
                             {{"simulation.duration", std::to_string(duration)}});
@@ -39,11 +33,11 @@ TEST(RunFolder, SameScenarioAndSeedGiveByteIdenticalFolders) {
   const Scenario sc = load_scenario_file(test::paper_scenario("case1"));
   (void)run_to_folder(sc, tmp.path() / "a");
   (void)run_to_folder(sc, tmp.path() / "b");
-  for (const char* file : {"scenario.yaml", "states.csv", "timeseries.csv"}) {
+  // Every file but resources.json (memory and wall times) the same bytes.
+  for (const char* file : {"scenario.yaml", "states.csv", "timeseries.csv", "summary.json"}) {
     EXPECT_EQ(read(tmp.path() / "a" / file), read(tmp.path() / "b" / file)) << file;
   }
-  EXPECT_EQ(summary_without_timing(tmp.path() / "a" / "summary.json"),
-            summary_without_timing(tmp.path() / "b" / "summary.json"));
+  EXPECT_EQ(read(tmp.path() / "a" / "summary.json").find("wall_time_s"), std::string::npos);
 }
 
 TEST(RunFolder, ResolvedScenarioReproducesTheFolder) {
@@ -74,11 +68,14 @@ TEST(RunFolder, FilesHaveTheSpecColumnsAndRows) {
   EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 20 * 81);  // t_0 .. t_80
   const std::string summary = read(dir / "summary.json");
   for (const char* key : {"\"schema\": 1", "\"scenario\": \"case1\"", "\"kappa_bar\"",
-                          "\"Lambda\"", "\"clamps\"", "\"wall_time_s\"", "\"steps\": 80",
-                          "\"state_B_per_uav\"", "\"workspace_B_per_uav\"", "\"graph_B_per_uav\"",
-                          "\"setup_wall_s\"", "\"lambda2_sample_wall_s\"",
-                          "\"agent_steps_per_s\""}) {
+                          "\"Lambda\"", "\"clamps\"", "\"steps\": 80", "\"state_hash\""}) {
     EXPECT_NE(summary.find(key), std::string::npos) << key;
+  }
+  const std::string resources = read(dir / "resources.json");
+  for (const char* key : {"\"wall_time_s\"", "\"state_B_per_uav\"", "\"workspace_B_per_uav\"",
+                          "\"graph_B_per_uav\"", "\"setup_wall_s\"", "\"lambda2_sample_wall_s\"",
+                          "\"agent_steps_per_s\"", "\"first_step\": 0"}) {
+    EXPECT_NE(resources.find(key), std::string::npos) << key;
   }
   EXPECT_EQ(r.metrics.steps, 80);
 }

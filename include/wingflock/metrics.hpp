@@ -200,10 +200,23 @@ struct RunMetrics {
 /// functions of the run.
 class RunMetricsAccumulator {
  public:
+  /// What the accumulator holds after some steps: with the run's state, what a resumed run
+  /// needs to end with the same metrics.
+  struct Sums {
+    RunMetrics sum;                  ///< the sums, extremes and counts of the steps so far
+    double degree_sum = 0.0;         ///< neighbour counts summed over UAVs and steps
+    std::int64_t lambda2_steps = 0;  ///< steps with lambda2
+    std::int64_t connected_steps = 0;
+    std::vector<std::pair<std::int32_t, std::int32_t>> pairs;  ///< colliding pairs, ascending
+  };
+
   explicit RunMetricsAccumulator(std::size_t n_uav) : n_uav_(n_uav) {}
+  /// Goes on from the sums another accumulator of the same run left.
+  RunMetricsAccumulator(std::size_t n_uav, const Sums& sums);
   void add(const StepMetrics& m, std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
            const ClampCounts& clamps);
   [[nodiscard]] RunMetrics result() const;
+  [[nodiscard]] Sums sums() const;
 
  private:
   std::size_t n_uav_;

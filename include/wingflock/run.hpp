@@ -23,11 +23,23 @@ using ProgressSink = std::function<void(std::int64_t done, std::int64_t total)>;
 /// Called with the metrics of every step as soon as they are measured.
 using StepSink = std::function<void(const StepMetrics&)>;
 
+/// Where a run stands between two steps: its state and the metrics of the steps before.
+/// resume() goes on from it to the bits of the run that was not interrupted.
+struct RunCheckpoint {
+  SwarmState state;                        ///< at step k
+  RunMetricsAccumulator::Sums metrics;     ///< of steps 0 .. k - 1
+};
+
+/// Called with a run's checkpoint, once every step before it has been measured and reported.
+using CheckpointSink = std::function<void(const RunCheckpoint&)>;
+
 /// What a run reports while it goes, and what it keeps.
 struct RunHooks {
   SnapshotSink on_snapshot;  ///< every snapshot (optional)
   StepSink on_step;          ///< every step's metrics (optional)
   ProgressSink on_progress;  ///< progress (optional)
+  CheckpointSink on_checkpoint;      ///< a checkpoint every checkpoint_every steps (optional)
+  std::int64_t checkpoint_every = 0; ///< steps between checkpoints; 0: none
   bool keep_series = true;   ///< keep every step's metrics in RunResult::series (memory O(steps))
   /// A swarm too small to step on several threads (under 256 UAVs) whose lambda2 is solved at
   /// every step (up to metrics.lambda2_max_n UAVs) is measured on a thread of its own, a few
@@ -56,6 +68,7 @@ struct RunResult {
   double lambda2_window_wall_s = 0.0;
   std::int64_t steps_beside_lambda2 = 0;  ///< steps taken while a sample ran beside them
   MemoryUse memory;  ///< the state's and workspace's memory at the end of the step loop
+  std::int64_t first_step = 0;  ///< the step the run went from: 0, or its checkpoint's
 
   /// UAV-steps per second of wall time in the steps and their per-step metrics, the setup and
   /// the spans of the sparse lambda2 samples apart (with the steps taken in them: those ran on
@@ -72,6 +85,13 @@ struct RunResult {
 /// Runs the scenario from the initial draw of scenario.simulation.seed. Throws NumericalError
 /// if a state becomes non-finite or leaves the envelope.
 [[nodiscard]] RunResult simulate(const Scenario& scenario, const RunHooks& hooks = {});
+
+/// Goes on with a run of the scenario from its checkpoint to the end: the same metrics, state
+/// and sink calls from the checkpoint on as the run that was not interrupted (the series holds
+/// the steps from the checkpoint on). Throws std::invalid_argument for a checkpoint that does
+/// not fit the scenario (another swarm size, a step beyond the end).
+[[nodiscard]] RunResult resume(const Scenario& scenario, const RunCheckpoint& from,
+                               const RunHooks& hooks = {});
 
 /// FNV-1a 64-bit hash of the state's time, vehicle states and damping, byte by byte, in UAV
 /// order (the same for any arrangement of the slots).
