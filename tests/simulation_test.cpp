@@ -3,6 +3,7 @@
 #include "wingflock/run.hpp"
 #include "wingflock/scenario_io.hpp"
 
+#include "reference_step.hpp"
 #include "test_support.hpp"
 
 
@@ -247,6 +248,50 @@ TEST(CellOrder, IdsMustBeAPermutation) {
   EXPECT_THROW((void)hash_state(s), std::invalid_argument);
   s.id.clear();  // no ids: slot k holds UAV k
   EXPECT_EQ(uav_slots(s)[7], 7);
+}
+
+TEST(Step, AgreesWithTheReferenceStep) {
+  // The step against the plainest one (tests/reference_step.hpp) for 50 steps, both flocking
+  // laws with both avoidance terms: bit for bit at 20 UAVs (the same sums in the same order).
+  // At 300 and 5000 the swarm is sorted into cells and the neighbour sums run in another
+  // order: the UAVs within 1e-12 relative, but for one UAV that a round-off put on the other
+  // side of a clamp's edge, 1e-8 off after it, and its neighbours (1 % of 5000 UAVs under
+  // altitude consensus); all within 1e-6.
+  for (const int n : {20, 300, 5000}) {
+    for (const FlockingMethod flocking : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+      for (const AvoidanceMethod avoidance : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
+        Scenario sc = large_swarm(n);
+        sc.control.flocking = flocking;
+        sc.control.avoidance = avoidance;
+        const std::string what = std::to_string(n) + " UAVs, " + to_string(flocking) + " + " + to_string(avoidance);
+        SwarmState fast = initial_state(sc, 9), plain = fast;
+        Workspace ws = make_workspace(sc);
+        for (int k = 0; k < 50; ++k) {
+          step(sc, fast, ws);
+          test::reference_step(sc, plain);
+        }
+        sort_by_id(fast);
+        if (n == 20) {
+          EXPECT_EQ(hash_state(fast), hash_state(plain)) << what;
+          continue;
+        }
+        double worst = 0.0;
+        std::size_t off = 0;  // UAVs beyond 1e-12
+        for (std::size_t i = 0; i < plain.uav.size(); ++i) {
+          const VehicleState& a = fast.uav[i];
+          const VehicleState& b = plain.uav[i];
+          double uav = std::abs(wrap_angle(a.psi - b.psi));
+          for (const auto& [x, y] : {std::pair{a.x, b.x}, {a.y, b.y}, {a.h, b.h}, {a.V, b.V}, {a.hdot, b.hdot}}) {
+            uav = std::max(uav, std::abs(x - y) / std::max(1.0, std::abs(y)));
+          }
+          worst = std::max(worst, uav);
+          off += uav > 1e-12 ? 1 : 0;
+        }
+        EXPECT_LT(worst, 1e-6) << what;
+        EXPECT_LE(off * 100, plain.uav.size() * 2) << what << ": " << off << " UAVs beyond 1e-12";
+      }
+    }
+  }
 }
 
 TEST(CellOrder, TheStepsSearchTakesTheSortsCellsOnlyForTheSamePositions) {
