@@ -109,6 +109,12 @@ target_link_libraries(wingflock
   PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Spectra::Spectra
           Threads::Threads)
 
+# The installed library carries machine code beside its link-time IR, so that programs built
+# without link-time optimisation link it too.
+if(CMAKE_INTERPROCEDURAL_OPTIMIZATION)
+  target_compile_options(wingflock PRIVATE -ffat-lto-objects)
+endif()
+
 add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp apps/view.cpp)
 set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
 target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
@@ -149,6 +155,26 @@ if(NOT WINGFLOCK_VIEWER STREQUAL "OFF")
                    "scripts/install-deps); `wingflock view` will say so")
   endif()
 endif()
+
+# `cmake --install`: the library with its headers and a package config, so that another
+# project's find_package(wingflock) and target_link_libraries(app wingflock::wingflock) work
+# (examples/cpp), and the program.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS wingflock EXPORT wingflockTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/wingflock DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS wingflock_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(WINGFLOCK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/wingflock)
+install(EXPORT wingflockTargets NAMESPACE wingflock:: DESTINATION ${WINGFLOCK_CMAKE_DIR})
+configure_package_config_file(cmake/wingflockConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/wingflockConfig.cmake INSTALL_DESTINATION ${WINGFLOCK_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/wingflockConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wingflockConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/wingflockConfigVersion.cmake
+        DESTINATION ${WINGFLOCK_CMAKE_DIR})
 
 if(WINGFLOCK_BUILD_TESTS)
   enable_testing()

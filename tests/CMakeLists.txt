@@ -68,3 +68,13 @@ if(WINGFLOCK_VIEWER_BUILT)
     message(STATUS "browser test of the viewer skipped: no chromium")
   endif()
 endif()
+
+# The installed package serves another project: examples/cpp built against it and run. Not
+# under the sanitizers, whose instrumented library needs their runtime in the program too.
+if(NOT (WINGFLOCK_SANITIZE OR WINGFLOCK_FUZZ))
+  add_test(NAME package.example
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-package ${CMAKE_BINARY_DIR})
+  set_tests_properties(package.example PROPERTIES
+    PASS_REGULAR_EXPRESSION "t = 10.00 s, 20 UAVs, mean position"
+    TIMEOUT 300)
+endif()
