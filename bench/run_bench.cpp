@@ -121,8 +121,7 @@ struct ScaleSetup {
   Scenario sc;
   SwarmState s;
   Workspace ws;
-  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
-  ComponentSearch components;
+  MeasureScratch scratch;
   std::optional<detail::ScopedThreads> threads_;  ///< the benchmark's threads while it runs
   ScaleSetup(std::int64_t n, int threads) {
     sc = load_scenario_file(
@@ -136,12 +135,7 @@ struct ScaleSetup {
   void run_step() { step(sc, s, ws); }
   /// The per-step metrics of the step just taken from time t, as a run's measurer takes them
   /// (its collision list and component search kept from call to call): the components.
-  std::int64_t measure(double t) {
-    collisions.clear();
-    return measure_step(sc, t, ws.next, ws.graph, ws.leader, s.uav, collisions, nullptr,
-                        &components, nullptr, ws.nearest2)
-        .components;
-  }
+  std::int64_t measure(double t) { return measure_step(sc, view_of_step(ws, t, s.uav), scratch).components; }
   /// Leaves lambda2 out of the metrics (it has its own benchmarks).
   void without_lambda2() {
     sc.metrics.lambda2_max_n = 0;
@@ -230,7 +224,7 @@ void BM_ScaleRunStepsConnectivity(benchmark::State& state) {
   x.run_step();
   for (auto _ : state) {
     x.run_step();
-    benchmark::DoNotOptimize(connected_components(x.ws.graph, x.components));
+    benchmark::DoNotOptimize(connected_components(x.ws.graph, x.scratch.components));
   }
   x.report(state);
 }
@@ -243,7 +237,7 @@ void BM_ScaleRunStepsSkin(benchmark::State& state) {
   x.run_step();
   for (auto _ : state) {
     x.run_step();
-    benchmark::DoNotOptimize(connected_components(x.ws.graph, x.components));
+    benchmark::DoNotOptimize(connected_components(x.ws.graph, x.scratch.components));
   }
   x.report(state);
 }

@@ -973,24 +973,30 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
 
 }  // namespace
 
-StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
-                         const NeighborGraph& graph, const LeaderSample& leader,
-                         std::span<const VehicleState> next,
-                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer,
-                         std::span<const double> nearest2) {
-  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components,
-                            defer, nearest2);
+StepView view_of_step(const Workspace& ws, double t, std::span<const VehicleState> next) {
+  StepView view;
+  view.t = t;
+  view.now = ws.next;
+  view.next = next;
+  if (ws.graph_bits.empty()) {
+    view.graph = &ws.graph;
+  } else {
+    view.graph = &ws.graph_bits;
+  }
+  view.leader = ws.leader;
+  view.nearest2 = ws.nearest2;
+  return view;
 }
 
-StepMetrics measure_step(const Scenario& scenario, double t, std::span<const VehicleState> now,
-                         const BitGraph& graph, const LeaderSample& leader,
-                         std::span<const VehicleState> next,
-                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                         Lambda2Memo* memo, ComponentSearch* components, Lambda2Sample* defer,
-                         std::span<const double> nearest2) {
-  return measure_graph_step(scenario, t, now, graph, leader, next, collisions, memo, components,
-                            defer, nearest2);
+StepMetrics measure_step(const Scenario& scenario, const StepView& step, MeasureScratch& scratch) {
+  scratch.collisions.clear();
+  return std::visit(
+      [&](const auto* graph) {
+        return measure_graph_step(scenario, step.t, step.now, *graph, step.leader, step.next,
+                                  scratch.collisions, &scratch.memo, &scratch.components,
+                                  scratch.defer, step.nearest2);
+      },
+      step.graph);
 }
 
 void solve_sample(const Lambda2Sample& sample, StepMetrics& m) {

@@ -88,41 +88,44 @@ class alignas(cache_line) StepMeasurer {
   /// those of samples solved in line. A sample waits for the one before.
   void sample_beside() { sample_beside_ = true; }
 
-  /// Measures the step from now[k] to next[k] (both by slot) on graph (rows or bits), with
-  /// the nearest neighbours the step found where given (measure_step).
-  template <class Slots, class Graph>
-  void measure(double t, std::span<const VehicleState> now, std::span<const VehicleState> next,
-               const Slots& slots, const Graph& graph, const LeaderSample& leader,
-               const ClampCounts& clamps, std::span<const double> nearest2 = {}) {
-    collisions_.clear();
+  /// Measures the step, whose slots hold the UAVs `slots` names, with its clamp counts.
+  template <class Slots>
+  void measure(const StepView& step, const Slots& slots, const ClampCounts& clamps) {
     taken_.taken = false;
-    StepMetrics m = measure_step(scenario_, t, now, graph, leader, next, collisions_, &memo_,
-                                 &components_, sample_beside_ ? &taken_ : nullptr, nearest2);
-    for (auto& [i, j] : collisions_) {  // slots to UAVs, the smaller first
+    scratch_.defer = sample_beside_ ? &taken_ : nullptr;
+    StepMetrics m = measure_step(scenario_, step, scratch_);
+    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions = scratch_.collisions;
+    for (auto& [i, j] : collisions) {  // slots to UAVs, the smaller first
       const auto a = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(i)));
       const auto b = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(j)));
       std::tie(i, j) = std::minmax(a, b);
     }
     if (taken_.taken) {
       finish_sample();
-      held_.push_back({m, collisions_, clamps});
+      held_.push_back({m, collisions, clamps});
       start_sample();
     } else if (!held_.empty()) {
-      held_.push_back({m, collisions_, clamps});
+      held_.push_back({m, collisions, clamps});
       ++steps_beside_;
       if (solved_flag_.load(std::memory_order_acquire)) finish_sample();
     } else {
       lambda2_window_wall_s_ += m.lambda2_sample_wall_s;  // a sample solved in line, if any
-      report(m, collisions_, clamps);
+      report(m, collisions, clamps);
     }
   }
   /// Measures the step of r, from the states `now` at t_k.
   void measure(const StepRecord& r, std::span<const VehicleState> now) {
+    StepView step;
+    step.t = r.t;
+    step.now = now;
+    step.next = r.next;
     if (r.bits.empty()) {
-      measure(r.t, now, r.next, r, r.graph, r.leader, r.clamps);
+      step.graph = &r.graph;
     } else {
-      measure(r.t, now, r.next, r, r.bits, r.leader, r.clamps);
+      step.graph = &r.bits;
     }
+    step.leader = r.leader;
+    measure(step, r, r.clamps);
   }
 
   /// Waits for the sample being solved, if any, and reports the steps held for it; rethrows
@@ -200,9 +203,7 @@ class alignas(cache_line) StepMeasurer {
   const RunHooks& hooks_;
   RunResult& result_;
   RunMetricsAccumulator accumulator_;
-  Lambda2Memo memo_;
-  ComponentSearch components_;
-  std::vector<std::pair<std::int32_t, std::int32_t>> collisions_;
+  MeasureScratch scratch_;
   double lambda2_sample_wall_s_ = 0.0;
   double lambda2_window_wall_s_ = 0.0;
   // Samples beside the steps: the one measure_step just took, the one being solved (the
@@ -422,12 +423,8 @@ RunResult resume(const Scenario& scenario, const RunCheckpoint& from, const RunH
         r.leader = ws.leader;
         r.clamps = ws.clamps;
         beside->hand_over();
-      } else if (!ws.graph_bits.empty()) {
-        measurer.measure(t_k, ws.next, state.uav, state, ws.graph_bits, ws.leader, ws.clamps,
-                         ws.nearest2);
       } else {
-        measurer.measure(t_k, ws.next, state.uav, state, ws.graph, ws.leader, ws.clamps,
-                         ws.nearest2);
+        measurer.measure(view_of_step(ws, t_k, state.uav), state, ws.clamps);
       }
       if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
     }

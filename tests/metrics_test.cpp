@@ -20,6 +20,28 @@
 namespace wingflock {
 namespace {
 
+/// measure_step on a hand-made step: its metrics, its collisions into `collisions`, in a
+/// scratch of its own unless one is given.
+template <class Graph>
+StepMetrics measure_step(const Scenario& sc, double t, std::span<const VehicleState> now, const Graph& graph,
+                         const LeaderSample& leader, std::span<const VehicleState> next,
+                         std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
+                         MeasureScratch* kept = nullptr, std::span<const double> nearest2 = {}) {
+  MeasureScratch own;
+  MeasureScratch& scratch = kept ? *kept : own;
+  StepView step;
+  step.t = t;
+  step.now = now;
+  step.next = next;
+  step.graph = &graph;
+  step.leader = leader;
+  step.nearest2 = nearest2;
+  const StepMetrics m = measure_step(sc, step, scratch);
+  collisions = scratch.collisions;
+  return m;
+}
+
+
 /// A graph from an edge list.
 NeighborGraph graph_of(std::size_t n, const std::vector<std::pair<int, int>>& edges) {
   std::vector<std::vector<std::int32_t>> rows(n);
@@ -517,8 +539,7 @@ TEST(MeasureStep, ChunkedMetricsAreTheSameForAnyThreadCountAndMatchSerialSums) {
   const LeaderSample leader{{0, 0, 100}, Vec3::Zero()};
   std::vector<std::pair<std::int32_t, std::int32_t>> c_walked, c_handed;
   const StepMetrics walked = measure_step(sc, 0, now, g, leader, next, c_walked);
-  const StepMetrics handed = measure_step(sc, 0, now, g, leader, next, c_handed, nullptr, nullptr,
-                                          nullptr, nearest2);
+  const StepMetrics handed = measure_step(sc, 0, now, g, leader, next, c_handed, nullptr, nearest2);
   EXPECT_EQ(test::bits_of(handed), test::bits_of(walked));
   EXPECT_EQ(c_handed, c_walked);
   EXPECT_EQ(c_handed, c1);
@@ -575,7 +596,7 @@ TEST(MeasureStep, TheGraphAsBitsGivesTheSameMetricsAsItsRows) {
       const BitGraph bits = bit_graph_of(rows);
       for (const std::int64_t max_n : {1000, 10}) {
         sc.metrics.lambda2_max_n = max_n;
-        Lambda2Memo memo_rows, memo_bits;
+        MeasureScratch memo_rows, memo_bits;
         for (int again = 0; again < 2; ++again) {
           std::vector<std::pair<std::int32_t, std::int32_t>> c_rows, c_bits;
           const LeaderSample leader{{10, 20, 100}, {10, 0, 0}};
@@ -586,7 +607,7 @@ TEST(MeasureStep, TheGraphAsBitsGivesTheSameMetricsAsItsRows) {
           (a.connected ? connected : disconnected) += 1;
           collided += c_rows.empty() ? 0 : 1;
         }
-        EXPECT_EQ(memo_bits.hits(), memo_rows.hits());
+        EXPECT_EQ(memo_bits.memo.hits(), memo_rows.memo.hits());
       }
     }
   }
@@ -607,18 +628,19 @@ TEST(MeasureStep, Lambda2MemoReusesOnlyAnUnchangedGraph) {
     return g;
   };
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
-  Lambda2Memo memo;
+  MeasureScratch kept;
+  const Lambda2Memo& memo = kept.memo;
   const NeighborGraph path3 = graph_of_swarm();
-  EXPECT_NEAR(measure_step(sc, 0, uav, path3, {}, uav, collisions, &memo).lambda2, 1.0, 1e-12);
+  EXPECT_NEAR(measure_step(sc, 0, uav, path3, {}, uav, collisions, &kept).lambda2, 1.0, 1e-12);
   uav[2].x = 41.0;  // moved, same graph
-  EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo).lambda2, 1.0, 1e-12);
+  EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &kept).lambda2, 1.0, 1e-12);
   EXPECT_EQ(memo.hits(), 1);
   uav[2].x = 24.0;  // now every pair is within r: K_3
-  EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo).lambda2, 3.0, 1e-12);
+  EXPECT_NEAR(measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &kept).lambda2, 3.0, 1e-12);
   EXPECT_EQ(memo.solves(), 2);
   uav[2].x = 100.0;  // disconnected: the largest component, K_2, is solved once
   for (int k = 0; k < 2; ++k) {
-    const StepMetrics m = measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &memo);
+    const StepMetrics m = measure_step(sc, 0, uav, graph_of_swarm(), {}, uav, collisions, &kept);
     EXPECT_EQ(m.lambda2, 0.0);
     EXPECT_NEAR(m.lambda2_largest, 2.0, 1e-12);
   }

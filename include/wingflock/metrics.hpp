@@ -11,6 +11,7 @@
 #include <span>
 #include <unordered_map>
 #include <utility>
+#include <variant>
 #include <vector>
 
 namespace wingflock {
@@ -150,30 +151,42 @@ struct Lambda2Sample {
 /// (the extraction's and the solve's) into m, the same values as solved in line.
 void solve_sample(const Lambda2Sample& sample, StepMetrics& m);
 
-/// Measures the snapshot `now` at t_k, with its neighbour graph and leader sample, and the
-/// step from it to `next` (the states at t_k + dt). Pairs closer than the collision radius are
-/// appended to `collisions` as (i, j) with i < j. With a memo, lambda2 of a graph (or of a
-/// disconnected graph's largest component) seen lately is reused instead of solved again (the
-/// result is the same). With `components`, the component search works in its arrays (their
-/// contents afterwards are scratch: a graph as rows is labelled only on the steps that need
-/// its largest component). The graph as rows or as a bit matrix gives the same metrics.
-/// With `defer`, a sparse lambda2 sample is not solved but left there (Lambda2Sample). With
-/// `nearest2`, each UAV's squared distance to its nearest neighbour in `graph` as the step
-/// found it (Workspace::nearest2), the shortest edge is taken from it and only the rows of UAVs
-/// with a neighbour closer than the collision radius are walked; empty, every edge is walked.
-/// Either gives the same metrics.
-[[nodiscard]] StepMetrics measure_step(
-    const Scenario& scenario, double t, std::span<const VehicleState> now,
-    const NeighborGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
-    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
-    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr,
-    std::span<const double> nearest2 = {});
-[[nodiscard]] StepMetrics measure_step(
-    const Scenario& scenario, double t, std::span<const VehicleState> now,
-    const BitGraph& graph, const LeaderSample& leader, std::span<const VehicleState> next,
-    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions, Lambda2Memo* memo = nullptr,
-    ComponentSearch* components = nullptr, Lambda2Sample* defer = nullptr,
-    std::span<const double> nearest2 = {});
+/// What measure_step reads of one step: the snapshot at t_k and the states at t_k + dt (both
+/// by slot), the graph of t_k, the leader's sample at t_k and, where the step's search found
+/// them, each UAV's squared distance to its nearest neighbour. The graph is the step's rows or,
+/// for a swarm the pass over the pairs searched (Workspace::graph_bits), its bit matrix: the
+/// same metrics either way.
+struct StepView {
+  double t = 0.0;                         ///< t_k [s]
+  std::span<const VehicleState> now;      ///< states at t_k
+  std::span<const VehicleState> next;     ///< states at t_k + dt
+  std::variant<const NeighborGraph*, const BitGraph*> graph;  ///< the graph of t_k
+  LeaderSample leader;                    ///< leader at t_k
+  /// (empty, or one a UAV) squared distance to the nearest neighbour [m^2] (Workspace::nearest2):
+  /// the shortest edge is taken from it, and only the rows of UAVs closer than the collision
+  /// radius are walked; empty, every edge is walked.
+  std::span<const double> nearest2;
+};
+
+/// The StepView of the step `ws` just took from the states it left in ws.next to `next`.
+[[nodiscard]] StepView view_of_step(const Workspace& ws, double t, std::span<const VehicleState> next);
+
+/// What measure_step keeps from step to step, and the pairs it found.
+struct MeasureScratch {
+  /// (output) the pairs of slots (i, j), i < j, closer than the collision radius at t_k
+  std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  Lambda2Memo memo;             ///< lambda2 of graphs seen lately (the same values, sooner)
+  ComponentSearch components;   ///< the component search's arrays (their contents: scratch)
+  /// Where set, a sparse lambda2 sample is not solved but left here (Lambda2Sample).
+  Lambda2Sample* defer = nullptr;
+};
+
+/// Measures the step: the snapshot at t_k and the step from it to t_k + dt. Pairs closer than
+/// the collision radius go to scratch.collisions. lambda2 of a graph (or of a disconnected
+/// graph's largest component) seen lately is taken from the memo instead of solved again (the
+/// same value).
+[[nodiscard]] StepMetrics measure_step(const Scenario& scenario, const StepView& step,
+                                       MeasureScratch& scratch);
 
 /// Run-level metrics (Table 3 and beyond), accumulated step by step.
 struct RunMetrics {
