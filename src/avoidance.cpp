@@ -25,7 +25,7 @@ double adapt_nu(const LmApfParams& params, const Mat3& G, double nu) {
           nu = std::min(4.0 * nu, params.nu_max);
           step = 2;
         } else {
-          if (nu == params.nu_min) return nu;  // the floor ends the halving (SPEC 4)
+          if (nu == params.nu_min) return nu;  // the floor ends the halving (docs/model.md §4)
           nu = std::max(0.5 * nu, params.nu_min);
           step = 3;
         }

@@ -890,7 +890,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   }
   m.degree_sum = degree_sum(graph);
 
-  // Tracking errors of the swarm mean (SPEC 6).
+  // Tracking errors of the swarm mean (docs/model.md §6).
   mean /= static_cast<double>(n);
   m.e_q = std::hypot(mean.x() - leader.q.x(), mean.y() - leader.q.y());
   m.e_h = std::abs(mean.z() - leader.q.z());

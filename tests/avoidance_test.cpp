@@ -47,7 +47,7 @@ TEST(AdaptNu, IndefiniteGetsADampingNearItsMostNegativeEigenvalue) {
 }
 
 TEST(AdaptNu, PositiveDefiniteGEndsAtTheFloor) {
-  // The paper's loop would halve forever here; the floor ends it (SPEC 4).
+  // The paper's loop would halve forever here; the floor ends it (docs/model.md §4).
   const LmApfParams params;
   EXPECT_EQ(adapt_nu(params, rotated(1.0, 2.0, 3.0), 1.0), params.nu_min);
 }

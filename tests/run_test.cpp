@@ -67,7 +67,7 @@ TEST(Run, ConstraintsHoldAtEveryStepOfFullPaperRuns) {
 }
 
 TEST(Run, TracksTheLeaderOnBothPaperCases) {
-  // Not the paper's digits (SPEC 6), but the same order: metres, not tens of metres.
+  // Not the paper's digits (docs/model.md §6), but the same order: metres, not tens of metres.
   for (const char* name : {"case1", "case2"}) {
     const RunResult r = simulate(paper(name, "altitude-consensus", "lm-apf"));
     EXPECT_LT(r.metrics.e_q_bar, 10.0) << name;

@@ -20,7 +20,7 @@ struct LmApfParams {
   int max_iterations = 200; ///< cap on the steps of Algorithm 1 per call
 };
 
-/// True when the symmetric matrix m is positive definite (tested by Cholesky, SPEC 4).
+/// True when the symmetric matrix m is positive definite (tested by Cholesky, docs/model.md §4).
 [[nodiscard]] bool is_positive_definite(const Mat3& m);
 
 /// Algorithm 1: from the previous nu, quadruples nu until G + nu I is positive definite, or,

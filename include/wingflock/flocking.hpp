@@ -1,6 +1,6 @@
 #pragma once
-/// Flocking control laws: normal 3D flocking (eq. 8-13, SPEC 2) and altitude-consensus
-/// flocking (eq. 17-21, SPEC 3), with the obstacle-avoidance term of either APF.
+/// Flocking control laws: normal 3D flocking (eq. 8-13, docs/model.md §2) and altitude-consensus
+/// flocking (eq. 17-21, docs/model.md §3), with the obstacle-avoidance term of either APF.
 
 #include "wingflock/avoidance.hpp"
 #include "wingflock/leader.hpp"
@@ -32,7 +32,7 @@ struct NormalFlockingParams {
   double c5 = 2.0;  ///< leader position gain c_5 [1/s^2] (eq. 13)
 };
 
-/// Gains of altitude-consensus flocking (eq. 18 and 21). Defaults follow SPEC 3: Table 2
+/// Gains of altitude-consensus flocking (eq. 18 and 21). Defaults follow docs/model.md §3: Table 2
 /// prints c_q^l and c_p^l with the same symbol; position gain 2 and velocity gain 1 as in eq. 13.
 struct AltitudeConsensusParams {
   double c_p = 1.0;    ///< horizontal velocity-consensus gain c_p [1/s] (eq. 18)
@@ -53,7 +53,7 @@ struct ControlParams {
   AvoidanceMethod avoidance = AvoidanceMethod::lm_apf;           ///< active avoidance term
   double r = 25.0;     ///< interaction (communication) radius r [m] (eq. 6)
   double d = 20.0;     ///< desired inter-UAV distance d [m] (eq. 7, 10)
-  double s_min = 0.5;  ///< pair-potential singularity guard s_min [m] (SPEC 3)
+  double s_min = 0.5;  ///< pair-potential singularity guard s_min [m] (docs/model.md §3)
   /// Saturation length L of the leader's position feedback [m]; 0: linear, as the paper.
   /// With L > 0 the position error e enters as e / sqrt(1 + (|e| / L)^2) (the sigma_1 of
   /// Olfati-Saber 2006, scaled): linear near the leader, at most L in magnitude far from it.
@@ -65,7 +65,7 @@ struct ControlParams {
   LmApfParams lm_apf;                           ///< improved APF (eq. 22, Algorithm 1)
 };
 
-/// Read-only kinematic snapshot of the swarm at time t in double-integrator form (SPEC 2).
+/// Read-only kinematic snapshot of the swarm at time t in double-integrator form (docs/model.md §2).
 struct Kinematics {
   std::span<const Vec3> q;  ///< (n_uav) positions [x, y, h] [m]
   std::span<const Vec3> p;  ///< (n_uav) velocities [V cos psi, V sin psi, hdot] [m/s]

@@ -1,5 +1,5 @@
 #pragma once
-/// Virtual-leader trajectories (SPEC 5): a polyline flown at constant speed with an altitude
+/// Virtual-leader trajectories (docs/model.md §5): a polyline flown at constant speed with an altitude
 /// schedule (case 1), and an analytic harmonic profile (case 2).
 
 #include "wingflock/math.hpp"
@@ -59,7 +59,7 @@ struct HarmonicTrajectory {
 using Trajectory = std::variant<PolylineTrajectory, HarmonicTrajectory>;
 
 /// The paper's case 1 leader: the closed rectangle (20,0) (270,0) (270,150) (20,150) at 10 m/s,
-/// altitude 100 / 120 / 100 / 80 m switching at 25, 40 and 65 s (SPEC 5).
+/// altitude 100 / 120 / 100 / 80 m switching at 25, 40 and 65 s (docs/model.md §5).
 [[nodiscard]] PolylineTrajectory paper_case1_trajectory();
 
 /// The paper's case 2 leader: q_L(t) = [180 - 160 cos(t/16), 80 sin(t/16), 90 + 10 cos(t/5)].

@@ -23,7 +23,7 @@ inline double squared_norm(const Vec3& v) {
 inline double squared_distance(const Vec3& a, const Vec3& b) { return squared_norm(a - b); }
 
 /// Wraps an angle to (-pi, pi] [rad]. Headings are wrapped wherever they are compared or
-/// differenced (SPEC 1).
+/// differenced (docs/model.md §1).
 inline double wrap_angle(double a) {
   // Within (-pi, pi] the remainder below is a itself, exactly (quotient below 1/2, or 1/2
   // rounded to the even 0): the common case skips the slow library call.

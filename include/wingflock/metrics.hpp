@@ -1,5 +1,5 @@
 #pragma once
-/// Metrics of SPEC 6: pure functions of snapshots, called outside the step.
+/// Metrics (docs/model.md §6): pure functions of snapshots, called outside the step.
 
 #include "wingflock/neighbors.hpp"
 #include "wingflock/scenario.hpp"
@@ -58,7 +58,7 @@ struct ComponentSearch {
 /// The same in the caller's search, its arrays kept from graph to graph (and its `lanes`).
 [[nodiscard]] std::size_t connected_components(const NeighborGraph& graph, ComponentSearch& search);
 
-/// Maneuvering index kappa(t) over one step (SPEC 6, eq. 26 with the 1/N):
+/// Maneuvering index kappa(t) over one step (docs/model.md §6, eq. 26 with the 1/N):
 /// (1/N) sum_i |wrap(psi_i(t+dt) - psi_i(t))| / ((n_max g / V_i(t)) dt)
 ///           + |h_i(t+dt) - h_i(t)| / (climb_max dt).
 [[nodiscard]] double maneuvering_index(const VehicleParams& vehicle, double dt,

@@ -1,5 +1,5 @@
 #pragma once
-/// Obstacles and the repulsive potential around them (eq. 11-12, SPEC 4).
+/// Obstacles and the repulsive potential around them (eq. 11-12, docs/model.md §4).
 
 #include "wingflock/math.hpp"
 #include "wingflock/vehicle.hpp"
@@ -62,7 +62,7 @@ struct PotentialValue {
 [[nodiscard]] PotentialValue obstacle_potential(const ObstaclePotentialParams& params,
                                                 const Obstacle& obstacle, const Vec3& q);
 
-/// U_o = sum over obstacles of U_o_k at q, with its analytic gradient and Hessian G (SPEC 4).
+/// U_o = sum over obstacles of U_o_k at q, with its analytic gradient and Hessian G (docs/model.md §4).
 [[nodiscard]] PotentialValue obstacle_field(const ObstaclePotentialParams& params,
                                             std::span<const Obstacle> obstacles, const Vec3& q);
 

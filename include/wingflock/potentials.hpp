@@ -19,7 +19,7 @@ namespace wingflock {
 
 /// Gradient with respect to q_i of U_f(||delta||), delta = q_i - q_j [m] (eq. 9 and 18), for
 /// one d and s_min, given s2 = squared_norm(delta) (the neighbour test has it already).
-/// Singularity guard (SPEC 3): the derivative dU_f/ds is evaluated at max(s, s_min), so the
+/// Singularity guard (docs/model.md §3): the derivative dU_f/ds is evaluated at max(s, s_min), so the
 /// force stays finite for coincident or nearly coincident pairs; its direction is still
 /// delta / s. At s = 0 there is no direction and the gradient is zero. For the horizontal
 /// channel pass delta with a zero third component. Defined here and built once for a loop

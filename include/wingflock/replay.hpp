@@ -1,5 +1,5 @@
 #pragma once
-/// The replay payload of `wingflock view`: one or two run folders (SPEC 7) read, sampled and
+/// The replay payload of `wingflock view`: one or two run folders (docs/cli.md) read, sampled and
 /// decimated to a size budget, for the browser viewer (docs/replay.md gives the format).
 
 #include <cstdint>

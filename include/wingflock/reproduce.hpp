@@ -21,12 +21,12 @@ struct Variant {
 };
 
 /// The six configurations: the four pairings of flocking (normal / altitude consensus) and
-/// avoidance (APF / improved APF) with SPEC 3's gains, then the two altitude-consensus
+/// avoidance (APF / improved APF) with the default gains (docs/model.md §3), then the two altitude-consensus
 /// pairings with the other reading of Table 2 (c_ql = 1, c_pl = 2). "normal" and "proposed"
 /// are the paper's two methods.
 [[nodiscard]] std::vector<Variant> ablation_variants();
 
-/// One row of the paper's Table 3 (SPEC 6).
+/// One row of the paper's Table 3 (docs/model.md §6).
 struct PaperCell {
   const char* scenario;  ///< "case1" or "case2"
   const char* method;    ///< "normal" or "proposed"

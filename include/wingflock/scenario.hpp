@@ -1,6 +1,6 @@
 #pragma once
 /// A scenario: every parameter of a run, immutable while it runs. A default-constructed
-/// Scenario is the paper's case 1 with the paper's method (SPEC 5).
+/// Scenario is the paper's case 1 with the paper's method (docs/model.md §5).
 
 #include "wingflock/flocking.hpp"
 #include "wingflock/leader.hpp"
@@ -21,7 +21,7 @@ struct SimulationParams {
   Integrator integrator = Integrator::rk4; ///< scheme of the vehicle ODE over one step
   std::uint64_t seed = 1;                  ///< seed of the initial-state draw
   double max_distance = 1e7;               ///< envelope: |x|, |y|, |h| beyond it stop the run [m]
-  /// Swarms sorted by cell (4096 UAVs and more): the neighbour grid's cells are this much of
+  /// Swarms sorted by cell (256 UAVs and more): the neighbour grid's cells are this much of
   /// r wider than r, so that they, and the UAVs' order, hold until a UAV has moved half of
   /// that from where the last sort saw it (NeighborGrid::skin). 0: a sort before every step.
   /// The graph is exact either way; the order of the neighbour sums follows the slots.
@@ -31,7 +31,7 @@ struct SimulationParams {
   [[nodiscard]] std::int64_t steps() const;
 };
 
-/// Uniform initial draw of the swarm (SPEC 5): each UAV independently.
+/// Uniform initial draw of the swarm (docs/model.md §5): each UAV independently.
 struct InitialDraw {
   Vec3 box_min{-40.0, -40.0, 90.0};  ///< lower corner of the position box [x, y, h] [m]
   Vec3 box_max{40.0, 40.0, 110.0};   ///< upper corner of the position box [x, y, h] [m]
@@ -52,7 +52,7 @@ struct SwarmParams {
   std::int64_t scale_from_n_uav = 0;
 };
 
-/// Parameters of the metrics that are not the paper's (SPEC 6).
+/// Parameters of the metrics that are not the paper's (docs/model.md §6).
 struct MetricsParams {
   double collision_radius = 1.0;  ///< two UAVs closer than this collide [m], <= r
   /// lambda2 at every step, by the dense solver (O(N^3)), up to this many UAVs: the paper's 20
@@ -79,7 +79,7 @@ struct Scenario {
   MetricsParams metrics;                   ///< extra metrics
   OutputParams output;                     ///< run-folder contents
 
-  /// Two cylinders of radius 8 m, unbounded in height, axes at (200, +-30) (SPEC 5, case 1).
+  /// Two cylinders of radius 8 m, unbounded in height, axes at (200, +-30) (docs/model.md §5, case 1).
   static std::vector<Obstacle> paper_case1_obstacles();
 };
 
@@ -89,7 +89,7 @@ struct Scenario {
 /// (harmonic frequencies and altitude-step times); altitudes, dt and the duration stay.
 void scale_geometry(Scenario& scenario, double factor);
 
-/// Names of the methods and the paper's two pairings (SPEC 5).
+/// Names of the methods and the paper's two pairings (docs/model.md §5).
 [[nodiscard]] const char* to_string(FlockingMethod m);   ///< "normal" or "altitude-consensus"
 [[nodiscard]] const char* to_string(AvoidanceMethod m);  ///< "apf" or "lm-apf"
 [[nodiscard]] const char* to_string(Integrator m);       ///< "rk4" or "euler"

@@ -88,7 +88,7 @@ class NumericalError : public std::runtime_error {
   std::string quantity;  ///< name of the failing field: x, y, h, V, psi, hdot or nu
 };
 
-/// The swarm at t = 0, drawn from `seed` (SPEC 5). Per UAV, in index order, the draws are
+/// The swarm at t = 0, drawn from `seed` (docs/model.md §5). Per UAV, in index order, the draws are
 /// x, y, h, V, psi; hdot_i(0) and nu_i(0) are set from the scenario.
 [[nodiscard]] SwarmState initial_state(const Scenario& scenario, std::uint64_t seed);
 

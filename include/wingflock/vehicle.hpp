@@ -1,5 +1,5 @@
 #pragma once
-/// The fixed-wing UAV with airspeed, heading and altitude autopilots (paper eq. 1-4, SPEC 1).
+/// The fixed-wing UAV with airspeed, heading and altitude autopilots (paper eq. 1-4, docs/model.md §1).
 
 #include "wingflock/math.hpp"
 
@@ -25,7 +25,7 @@ struct VehicleParams {
   [[nodiscard]] double max_turn_rate(double V) const { return n_max * g / V; }
 };
 
-/// State of one UAV (six numbers, SPEC 1).
+/// State of one UAV (six numbers, docs/model.md §1).
 struct VehicleState {
   double x = 0.0;     ///< north position x [m] (inertial)
   double y = 0.0;     ///< east position y [m] (inertial)
@@ -34,9 +34,9 @@ struct VehicleState {
   double psi = 0.0;   ///< heading psi [rad], in (-pi, pi]
   double hdot = 0.0;  ///< climb rate hdot [m/s]
 
-  /// Position q = [x, y, h] [m] of the double-integrator view (SPEC 2).
+  /// Position q = [x, y, h] [m] of the double-integrator view (docs/model.md §2).
   [[nodiscard]] Vec3 position() const { return {x, y, h}; }
-  /// Velocity p = [V cos psi, V sin psi, hdot] [m/s] of the double-integrator view (SPEC 2).
+  /// Velocity p = [V cos psi, V sin psi, hdot] [m/s] of the double-integrator view (docs/model.md §2).
   [[nodiscard]] Vec3 velocity() const;
 };
 
@@ -69,7 +69,7 @@ struct Command {
   double h_c = 0.0;    ///< altitude command h_c [m]
 };
 
-/// Integration scheme of the vehicle ODE over one step (SPEC 1).
+/// Integration scheme of the vehicle ODE over one step (docs/model.md §1).
 enum class Integrator {
   rk4,    ///< classic fourth-order Runge-Kutta (default)
   euler,  ///< forward Euler
