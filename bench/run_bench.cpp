@@ -274,7 +274,7 @@ void BM_ScaleNeighboursLanes(benchmark::State& state) {
     return;
   }
   x.ws.grid.lanes = static_cast<int>(state.range(1));
-  for (auto _ : state) find_neighbors_grid(x.ws.q, x.sc.control.r, x.ws.graph, x.ws.grid, true);
+  for (auto _ : state) find_neighbors_in_cells(x.ws.q, x.sc.control.r, x.ws.graph, x.ws.grid);
   x.report(state);
 }
 BENCHMARK(BM_ScaleNeighboursLanes)

@@ -41,7 +41,7 @@ void check(const std::vector<Vec3>& q, double r, int lanes) {
   scratch.lanes = lanes;
   std::vector<double> nearest2(q.size());
   wingflock::find_neighbors_brute_force(q, r, brute);
-  wingflock::find_neighbors_grid(q, r, grid, scratch, false, nearest2);
+  wingflock::find_neighbors_grid(q, r, grid, scratch, nearest2);
   expect(grid.offsets == brute.offsets && grid.indices == brute.indices);
   expect(nearest2 == nearest_of(q, brute));
   (void)wingflock::cell_order(q, r, scratch);
@@ -49,7 +49,7 @@ void check(const std::vector<Vec3>& q, double r, int lanes) {
   for (const std::int32_t i : scratch.order) arranged.push_back(q[static_cast<std::size_t>(i)]);
   wingflock::adopt_cell_order(scratch, arranged);
   wingflock::find_neighbors_brute_force(arranged, r, brute);
-  wingflock::find_neighbors_grid(arranged, r, grid, scratch, true, nearest2);
+  wingflock::find_neighbors_in_cells(arranged, r, grid, scratch, nearest2);
   expect(grid.offsets == brute.offsets && grid.indices == brute.indices);
   expect(nearest2 == nearest_of(arranged, brute));
 }
@@ -80,7 +80,7 @@ void check_skin(const std::vector<Vec3>& q, const std::vector<Vec3>& moves, doub
   if (!holds) return;
   std::vector<double> nearest2(q.size());
   wingflock::find_neighbors_brute_force(moved, r, brute);
-  wingflock::find_neighbors_grid(moved, r, grid, scratch, true, nearest2);
+  wingflock::find_neighbors_in_cells(moved, r, grid, scratch, nearest2);
   expect(grid.offsets == brute.offsets && grid.indices == brute.indices);
   expect(nearest2 == nearest_of(moved, brute));
 }

@@ -686,8 +686,11 @@ bool cells_hold(std::span<const Vec3> q, double r, const NeighborGrid& grid) {
   return std::all_of(holds.begin(), holds.end(), [](char c) { return c != 0; });
 }
 
-void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
-                         NeighborGrid& grid, bool same_positions, std::span<double> nearest2) {
+namespace {
+
+/// find_neighbors_grid, or find_neighbors_in_cells where `same_positions`.
+void search_grid(std::span<const Vec3> q, double r, NeighborGraph& graph, NeighborGrid& grid,
+                 bool same_positions, std::span<double> nearest2) {
   const int lanes = grid.lanes == 0 ? grid_lanes() : grid.lanes;
   if (lanes != 2 && !(lanes == 8 && grid_lanes() == 8)) {
     throw std::invalid_argument("find_neighbors_grid: no distance test of " +
@@ -844,6 +847,18 @@ void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph
       from += degree;
     }
   }, detail::parallel_min_chunks);
+}
+
+}  // namespace
+
+void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
+                         NeighborGrid& grid, std::span<double> nearest2) {
+  search_grid(q, r, graph, grid, false, nearest2);
+}
+
+void find_neighbors_in_cells(std::span<const Vec3> q, double r, NeighborGraph& graph,
+                             NeighborGrid& grid, std::span<double> nearest2) {
+  search_grid(q, r, graph, grid, true, nearest2);
 }
 
 }  // namespace wingflock

@@ -170,7 +170,7 @@ void sense_in_place(const Scenario& scenario, const SwarmState& state, Workspace
   ws.grid.skin = grid_skin(scenario);
   ws.cells_key = 0;  // the cells are the search's own, not those of the state's anchors
   ws.nearest2.resize(n);
-  find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, false, ws.nearest2);
+  find_neighbors_grid(ws.q, scenario.control.r, ws.graph, ws.grid, ws.nearest2);
 }
 
 /// Gathers the UAVs into the order cell_order left in ws.grid.order and senses them there.
@@ -235,8 +235,12 @@ void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) 
     const CellGeometry& built = ws.grid.geometry;
     const bool cells_of_the_anchors = ws.cells_key == state.anchor_key && built.valid &&
                                       built.n == n && built.r == r && built.skin == skin;
-    if (!cells_of_the_anchors) ws.cells_key = 0;
-    find_neighbors_grid(ws.q, r, ws.graph, ws.grid, cells_of_the_anchors, ws.nearest2);
+    if (cells_of_the_anchors) {
+      find_neighbors_in_cells(ws.q, r, ws.graph, ws.grid, ws.nearest2);
+    } else {
+      ws.cells_key = 0;
+      find_neighbors_grid(ws.q, r, ws.graph, ws.grid, ws.nearest2);
+    }
     return;
   }
   if (!cell_order(ws.q, r, ws.grid)) gather_into_cell_order(state, ws);
@@ -247,7 +251,7 @@ void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) 
   ws.grid.geometry.anchored = false;
   state.anchor_key = state.anchor.empty() ? 0 : anchor_key(state.anchor);
   ws.cells_key = state.anchor_key;
-  find_neighbors_grid(ws.q, r, ws.graph, ws.grid, true, ws.nearest2);
+  find_neighbors_in_cells(ws.q, r, ws.graph, ws.grid, ws.nearest2);
 }
 
 /// Sense: sort_and_sense for a swarm large enough to be kept in cell order, else

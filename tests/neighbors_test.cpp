@@ -68,9 +68,9 @@ void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what, i
     std::fill(nearest2.begin(), nearest2.end(), -1.0);
   };
   find_neighbors_brute_force(q, r, brute);
-  find_neighbors_grid(q, r, grid, scratch, false, nearest2);
+  find_neighbors_grid(q, r, grid, scratch, nearest2);
   expect_brute(q, "");
-  find_neighbors_grid(q, r, grid, scratch, true, nearest2);  // the cells of the search before
+  find_neighbors_in_cells(q, r, grid, scratch, nearest2);  // the cells of the search before
   expect_brute(q, "cells reused, ");
 
   (void)cell_order(q, r, scratch);
@@ -79,10 +79,10 @@ void expect_same_graph(const std::vector<Vec3>& q, double r, const char* what, i
   // The cells of the sort, adopted for the positions in their new order.
   adopt_cell_order(scratch, arranged);
   find_neighbors_brute_force(arranged, r, brute);
-  find_neighbors_grid(arranged, r, grid, scratch, true, nearest2);
+  find_neighbors_in_cells(arranged, r, grid, scratch, nearest2);
   expect_brute(arranged, "cells of the sort adopted, ");
   EXPECT_TRUE(cell_order(arranged, r, scratch)) << what;
-  find_neighbors_grid(arranged, r, grid, scratch, false, nearest2);
+  find_neighbors_grid(arranged, r, grid, scratch, nearest2);
   expect_brute(arranged, "in cell order, ");
 }
 
@@ -316,11 +316,11 @@ TEST(NeighborsGrid, CellsAreReusedOnlyForTheSameCountAndRadius) {
   EXPECT_THROW(adopt_cell_order(scratch, q), std::logic_error);  // no cells yet
   find_neighbors_grid(q, 25.0, grid, scratch);
   // Another radius, then fewer UAVs: the cells are built anew, whatever the caller says.
-  find_neighbors_grid(q, 12.0, grid, scratch, true);
+  find_neighbors_in_cells(q, 12.0, grid, scratch);
   find_neighbors_brute_force(q, 12.0, brute);
   EXPECT_EQ(grid.indices, brute.indices);
   q.resize(300);
-  find_neighbors_grid(q, 12.0, grid, scratch, true);
+  find_neighbors_in_cells(q, 12.0, grid, scratch);
   find_neighbors_brute_force(q, 12.0, brute);
   EXPECT_EQ(grid.offsets, brute.offsets);
   EXPECT_EQ(grid.indices, brute.indices);
@@ -355,7 +355,7 @@ TEST(NeighborsGrid, CellsWithASkinHoldWhileEveryUavStaysWithinIt) {
         }
         ASSERT_TRUE(cells_hold(q, r, scratch)) << "depth " << depth << ", round " << round;
         std::vector<double> nearest2(q.size(), -1.0);
-        find_neighbors_grid(q, r, grid, scratch, true, nearest2);
+        find_neighbors_in_cells(q, r, grid, scratch, nearest2);
         find_neighbors_brute_force(q, r, brute);
         EXPECT_EQ(grid.offsets, brute.offsets) << "depth " << depth << ", " << lanes << " lanes";
         EXPECT_EQ(grid.indices, brute.indices) << "depth " << depth << ", " << lanes << " lanes";
@@ -394,7 +394,7 @@ TEST(NeighborsGrid, CellsWithASkinFailAsSoonAsAPairCouldSlipBetweenThem) {
     EXPECT_EQ(brute.degree(1), by == 6.0 ? 1u : 0u);
     EXPECT_EQ(cells_hold(q, r, scratch), by < 5.0) << by << " m";
     if (by < 5.0) {
-      find_neighbors_grid(q, r, grid, scratch, true);
+      find_neighbors_in_cells(q, r, grid, scratch);
       EXPECT_EQ(grid.indices, brute.indices);
     }
   }

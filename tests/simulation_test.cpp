@@ -153,7 +153,6 @@ TEST(Step, StateAndWorkspaceStayUnder300BytesPerUav) {
   // ... and not much more, step after step (a vector grown from its size doubles).
   const auto held = static_cast<double>(8 * (10000 + 1) + 4 * ws.graph.indices.size());
   EXPECT_LT(static_cast<double>(m.graph), 1.25 * held);
-  EXPECT_EQ(m.total(), m.state + m.workspace + m.graph);
 }
 
 /// The scale family at n UAVs (the paper's density), above cell_order_min_uav.

@@ -156,23 +156,24 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q);
 
 /// The same graph as find_neighbors_brute_force, bit for bit (same test, same order), by a
 /// uniform grid of cubic cells a little larger than r + grid.skin: a UAV's neighbours lie in
-/// its own cell and the 26 around it. When the swarm's bounding box has at most a few cells per UAV, the
-/// UAVs are counting-sorted into a dense cell table (O(n)); otherwise cell keys are sorted and
-/// searched (O(n log n)). Parallel over UAVs.
-///
-/// same_positions: q holds the positions of the grid's last build, equal as values (by
-/// cell_order, adopt_cell_order or a search with the same radius), or positions for which
-/// they hold (cells_hold), so the cells are reused instead of built again. The caller vouches
-/// for it; the grid only checks the count, the radius and the skin (with another it builds
-/// the cells anew). Throws
-/// std::invalid_argument for a grid.lanes this CPU cannot run, and for a position that is not
-/// finite, which has no cell (brute force leaves such a UAV without neighbours).
+/// its own cell and the 26 around it. When the swarm's bounding box has at most a few cells per
+/// UAV, the UAVs are counting-sorted into a dense cell table (O(n)); otherwise cell keys are
+/// sorted and searched (O(n log n)). Parallel over UAVs. Throws std::invalid_argument for a
+/// grid.lanes this CPU cannot run, and for a position that is not finite, which has no cell
+/// (brute force leaves such a UAV without neighbours).
 ///
 /// nearest2: where given (q.size() entries), each UAV's smallest squared_distance to a
 /// neighbour, infinity for none, as the distance test found them (the step hands them to the
 /// metrics).
 void find_neighbors_grid(std::span<const Vec3> q, double r, NeighborGraph& graph,
-                         NeighborGrid& grid, bool same_positions = false,
-                         std::span<double> nearest2 = {});
+                         NeighborGrid& grid, std::span<double> nearest2 = {});
+
+/// find_neighbors_grid in the cells the grid holds: those of its last build, for the same
+/// positions (by cell_order, adopt_cell_order or a search with the same radius), or for
+/// positions each within half the skin of its anchor (cells_hold). The caller vouches for
+/// that; the grid checks only the count, the radius and the skin, and builds the cells anew
+/// where they differ.
+void find_neighbors_in_cells(std::span<const Vec3> q, double r, NeighborGraph& graph,
+                             NeighborGrid& grid, std::span<double> nearest2 = {});
 
 }  // namespace wingflock
