@@ -55,8 +55,8 @@ if(WINGFLOCK_FUZZ)
 endif()
 # Link-time optimisation: the step's stages call each other across source files (the
 # commands call the flocking, avoidance and autopilot laws once per UAV), and GCC inlines them
-# only at link time: 2-8 % off the large swarms' steps, 10-12 % off the paper's
-# (docs/performance.md); the same bits, since it neither contracts nor reorders
+# only at link time (docs/performance.md: a few per cent off the large swarms' steps, more off
+# the paper's); the same bits, since it neither contracts nor reorders
 # floating-point operations. Optimised GCC builds without the sanitizers only. Its link-time
 # code generation does not see each file's compile options, and GCC 12 then gives two notes
 # that the compile steps do not: -Wpsabi on the AVX2 helpers (vehicle.cpp is compiled with

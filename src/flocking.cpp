@@ -63,8 +63,8 @@ template <FlockingMethod method>
   return {q, p, potential, static_cast<double>(graph.degree(i))};
 }
 
-/// Never inlined: the link-time optimiser put it into the step's sense pass, whose registers it
-/// then shared, and the proposed method's paper-size steps took 12 % longer.
+/// Never inlined: inlined by the link-time optimiser into the step's sense pass, it shares that
+/// pass's registers, and the paper-size steps slow down.
 template <FlockingMethod method>
 [[gnu::noinline]] void pass_over_pairs(const ControlParams& cp, const Kinematics& kin,
                                        std::span<NeighbourSums> sums, BitGraph& graph) {

@@ -181,10 +181,9 @@ constexpr std::size_t small_swarm = 32;
 
 /// Householder's reduction of the symmetric n x n matrix A (n <= small_swarm, full storage,
 /// rows small_swarm apart; destroyed) to the tridiagonal T = Q^T A Q, whose diagonal goes to a
-/// and off-diagonal to b. On the paper's 20 x 20 Laplacians Eigen's Tridiagonalization, built
-/// for large matrices, costs about 40 k instructions; these plain loops over the whole
-/// trailing block, about 28 k (callgrind; BM_Lambda2/20 in bench/run_bench.cpp: 3.6 -> 3.0 µs).
-/// Tested against Eigen's eigenvalues.
+/// and off-diagonal to b. Eigen's Tridiagonalization is built for large matrices; these plain
+/// loops over the whole trailing block take fewer instructions on the paper's 20 x 20
+/// Laplacians (BM_Lambda2/20 guards it). Tested against Eigen's eigenvalues.
 template <class Vector>
 void tridiagonalise_small(std::array<double, small_swarm * small_swarm>& A, std::size_t n,
                           Vector& a, Vector& b) {
@@ -355,9 +354,8 @@ double algebraic_connectivity_sparse(const NeighborGraph& graph) {
   constexpr double eps = 1e-6;
   DeflatedInverseLaplacian op(graph, eps);
   const auto ni = static_cast<Eigen::Index>(n);
-  // A basis of 10 vectors: each product is orthogonalised against the basis, which at 10^6
-  // vertices is read twice a product (80 MB). With 20 the iteration took 21 products and with
-  // 10 it takes 16, at 10^6 (docs/performance.md).
+  // A small basis: each product is orthogonalised against the basis, which at 10^6 vertices is
+  // read twice a product (80 MB for 10 vectors), and a larger one did not save products.
   constexpr Eigen::Index basis = 10;
   Spectra::SymEigsSolver<DeflatedInverseLaplacian> eigs(op, 1, std::min(basis, ni - 1));
   eigs.init();
@@ -521,8 +519,8 @@ void label_components(const BitGraph& graph, ComponentSearch& c) {
 /// unite the parts in block order. The partition, and with the smallest vertex as each tree's
 /// root the numbering, is the same whatever the blocks and the order of the unions, so the
 /// result is the same for any number of threads, and the blocks are as many as the threads or
-/// a multiple of them. (A depth-first search per block took a third longer at 10^6 vertices:
-/// each step waits on the vertex just pushed, where the unions of consecutive edges overlap.)
+/// a multiple of them. (Not a depth-first search per block: each of its steps waits on the
+/// vertex just pushed, where the unions of consecutive edges overlap.)
 std::size_t unite_components(const NeighborGraph& graph, ComponentSearch& c) {
   const int widest = detail::has_avx2_lanes() ? 8 : 1;
   const int lanes = c.lanes == 0 ? widest : c.lanes;

@@ -304,10 +304,10 @@ template <std::size_t... counts>
 
 /// Sizes v to hold `entries`, each of which the caller writes, keeping its capacity within
 /// [entries, 1.25 entries]: a vector outside that band is reallocated with an eighth to
-/// spare. A swarm's neighbour count drifts a little every step. Reallocated at every rise, the
-/// graph's indices at 10^6 UAVs were 22 MB of fresh pages each step, faulted in and
-/// zero-filled on one thread (about 75 ms of a 250 ms step); grown from its size, a vector
-/// doubles, and could hold twice the memory.
+/// spare. A swarm's neighbour count drifts a little every step: reallocated at every rise, the
+/// graph's indices at 10^6 UAVs would be 22 MB of fresh pages each step, faulted in and
+/// zero-filled on one thread; grown from its size, a vector doubles, and could hold twice the
+/// memory.
 ///
 /// The first `keep` entries (at most v.size()) are kept, also through a reallocation; that one
 /// then holds both blocks for a moment.
@@ -508,8 +508,8 @@ class Cells {
 
  private:
   /// Dense table: cell_start[c] is where cell c begins in order (a counting sort, O(n)). Its
-  /// entries are places of grid.order, which int32 indices number (in int64 the table took
-  /// 12 B a UAV at 10^6, about 1.5 cells a UAV).
+  /// entries are places of grid.order, which int32 indices number (about 1.5 cells a UAV: in
+  /// int64 the table would take 12 B a UAV).
   void count_into_table(std::size_t cells) {
     std::vector<std::int32_t>& start = grid_.cell_start;
     const std::vector<std::uint64_t>& cell = grid_.cell;
@@ -679,9 +679,8 @@ bool anchored(const NeighborGrid& grid, std::size_t n, double r) {
 bool cells_hold(std::span<const Vec3> q, double r, const NeighborGrid& grid) {
   if (!anchored(grid, q.size(), r)) return false;
   const auto holds = detail::parallel_chunks<char>(q.size(), [&](std::size_t b, std::size_t e) {
-    bool all = true;
-    for (std::size_t i = b; i < e; ++i) all = all && within_skin(q[i], grid.anchor[i], grid.skin);
-    return static_cast<char>(all);
+    return static_cast<char>(all_within_skin(q.subspan(b, e - b),
+                                             std::span(grid.anchor).subspan(b, e - b), grid.skin));
   });
   return std::all_of(holds.begin(), holds.end(), [](char c) { return c != 0; });
 }

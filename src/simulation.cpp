@@ -227,9 +227,9 @@ void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) 
   const bool anchored = skin > 0.0 && state.anchor.size() == n;
   const auto held = detail::parallel_chunks<char>(n, [&](std::size_t begin, std::size_t end) {
     sense_uavs(state.uav, ws, begin, end);
-    bool all = anchored;
-    for (std::size_t k = begin; k < end && all; ++k) all = within_skin(ws.q[k], state.anchor[k], skin);
-    return static_cast<char>(all);
+    return static_cast<char>(anchored && all_within_skin(std::span(ws.q).subspan(begin, end - begin),
+                                                         std::span(state.anchor).subspan(begin, end - begin),
+                                                         skin));
   });
   if (anchored && std::all_of(held.begin(), held.end(), [](char c) { return c != 0; })) {
     const CellGeometry& built = ws.grid.geometry;

@@ -341,7 +341,7 @@ std::size_t rk4_by_2(const VehicleParams& vp, const VehicleState* s, const Headi
 }
 
 // The wider lanes, compiled for AVX2 and called only where the CPU has it (simd.hpp).
-// AVX-512's 8 lanes ran slower than these 4 on the machine measured (docs/performance.md).
+// Not AVX-512's 8 lanes: they ran slower than these 4 where measured.
 #ifdef WINGFLOCK_AVX2_LANES
 [[gnu::target("avx2")]] std::size_t rk4_by_4(const VehicleParams& vp, const VehicleState* s,
                                              const Heading* heading, const Command* c, double dt,

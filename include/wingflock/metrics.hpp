@@ -38,8 +38,7 @@ namespace wingflock {
 /// The working arrays of a component search, and what it found: each vertex's component
 /// (numbered in the order of their smallest vertices) and each component's size. Kept from
 /// graph to graph, as a run's metrics keep it from step to step, it takes no fresh memory once
-/// grown: at 10^6 UAVs, fresh arrays each step were 2000 pages faulted in, 25-30 ms of the
-/// metrics' 65 ms.
+/// grown (at 10^6 UAVs, fresh arrays would be 2000 pages faulted in every step).
 struct ComponentSearch {
   std::vector<std::int32_t> label;   ///< (vertices) component of each vertex
   std::vector<std::size_t> size;     ///< (components) vertices in each

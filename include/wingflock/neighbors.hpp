@@ -144,6 +144,16 @@ void adopt_cell_order(NeighborGrid& grid, std::span<const Vec3> q);
   return near(q.x(), anchor.x()) && near(q.y(), anchor.y()) && near(q.z(), anchor.z());
 }
 
+/// Whether every q[k] lies within_skin of anchor[k] (spans of one length): the cells built
+/// with these anchors hold for q. What the step asks of its state's anchors, and cells_hold
+/// of the grid's.
+[[nodiscard]] inline bool all_within_skin(std::span<const Vec3> q, std::span<const Eigen::Vector3f> anchor,
+                                          double skin) {
+  bool all = true;
+  for (std::size_t k = 0; k < q.size(); ++k) all = all && within_skin(q[k], anchor[k], skin);
+  return all;
+}
+
 /// Whether the grid's last build kept anchors for n UAVs, radius r and its present skin (> 0):
 /// what cells_hold asks before it reads the positions.
 [[nodiscard]] bool anchored(const NeighborGrid& grid, std::size_t n, double r);
