@@ -118,7 +118,8 @@ endif()
 add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp apps/view.cpp)
 set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
 target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
-target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                WINGFLOCK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt)
 
 # The programs' allocator: jemalloc on transparent huge pages (apps/allocator.cpp says why).

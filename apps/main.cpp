@@ -8,11 +8,21 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "wingflock/neighbors.hpp"
+#include "wingflock/vehicle.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <new>
 #include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace {
 
@@ -25,9 +35,11 @@ struct ScenarioOptions {
   std::string method;
   std::string flocking;
   std::string avoidance;
-  std::optional<unsigned long long> seed;
-  std::optional<std::int64_t> n_uav;
-  std::optional<double> duration;
+  // Numbers as the user wrote them: the scenario's validation checks them as it checks a
+  // file's values, and its message names the flag.
+  std::optional<std::string> seed;
+  std::optional<std::string> n_uav;
+  std::optional<std::string> duration;
   std::vector<std::string> sets;
 
   void add_to(CLI::App& app) {
@@ -67,9 +79,9 @@ struct ScenarioOptions {
     }
     if (!flocking.empty()) out.push_back({"control.flocking", flocking});
     if (!avoidance.empty()) out.push_back({"control.avoidance", avoidance});
-    if (seed) out.push_back({"simulation.seed", std::to_string(*seed)});
-    if (n_uav) out.push_back({"swarm.n_uav", std::to_string(*n_uav)});
-    if (duration) out.push_back({"simulation.duration", fmt::format("{}", *duration)});
+    if (seed) out.push_back({"simulation.seed", *seed, "--seed " + *seed});
+    if (n_uav) out.push_back({"swarm.n_uav", *n_uav, "--n-uav " + *n_uav});
+    if (duration) out.push_back({"simulation.duration", *duration, "--duration " + *duration});
     for (const std::string& s : sets) out.push_back(parse_override(s));
     return out;
   }
@@ -144,6 +156,81 @@ int cmd_resume(const std::string& folder) {
   return cli::exit_ok;
 }
 
+/// Levenshtein's distance between two words.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// The name among `names` that `word` most likely misspells (at most two edits, and fewer
+/// than half its letters), or an empty string.
+std::string closest(std::string_view word, const std::vector<std::string>& names) {
+  std::string best;
+  std::size_t best_distance = 3;
+  for (const std::string& name : names) {
+    const std::size_t d = edit_distance(word, name);
+    if (d < best_distance && 2 * d < word.size()) {
+      best = name;
+      best_distance = d;
+    }
+  }
+  return best;
+}
+
+/// "error: ..." for an unknown command or flag, with the likeliest one meant.
+int unknown(const std::string& what, const std::string& word, const std::string& meant) {
+  fmt::print(stderr, "error: unknown {} `{}`{}\nRun with --help for more information.\n", what, word,
+             meant.empty() ? "" : fmt::format(" (did you mean `{}`?)", meant));
+  return cli::exit_usage;
+}
+
+/// The command's flags that `args` (after the command's name) holds and the command does not
+/// know: the first, with the likeliest one meant; none: exit_ok.
+int check_flags(const CLI::App& command, std::span<char*> args) {
+  std::vector<std::string> names;
+  for (const CLI::Option* option : command.get_options()) {
+    for (const std::string& name : option->get_lnames()) names.push_back("--" + name);
+  }
+  for (const char* arg : args) {
+    const std::string word(arg);
+    if (!word.starts_with("--") || word == "--") continue;
+    const std::string flag = word.substr(0, word.find('='));
+    if (std::find(names.begin(), names.end(), flag) == names.end()) {
+      return unknown("flag", flag, closest(flag, names));
+    }
+  }
+  return cli::exit_ok;
+}
+
+/// What `wingflock --version` prints: the version and what the build can do.
+std::string version_text() {
+  std::string text = fmt::format("wingflock {}\n", WINGFLOCK_VERSION);
+#if defined(__clang__)
+  text += fmt::format("compiler: clang {}\n", __clang_version__);
+#elif defined(__GNUC__)
+  text += fmt::format("compiler: GCC {}\n", __VERSION__);
+#endif
+  text += fmt::format("SIMD: neighbour search {} doubles a lane group, RK4 {} UAVs at a time\n",
+                      grid_lanes(), rk4_lanes());
+#ifdef _OPENMP
+  text += fmt::format("OpenMP: yes ({}, up to {} threads)\n", _OPENMP, omp_get_max_threads());
+#else
+  text += "OpenMP: no (one thread)\n";
+#endif
+  text += "MPI: no\nPython module: no";
+  return text;
+}
+
 int cmd_check(const ScenarioOptions& opts) {
   const Scenario sc = opts.load();
   fmt::print("{}: ok: scenario `{}`, {} UAVs, {} steps of {} s, {} flocking + {}, {} obstacle(s)\n",
@@ -161,6 +248,7 @@ int main(int argc, char** argv) {
       "Exit codes: 0 ok, 1 internal error, 2 usage, 3 bad scenario, 4 missing input file, "
       "5 output I/O error, 6 numerical failure, 7 nothing to resume."};
   app.require_subcommand(1);
+  app.set_version_flag("--version", version_text());
 
   ScenarioOptions run_opts;
   std::string out;
@@ -233,6 +321,17 @@ int main(int argc, char** argv) {
   view->add_option("--viewer", view_opts.viewer,
                    "Viewer template (default: viewer.html beside the wingflock binary)");
 
+  // A mistyped command or flag names the likeliest one meant, where CLI11 would only say it
+  // needs a command or did not expect the word.
+  const std::span<char*> args(argv, static_cast<std::size_t>(argc));
+  if (argc >= 2 && argv[1][0] != '-') {
+    std::vector<std::string> commands;
+    for (const CLI::App* command : app.get_subcommands({})) commands.push_back(command->get_name());
+    if (std::find(commands.begin(), commands.end(), argv[1]) == commands.end()) {
+      return unknown("command", argv[1], closest(argv[1], commands));
+    }
+    if (const int code = check_flags(*app.get_subcommand(argv[1]), args.subspan(2))) return code;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

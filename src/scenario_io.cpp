@@ -168,7 +168,9 @@ class Context {
     return origin_.empty() ? "" : origin_ + ": ";
   }
 
-  static std::string flag(const Override& o) { return fmt::format("--set {}={}: ", o.path, o.value); }
+  static std::string flag(const Override& o) {
+    return o.flag.empty() ? fmt::format("--set {}={}: ", o.path, o.value) : o.flag + ": ";
+  }
 
   std::string origin_;
   std::vector<Override> overrides_;
@@ -969,7 +971,8 @@ std::vector<std::string> split_path(const std::string& path) {
 
 void apply_override(YAML::Node root, const Override& o) {
   const auto fail = [&o](const std::string& path, const std::string& what) {
-    throw ScenarioError(fmt::format("--set {}={}: {}: {}", o.path, o.value, path, what));
+    const std::string from = o.flag.empty() ? fmt::format("--set {}={}", o.path, o.value) : o.flag;
+    throw ScenarioError(fmt::format("{}: {}: {}", from, path, what));
   };
   YAML::Node value;
   if (o.value.find('\0') != std::string::npos) fail(o.path, "the value holds a NUL byte");

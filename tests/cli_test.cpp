@@ -186,7 +186,7 @@ TEST_F(Cli, EveryClassOfBadInputHasItsMessageAndExitCode) {
       {"output under a regular file", "run " + case1() + " --out plain/run", 5,
        "error: plain/run: cannot create the run folder: Not a directory"},
       {"unknown flag", "run " + case1() + " --frobnicate", 2,
-       "The following argument was not expected: --frobnicate"},
+       "error: unknown flag `--frobnicate`"},
       {"bad flag value", "reproduce --seeds 0", 2,
        "--seeds: Value 0 not in range 1 to 100000"},
   };
@@ -393,6 +393,48 @@ TEST_F(Cli, UsageErrorsExitTwoAndHelpExitsZero) {
   const Outcome help = run("run --help");
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.out.find("--avoidance"), std::string::npos);
+}
+
+TEST_F(Cli, NumbersOnTheCommandLineAreCheckedLikeScenarioValues) {
+  // --seed, --n-uav and --duration go through the scenario's validation: a negative seed is
+  // refused (it once wrapped to 2^64 - 1), and the message names the flag; nothing is written.
+  const Outcome seed = run("run " + case1() + " --seed -1 --out x");
+  EXPECT_EQ(seed.code, 3);
+  EXPECT_NE(seed.err.find("--seed -1: simulation.seed: `-1` is not an integer in [0, 2^64)"), std::string::npos)
+      << seed.err;
+  const Outcome n = run("check " + case1() + " --n-uav 0");
+  EXPECT_EQ(n.code, 3);
+  EXPECT_NE(n.err.find("--n-uav 0: swarm.n_uav: 0 is out of range"), std::string::npos) << n.err;
+  const Outcome duration = run("check " + case1() + " --duration abc");
+  EXPECT_EQ(duration.code, 3);
+  EXPECT_NE(duration.err.find("--duration abc: simulation.duration: `abc` is not a number"), std::string::npos)
+      << duration.err;
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+  const Outcome ok = run("check " + case1() + " --seed 18446744073709551615 --n-uav 30 --duration 2");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("30 UAVs, 80 steps"), std::string::npos) << ok.out;
+}
+
+TEST_F(Cli, AMistypedCommandOrFlagNamesTheOneMeant) {
+  const Outcome command = run("runn " + case1());
+  EXPECT_EQ(command.code, 2);
+  EXPECT_NE(command.err.find("unknown command `runn` (did you mean `run`?)"), std::string::npos) << command.err;
+  const Outcome flag = run("run " + case1() + " --methd proposed");
+  EXPECT_EQ(flag.code, 2);
+  EXPECT_NE(flag.err.find("unknown flag `--methd` (did you mean `--method`?)"), std::string::npos) << flag.err;
+  const Outcome far = run("reproduce --frobnicate");
+  EXPECT_EQ(far.code, 2);
+  EXPECT_NE(far.err.find("unknown flag `--frobnicate`\n"), std::string::npos) << far.err;
+  EXPECT_FALSE(fs::exists(dir_ / "runs"));
+}
+
+TEST_F(Cli, VersionSaysWhatTheBuildCanDo) {
+  const Outcome v = run("--version");
+  EXPECT_EQ(v.code, 0);
+  for (const char* line : {"wingflock 0.1.0", "compiler: ", "SIMD: neighbour search ", "OpenMP: ", "MPI: no",
+                           "Python module: no"}) {
+    EXPECT_NE(v.out.find(line), std::string::npos) << line << "\n" << v.out;
+  }
 }
 
 TEST_F(Cli, SizeAndDurationFlagsScaleTheScaleFamily) {

@@ -30,6 +30,8 @@ class ScenarioFileError : public ScenarioError {
 struct Override {
   std::string path;   ///< dotted key path, list items by index: `obstacles.0.radius`
   std::string value;  ///< YAML text of the new value
+  /// The command-line words that gave it, for messages (`--seed -1`); empty: `--set path=value`.
+  std::string flag = {};
 };
 
 /// Parses `key.path=value` (throws ScenarioError when there is no `=` or the path is empty).
