@@ -23,7 +23,7 @@ class Writer {
   void put_all(const std::vector<T>& values) {
     static_assert(std::is_trivially_copyable_v<T>);
     put(static_cast<std::uint64_t>(values.size()));
-    bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+    if (!values.empty()) bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
   }
   std::string& bytes() { return bytes_; }
 
@@ -54,6 +54,7 @@ class Reader {
  private:
   void take(void* out, std::size_t size) {
     if (size > left()) throw CheckpointFormatError("the file is cut short");
+    if (size == 0) return;  // an empty vector's data() may be null, which memcpy must not get
     std::memcpy(out, bytes_.data() + at_, size);
     at_ += size;
   }
