@@ -372,6 +372,7 @@ ReplayPayload make_replay_payload(std::span<const fs::path> runs, const ReplayOp
                                sc.simulation.seed);
     run["folder"] = folder_name(folder);
     run["scenario"] = sc.name;
+    run["description"] = sc.description;
     run["flocking"] = to_string(sc.control.flocking);
     run["avoidance"] = to_string(sc.control.avoidance);
     run["seed"] = sc.simulation.seed;

@@ -48,6 +48,15 @@ double estimated_output_bytes(const Scenario& sc) {
   return bytes;
 }
 
+/// A size in the unit that fits it: 512 B, 3.1 kB, 42.0 MB, 1.5 GB, 7.6 TB.
+std::string bytes_text(double bytes) {
+  if (bytes < 1e3) return fmt::format("{:.0f} B", bytes);
+  if (bytes < 1e6) return fmt::format("{:.1f} kB", bytes / 1e3);
+  if (bytes < 1e9) return fmt::format("{:.1f} MB", bytes / 1e6);
+  if (bytes < 1e12) return fmt::format("{:.1f} GB", bytes / 1e9);
+  return fmt::format("{:.1f} TB", bytes / 1e12);
+}
+
 /// failed.json: why and where a run stopped. The folder then has no summary.json.
 std::string failure_json(const Scenario& scenario, const std::string& error,
                          const NumericalError* numerical) {
@@ -298,9 +307,9 @@ RunResult run_to_folder(const Scenario& scenario, const fs::path& folder,
       const double need = estimated_output_bytes(scenario);
       if (!ec && need > static_cast<double>(space.available)) {
         throw OutputError(fmt::format(
-            "{}: the run would write about {:.1f} GB but only {:.1f} GB are free there (raise "
-            "output.states_every or lower output.states_max_uav)", folder.string(), need / 1e9,
-            static_cast<double>(space.available) / 1e9));
+            "{}: the run would write about {} but only {} are free there (raise "
+            "output.states_every or lower output.states_max_uav)", folder.string(), bytes_text(need),
+            bytes_text(static_cast<double>(space.available))));
       }
       break;
     }

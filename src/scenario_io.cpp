@@ -255,6 +255,18 @@ class Reader {
   }
 
   [[noreturn]] void missing(const char* key, const char* expected) {
+    // A key spelt nearly so is the likelier mistake: it is named first, where it is.
+    if (node_.IsMap()) {
+      for (const auto& kv : node_) {
+        const std::string other = kv.first.Scalar();
+        const std::string meant = did_you_mean(other, {key});
+        if (other != key && !meant.empty()) {
+          ctx_.fail_at(kv.first.Mark(), child_path(path_, other),
+                       fmt::format("unknown key{} ({} is missing: expected {})", meant,
+                                   child_path(path_, key), expected));
+        }
+      }
+    }
     ctx_.fail_at(node_.Mark(), child_path(path_, key),
                  fmt::format("missing key (expected {})", expected));
   }
@@ -847,6 +859,27 @@ void io_fields(IO& io, Scenario& s) {
 
 std::string num(double v) { return fmt::format("{}", v); }
 
+/// A character a scenario's name may hold: it names a folder.
+bool name_char(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+         c == '_' || c == '-';
+}
+
+/// Whether a scenario's name can name a folder as it is: 1 to 64 name_chars, the first not a
+/// '.' (so no "..", no hidden folder, no path separator).
+bool is_safe_name(std::string_view name) {
+  return !name.empty() && name.size() <= 64 && name.front() != '.' &&
+         std::all_of(name.begin(), name.end(), name_char);
+}
+
+/// A file's stem as a scenario's name: each character no name holds becomes '-'.
+std::string safe_name_of(std::string stem) {
+  std::replace_if(stem.begin(), stem.end(), [](char c) { return !name_char(c); }, '-');
+  stem.erase(0, stem.find_first_not_of('.'));
+  if (stem.size() > 64) stem.resize(64);
+  return stem.empty() ? "scenario" : stem;
+}
+
 void validate(const Scenario& s, const Context& ctx) {
   const VehicleParams& v = s.vehicle;
   const auto require = [&](bool ok, const std::string& path, const std::string& what) {
@@ -856,6 +889,12 @@ void validate(const Scenario& s, const Context& ctx) {
   Scenario copy = s;  // the field lists take non-const references
   Checker checker(ctx, "");
   checker.write(copy);
+
+  // The name becomes the name of a folder (runs/<name>-<preset>-seed<N>, reproduce's case
+  // folders): a scenario from elsewhere must not choose where files go.
+  require(is_safe_name(s.name), "name",
+          fmt::format("`{}` is not a name for a folder (expected 1 to 64 letters, digits, '.', "
+                      "'_' or '-', not starting with '.'; no '/' or spaces)", s.name));
 
   require(v.v_min < v.v_max, "vehicle.v_min",
           fmt::format("{} is not below vehicle.v_max = {} (expected v_min < v_max) [m/s]",
@@ -1114,7 +1153,7 @@ Scenario load_scenario_file(const std::filesystem::path& path,
   std::stringstream buffer;
   buffer << in.rdbuf();
   if (in.bad()) throw ScenarioFileError(fmt::format("{}: cannot read the file", path.string()));
-  return load_with_overrides(buffer.str(), path.string(), overrides, path.stem().string());
+  return load_with_overrides(buffer.str(), path.string(), overrides, safe_name_of(path.stem().string()));
 }
 
 void validate_scenario(const Scenario& scenario) { validate(scenario, Context("", {})); }

@@ -415,6 +415,16 @@ TEST_F(Cli, NumbersOnTheCommandLineAreCheckedLikeScenarioValues) {
   EXPECT_NE(ok.out.find("30 UAVs, 80 steps"), std::string::npos) << ok.out;
 }
 
+TEST_F(Cli, ARunThatCannotFitOnTheDiskSaysSoInUnitsThatFit) {
+  // 1000 UAVs' states at every step of 10^6 s: 7.6 TB, more than any disk here holds.
+  const Outcome o = run("run " + case1() + " --n-uav 1000 --duration 1000000 --out big");
+  EXPECT_EQ(o.code, 5);
+  EXPECT_NE(o.err.find("the run would write about "), std::string::npos) << o.err;
+  EXPECT_EQ(o.err.find(" 0.0 "), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find(" TB but only "), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "big"));
+}
+
 TEST_F(Cli, AMistypedCommandOrFlagNamesTheOneMeant) {
   const Outcome command = run("runn " + case1());
   EXPECT_EQ(command.code, 2);

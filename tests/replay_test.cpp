@@ -213,15 +213,16 @@ TEST_F(Replay, TwoRunsShareTheBudget) {
 }
 
 TEST_F(Replay, EscapesScriptEndTags) {
+  // A name cannot hold them (it names a folder); a description can.
   Scenario sc;
-  sc.name = "x</script><b>";
+  sc.description = "x</script><b>";
   sc.swarm.n_uav = 3;
   sc.simulation.duration = 0.1;
   const fs::path folder = dir_ / "esc";
   (void)run_to_folder(sc, folder);
   const std::string text = make_replay_payload(std::span(&folder, 1), {}).json;
   EXPECT_EQ(text.find("</"), std::string::npos);
-  EXPECT_EQ(json::parse(text)["runs"][0]["scenario"], "x</script><b>");
+  EXPECT_EQ(json::parse(text)["runs"][0]["description"], "x</script><b>");
 }
 
 /// Expects make_replay_payload to throw RunFolderError of `kind` whose message holds `text`.

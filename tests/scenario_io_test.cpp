@@ -4,6 +4,8 @@
 
 #include "test_support.hpp"
 
+#include <fstream>
+
 #include <filesystem>
 #include <limits>
 
@@ -125,8 +127,28 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
        "docs/scenario-format.md)"},
       {"boolean", "leader: {type: polyline, waypoints: [[0, 0], [1, 0]], closed: yes}\nobstacles: []\n",
        "t.yaml:1:63: leader.closed: `yes` is not a boolean (expected true or false)"},
+      {"a required key misspelt", "leader: {type: polyline, waypoints: [[0, 0], [1, 0]]}\nobstacle: []\n",
+       "t.yaml:2:1: obstacle: unknown key; did you mean `obstacles`? (obstacles is missing: expected "
+       "a list; write [] for none)"},
+      {"a name that climbs out of runs/", doc("name: ../../../somewhere/x\n"),
+       "t.yaml:3:7: name: `../../../somewhere/x` is not a name for a folder (expected 1 to 64 "
+       "letters, digits, '.', '_' or '-', not starting with '.'; no '/' or spaces)"},
+      {"an absolute name", doc("name: /some/absolute/path\n"),
+       "t.yaml:3:7: name: `/some/absolute/path` is not a name for a folder (expected 1 to 64 "
+       "letters, digits, '.', '_' or '-', not starting with '.'; no '/' or spaces)"},
+      {"a hidden name", doc("name: .x\n"),
+       "t.yaml:3:7: name: `.x` is not a name for a folder (expected 1 to 64 letters, digits, '.', "
+       "'_' or '-', not starting with '.'; no '/' or spaces)"},
   };
   for (const BadInput& c : cases) EXPECT_EQ(error_of(c.yaml), c.message) << c.what;
+}
+
+TEST(ScenarioIo, ANameLessFileIsNamedAfterItsStemMadeSafe) {
+  test::TempDir tmp;
+  const auto path = tmp.path() / "my first scenario!.yaml";
+  std::ofstream(path) << doc("");
+  EXPECT_EQ(load_scenario_file(path).name, "my-first-scenario-");
+  EXPECT_EQ(error_of(doc("name: a.b_c-9\n")), "(accepted)");
 }
 
 TEST(ScenarioIo, SyntaxErrorsNameLineAndColumn) {
