@@ -34,6 +34,10 @@ struct Override {
   std::string flag = {};
 };
 
+/// Levenshtein's distance between two words: the edits a misspelling is away (for the
+/// did-you-mean of scenario keys and command-line flags).
+[[nodiscard]] std::size_t edit_distance(std::string_view a, std::string_view b);
+
 /// Parses `key.path=value` (throws ScenarioError when there is no `=` or the path is empty).
 [[nodiscard]] Override parse_override(std::string_view text);
 
