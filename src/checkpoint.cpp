@@ -140,7 +140,15 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   if (anchor.size() % 3 != 0) throw CheckpointFormatError("a third of an anchor");
   for (std::size_t k = 0; k < anchor.size(); k += 3) s.anchor.emplace_back(anchor[k], anchor[k + 1], anchor[k + 2]);
   s.anchor_key = r.get<std::uint64_t>();
-  if (s.uav.size() != most || s.nu.size() != most) throw CheckpointFormatError("states for another swarm size");
+  if (s.uav.size() != most || s.nu.size() != most || (!s.id.empty() && s.id.size() != most) ||
+      (!s.anchor.empty() && s.anchor.size() != most)) {
+    throw CheckpointFormatError("states for another swarm size");
+  }
+  try {
+    (void)uav_slots(s);  // the ids are a permutation of the UAVs
+  } catch (const std::invalid_argument& e) {
+    throw CheckpointFormatError(e.what());
+  }
   m.sum = r.get<RunMetrics>();
   m.degree_sum = r.get<double>();
   m.lambda2_steps = r.get<std::int64_t>();

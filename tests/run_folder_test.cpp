@@ -3,6 +3,7 @@
 #include "wingflock/scenario_io.hpp"
 
 #include "test_support.hpp"
+#include "../src/checkpoint.hpp"
 
 #include <fstream>
 #include <sstream>
@@ -153,6 +154,53 @@ TEST(RunFolder, StatesOfASortedSwarmAreInUavOrder) {
     ++rows;
   }
   EXPECT_EQ(rows, 2u * 5000u);  // t = 0 and t = 0.05
+}
+
+}  // namespace
+}  // namespace wingflock
+
+namespace wingflock {
+namespace {
+
+TEST(Checkpoint, ReadsBackWhatItWroteAndRefusesWhatNoRunLeaves) {
+  // A mid-run state of a sorted swarm (ids, anchors) with metrics that have collisions.
+  const Scenario sc = load_scenario_file(test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+                                         {{"swarm.n_uav", "300"}});
+  detail::CheckpointFile file;
+  file.scenario_key = 42;
+  file.every = 40;
+  file.run.state = initial_state(sc, 1);
+  Workspace ws = make_workspace(sc);
+  for (int k = 0; k < 5; ++k) step(sc, file.run.state, ws);
+  ASSERT_EQ(file.run.state.anchor.size(), 300u);
+  file.run.metrics.sum.steps = 5;
+  file.run.metrics.sum.kappa_bar = 0.5;
+  file.run.metrics.degree_sum = 1234.0;
+  file.run.metrics.pairs = {{1, 7}, {3, 4}};
+  file.timeseries_bytes = 999;
+  file.states_bytes = 12345;
+  const detail::CheckpointFile back = detail::decode_checkpoint(detail::encode_checkpoint(file));
+  EXPECT_EQ(back.scenario_key, 42u);
+  EXPECT_EQ(back.every, 40);
+  EXPECT_EQ(hash_state(back.run.state), hash_state(file.run.state));
+  EXPECT_EQ(back.run.state.step, 5);
+  EXPECT_EQ(back.run.state.id, file.run.state.id);
+  EXPECT_EQ(back.run.state.anchor, file.run.state.anchor);
+  EXPECT_EQ(back.run.state.anchor_key, file.run.state.anchor_key);
+  EXPECT_EQ(back.run.metrics.sum.kappa_bar, 0.5);
+  EXPECT_EQ(back.run.metrics.degree_sum, 1234.0);
+  EXPECT_EQ(back.run.metrics.pairs, file.run.metrics.pairs);
+  EXPECT_EQ(back.timeseries_bytes, 999u);
+  EXPECT_EQ(back.states_bytes, 12345u);
+
+  // Well-formed bytes of a state no run leaves: two slots holding one UAV.
+  detail::CheckpointFile twice = file;
+  twice.run.state.id[1] = twice.run.state.id[0];
+  EXPECT_THROW((void)detail::decode_checkpoint(detail::encode_checkpoint(twice)), detail::CheckpointFormatError);
+  detail::CheckpointFile short_anchors = file;
+  short_anchors.run.state.anchor.pop_back();
+  EXPECT_THROW((void)detail::decode_checkpoint(detail::encode_checkpoint(short_anchors)),
+               detail::CheckpointFormatError);
 }
 
 }  // namespace
