@@ -260,12 +260,12 @@ TEST_F(Cli, KilledRunNeverLeavesTheSummaryOfAnIncompleteRun) {
     EXPECT_FALSE(fs::exists(out / "timeseries.csv")) << trial;
     EXPECT_FALSE(fs::exists(out / "states.csv")) << trial;
   }
-  // Not killed: every file complete, 640 steps, 641 snapshots of 150 UAVs.
+  // Not killed: every file complete, 640 steps, 161 snapshots of 150 UAVs (every 4th step).
   ASSERT_EQ(run("run " + case1() + " --set swarm.n_uav=150 --set simulation.duration=16 --out whole").code, 0);
   const std::string series = slurp(dir_ / "whole" / "timeseries.csv");
   EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 1 + 640);
   const std::string states = slurp(dir_ / "whole" / "states.csv");
-  EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 150 * 641);
+  EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 150 * 161);
   EXPECT_NE(slurp(dir_ / "whole" / "resources.json").find("\"wall_time_s\""), std::string::npos);
 }
 
@@ -469,7 +469,8 @@ TEST_F(Cli, ViewWritesOneSelfContainedPage) {
   const std::string viewer = write("viewer.html", "<html><script>__WINGFLOCK_DATA__</script></html>");
   const Outcome one = run("view a --viewer " + viewer);
   ASSERT_EQ(one.code, 0) << one.err;
-  EXPECT_NE(one.out.find("a: 20 of 20 UAVs, 41 of 41 frames"), std::string::npos) << one.out;
+  // States every 0.1 s by default: t = 0, 0.1, ..., 1.0.
+  EXPECT_NE(one.out.find("a: 20 of 20 UAVs, 11 of 11 frames"), std::string::npos) << one.out;
   const std::string page = slurp(dir_ / "a" / "replay.html");
   EXPECT_EQ(page.rfind("<html><script>{\"format\":\"wingflock-replay\"", 0), 0u) << page.substr(0, 80);
   EXPECT_NE(page.find("</script></html>"), std::string::npos);

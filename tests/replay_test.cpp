@@ -58,11 +58,13 @@ std::vector<std::vector<std::array<double, 5>>> read_states(const fs::path& file
 
 class Replay : public ::testing::Test {
  protected:
-  /// A real run of `n` UAVs for `duration` seconds, in a folder of the test's temp dir.
+  /// A real run of `n` UAVs for `duration` seconds, in a folder of the test's temp dir, its
+  /// states at every step (a frame each).
   fs::path make_run(const std::string& name, std::int64_t n, double duration = 2.0) const {
     Scenario sc;
     sc.swarm.n_uav = n;
     sc.simulation.duration = duration;
+    sc.output.states_every = 1;
     const fs::path folder = dir_ / name;
     (void)run_to_folder(sc, folder);
     return folder;

@@ -66,7 +66,7 @@ TEST(RunFolder, FilesHaveTheSpecColumnsAndRows) {
   const std::string series = read(dir / "timeseries.csv");
   EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 1 + 80);
   const std::string states = read(dir / "states.csv");
-  EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 20 * 81);  // t_0 .. t_80
+  EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 20 * 21);  // t_0, t_4 .. t_80
   const std::string summary = read(dir / "summary.json");
   for (const char* key : {"\"schema\": 1", "\"scenario\": \"case1\"", "\"kappa_bar\"",
                           "\"Lambda\"", "\"clamps\"", "\"steps\": 80", "\"state_hash\""}) {

@@ -63,7 +63,9 @@ struct MetricsParams {
 
 /// What a run folder records.
 struct OutputParams {
-  std::int64_t states_every = 1;       ///< states.csv keeps every k-th step; 0: no states.csv
+  /// states.csv keeps every k-th step (and the last): 4 is every 0.1 s at the paper's dt, what
+  /// the figures and the replay draw; 1 keeps every step; 0: no states.csv
+  std::int64_t states_every = 4;
   std::int64_t states_max_uav = 1000;  ///< states.csv is written only up to this many UAVs
 };
 

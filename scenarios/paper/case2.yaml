@@ -86,5 +86,5 @@ metrics:
   collision_radius: 1   # two UAVs closer than this collide [m]
 
 output:
-  states_every: 1       # states.csv keeps every k-th step (0: none)
+  states_every: 4       # states.csv keeps every k-th step, here every 0.1 s (1: every step; 0: none)
   states_max_uav: 1000  # no states.csv above this many UAVs
