@@ -245,7 +245,8 @@ void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) 
   }
   if (!cell_order(ws.q, r, ws.grid)) gather_into_cell_order(state, ws);
   adopt_cell_order(ws.grid, ws.q);  // the cells hold for the positions in their slots
-  // The grid's anchors become the state's; the grid keeps none (its next build writes them).
+  // The grid's anchors become the state's. The grid keeps the state's old buffer, empty, for
+  // its next build: the two alternate at each sort, and no sort allocates.
   state.anchor.swap(ws.grid.anchor);
   ws.grid.anchor.clear();
   ws.grid.geometry.anchored = false;
