@@ -122,7 +122,7 @@ int run_reproduce(const ReproduceOptions& options) {
 
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  fmt::print("{}\n", table3_markdown(r));
+  fmt::print("{}\n", plain_text(table3_markdown(r)));  // the files keep the Markdown
   fmt::print("{} runs ({} seeds x {} variants x {} cases) in {:.1f} s, {:.1f} s in all.\n",
              r.runs.size(), r.seeds.size(), r.variants.size(), r.cases.size(), run_seconds, total);
   fmt::print("Tables, ablation, representative runs and figures: {}\n", out.string());

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <string_view>
+#include <vector>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -306,6 +308,65 @@ std::uint64_t representative_seed(const Reproduction& r, std::size_t c) {
     }
   }
   return r.seeds[best];
+}
+
+std::string plain_text(std::string_view markdown) {
+  const auto cells_of = [](std::string_view line) {
+    std::vector<std::string> cells;
+    line.remove_prefix(1);  // the leading '|'
+    for (std::size_t bar; (bar = line.find('|')) != std::string_view::npos; line.remove_prefix(bar + 1)) {
+      std::string cell(line.substr(0, bar));
+      for (std::size_t at; (at = cell.find("<br>")) != std::string::npos;) cell.replace(at, 4, " / ");
+      const std::size_t first = cell.find_first_not_of(' '), last = cell.find_last_not_of(' ');
+      cells.push_back(first == std::string::npos ? "" : cell.substr(first, last - first + 1));
+    }
+    return cells;
+  };
+  // Display width: the table's cells hold UTF-8 (±, −, —), one column a code point.
+  const auto width = [](const std::string& text) {
+    return static_cast<std::size_t>(std::count_if(text.begin(), text.end(),
+                                                  [](char c) { return (c & 0xC0) != 0x80; }));
+  };
+  std::string out;
+  std::vector<std::vector<std::string>> table;
+  const auto flush_table = [&] {
+    if (table.empty()) return;
+    std::vector<std::size_t> widths;
+    for (const auto& row : table) {
+      widths.resize(std::max(widths.size(), row.size()), 0);
+      for (std::size_t k = 0; k < row.size(); ++k) widths[k] = std::max(widths[k], width(row[k]));
+    }
+    for (std::size_t r = 0; r < table.size(); ++r) {
+      std::string line;
+      for (std::size_t k = 0; k < table[r].size(); ++k) {
+        line += table[r][k];
+        if (k + 1 < table[r].size()) line += std::string(widths[k] - width(table[r][k]) + 2, ' ');
+      }
+      out += line + "\n";
+      if (r == 0) {
+        std::string rule;
+        for (std::size_t k = 0; k < widths.size(); ++k) rule += std::string(widths[k], '-') + (k + 1 < widths.size() ? "  " : "");
+        out += rule + "\n";
+      }
+    }
+    table.clear();
+  };
+  std::size_t start = 0;
+  while (start < markdown.size()) {
+    const std::size_t end = std::min(markdown.find('\n', start), markdown.size());
+    const std::string_view line = markdown.substr(start, end - start);
+    start = end + 1;
+    if (line.starts_with('|')) {
+      if (line.find_first_not_of("|-: ") != std::string_view::npos) table.push_back(cells_of(line));
+      continue;  // the |---| line under a header
+    }
+    flush_table();
+    std::string text(line);
+    for (std::size_t at; (at = text.find("**")) != std::string::npos;) text.erase(at, 2);
+    out += text + "\n";
+  }
+  flush_table();
+  return out;
 }
 
 }  // namespace wingflock

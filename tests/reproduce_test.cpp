@@ -98,5 +98,17 @@ TEST(Reproduce, VariantsAreThePairingsAndTheGainReadings) {
   EXPECT_EQ(v[5].overrides.size(), 4u);  // the pairing and c_ql, c_pl
 }
 
+TEST(Reproduce, TablesForTheTerminalArePlainText) {
+  const std::string md =
+      "Intro **bold**.\n\n| case | e_q_bar [m] |\n|---|---|\n| case1 | 3.47 [3.35, 3.59]<br>paper 4.57 |\n"
+      "| c2 | 1.7 |\n\nAfter.\n";
+  EXPECT_EQ(plain_text(md),
+            "Intro bold.\n\ncase   e_q_bar [m]\n-----  " + std::string(30, '-') + "\n"
+            "case1  3.47 [3.35, 3.59] / paper 4.57\nc2     1.7\n\nAfter.\n");
+  // Columns line up by characters, not bytes: ± and − are two and three bytes in UTF-8.
+  EXPECT_EQ(plain_text("| a | b |\n|---|---|\n| ± | x |\n| −− | y |\n"),
+            "a   b\n--  -\n±   x\n−−  y\n");
+}
+
 }  // namespace
 }  // namespace wingflock

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace wingflock {
@@ -83,6 +84,10 @@ struct MetricColumn {
 [[nodiscard]] std::string ablation_csv(const Reproduction& r);
 /// ablation.md.
 [[nodiscard]] std::string ablation_markdown(const Reproduction& r);
+
+/// Markdown text for a terminal: each pipe table as aligned plain columns, its header
+/// underlined, `<br>` as " / " and `**bold**` as plain; every other line as it is.
+[[nodiscard]] std::string plain_text(std::string_view markdown);
 
 /// The seed of case c whose e_q_bar under both paper methods lies nearest the medians (in
 /// units of each method's standard deviation): a typical run to draw.
