@@ -116,7 +116,11 @@ TEST_F(Cli, ReproduceWritesTablesRunsAndFiguresTheSameForAnyJobCount) {
     EXPECT_TRUE(fs::exists(dir_ / "one" / f)) << f;
     EXPECT_EQ(slurp(dir_ / "one" / f), slurp(dir_ / "two" / f)) << f;
   }
-  EXPECT_NE(one.out.find("| case1 | normal |"), std::string::npos) << one.out;
+  // The terminal gets plain text, the file Markdown.
+  EXPECT_NE(one.out.find("\ncase1  normal    "), std::string::npos) << one.out;
+  EXPECT_EQ(one.out.find("<br>"), std::string::npos) << one.out;
+  EXPECT_EQ(one.out.find("|---"), std::string::npos) << one.out;
+  EXPECT_NE(slurp(dir_ / "one" / "table3.md").find("| case1 | normal |"), std::string::npos);
   std::size_t runs = 0;
   for (const auto& e : fs::directory_iterator(dir_ / "one" / "runs")) {
     EXPECT_TRUE(fs::exists(e.path() / "summary.json")) << e.path();
