@@ -340,16 +340,11 @@ class alignas(cache_line) MeasuringThread {
   std::thread thread_;        ///< last: starts once the ring is built
 };
 
-}  // namespace
-
-RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
-  return resume(scenario, {initial_state(scenario, scenario.simulation.seed), {}}, hooks);
-}
-
-RunResult resume(const Scenario& scenario, const RunCheckpoint& from, const RunHooks& hooks) {
+/// The run from a checkpoint (its state moved in), its set-up timed from `start`.
+RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks& hooks,
+                   std::chrono::steady_clock::time_point start) {
   const SnapshotSink& on_snapshot = hooks.on_snapshot;
   const ProgressSink& on_progress = hooks.on_progress;
-  const auto start = std::chrono::steady_clock::now();
   const std::int64_t steps = scenario.simulation.steps();
   const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
   if (from.state.uav.size() != n || from.state.nu.size() != n || from.state.step < 0 ||
@@ -361,8 +356,9 @@ RunResult resume(const Scenario& scenario, const RunCheckpoint& from, const RunH
   }
   (void)uav_slots(from.state);  // the ids are a permutation
 
+  const std::int64_t first_step = from.state.step;
   RunResult result;
-  SwarmState state = from.state;
+  SwarmState state = std::move(from.state);
   Workspace ws = make_workspace(scenario);
   result.setup_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -391,7 +387,7 @@ RunResult resume(const Scenario& scenario, const RunCheckpoint& from, const RunH
 
   try {
     for (std::int64_t k = state.step; k < steps && !(beside && beside->failed()); ++k) {
-      if (hooks.on_checkpoint && hooks.checkpoint_every > 0 && k > from.state.step &&
+      if (hooks.on_checkpoint && hooks.checkpoint_every > 0 && k > first_step &&
           k % hooks.checkpoint_every == 0) {
         if (beside) beside->drain();
         measurer.finish_sample();
@@ -445,13 +441,24 @@ RunResult resume(const Scenario& scenario, const RunCheckpoint& from, const RunH
   result.lambda2_window_wall_s = measurer.lambda2_window_wall_s();
   result.steps_beside_lambda2 = measurer.steps_beside_lambda2();
   result.memory = memory_use(state, ws);
-  result.first_step = from.state.step;
+  result.first_step = first_step;
   sort_by_id(state);
   result.state_hash = hash_state(state);
   result.final_state = std::move(state);
   result.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+}  // namespace
+
+RunResult simulate(const Scenario& scenario, const RunHooks& hooks) {
+  const auto start = std::chrono::steady_clock::now();  // the initial draw is set-up too
+  return run_from(scenario, {initial_state(scenario, scenario.simulation.seed), {}}, hooks, start);
+}
+
+RunResult resume(const Scenario& scenario, const RunCheckpoint& from, const RunHooks& hooks) {
+  return run_from(scenario, from, hooks, std::chrono::steady_clock::now());
 }
 
 }  // namespace wingflock
