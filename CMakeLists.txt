@@ -93,6 +93,7 @@ add_library(wingflock
   src/simulation.cpp
   src/stats.cpp
   src/vehicle.cpp
+  src/warnings.cpp
 )
 add_library(wingflock::wingflock ALIAS wingflock)
 target_include_directories(wingflock PUBLIC

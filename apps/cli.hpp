@@ -24,6 +24,7 @@ enum Exit : int {
   exit_io = 5,         ///< an output folder or file could not be created or written
   exit_numerical = 6,  ///< the run diverged or left the envelope (the folder is marked failed)
   exit_finished = 7,   ///< resume: the run is complete or failed already; nothing to go on with
+  exit_warnings = 8,   ///< --strict: the run finished with warnings (run_warnings)
 };
 
 /// Progress on stderr, only when it is a terminal and the work has taken over a second.

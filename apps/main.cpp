@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "wingflock/neighbors.hpp"
 #include "wingflock/vehicle.hpp"
@@ -29,6 +30,36 @@ namespace {
 using namespace wingflock;
 using cli::Exit;
 
+/// The name among `names` that `word` most likely misspells (at most two edits, and fewer
+/// than half its letters), or an empty string.
+std::string closest(std::string_view word, const std::vector<std::string>& names) {
+  std::string best;
+  std::size_t best_distance = 3;
+  for (const std::string& name : names) {
+    const std::size_t d = edit_distance(word, name);
+    if (d < best_distance && 2 * d < word.size()) {
+      best = name;
+      best_distance = d;
+    }
+  }
+  return best;
+}
+
+/// A flag's value must be one of `names`; a misspelt one is answered with the likeliest meant.
+CLI::Validator one_of(std::vector<std::string> names) {
+  std::string shown = "{";
+  for (const std::string& name : names) shown += (shown.size() > 1 ? "," : "") + name;
+  shown += "}";
+  return CLI::Validator(
+      [names](std::string& value) -> std::string {
+        if (std::find(names.begin(), names.end(), value) != names.end()) return {};
+        const std::string meant = closest(value, names);
+        return fmt::format("`{}` is not one of {}{}", value, fmt::join(names, ", "),
+                           meant.empty() ? "" : fmt::format(" (did you mean `{}`?)", meant));
+      },
+      shown);
+}
+
 /// Options shared by `run` and `check`: the scenario and what overrides it.
 struct ScenarioOptions {
   std::string file;
@@ -48,11 +79,11 @@ struct ScenarioOptions {
     app.add_option("--method", method,
                    "Paper pairing: normal (normal flocking + basic APF) or proposed (altitude "
                    "consensus + improved APF)")
-        ->check(CLI::IsMember({"normal", "proposed"}));
+        ->check(one_of({"normal", "proposed"}));
     app.add_option("--flocking", flocking, "Flocking law, overrides --method's half")
-        ->check(CLI::IsMember({"normal", "altitude-consensus"}));
+        ->check(one_of({"normal", "altitude-consensus"}));
     app.add_option("--avoidance", avoidance, "Obstacle avoidance, overrides --method's half")
-        ->check(CLI::IsMember({"apf", "lm-apf"}));
+        ->check(one_of({"apf", "lm-apf"}));
     app.add_option("--seed", seed, "Seed of the initial draw (default: the scenario's)");
     app.add_option("--n-uav", n_uav,
                    "Number of UAVs (= --set swarm.n_uav=N); a scenario with "
@@ -91,11 +122,11 @@ struct ScenarioOptions {
 
 void print_metrics(const Scenario& sc, const RunResult& r) {
   const RunMetrics& m = r.metrics;
-  fmt::print("{} | {} flocking + {} | seed {} | {} UAVs | {} steps of {} s | {:.3f} s wall\n",
-             sc.name, to_string(sc.control.flocking), to_string(sc.control.avoidance),
-             sc.simulation.seed, sc.swarm.n_uav, sc.simulation.steps(), sc.simulation.dt,
-             r.wall_time_s);
-  fmt::print("  kappa_bar {:.4f}   e_q_bar {:.3f} m   e_h_bar {:.3f} m   Lambda {:.2f}%\n",
+  fmt::print("{} | {} ({} flocking + {}) | seed {} | {} UAVs | {} steps of {} s | {:.3f} s wall\n",
+             sc.name, variant_name(sc.control), to_string(sc.control.flocking),
+             to_string(sc.control.avoidance), sc.simulation.seed, sc.swarm.n_uav,
+             sc.simulation.steps(), sc.simulation.dt, r.wall_time_s);
+  fmt::print("  kappa_bar {:.4f}   e_q_bar {:.3f} m   e_h_bar {:.3f} m   Lambda {:.2f} % of steps connected\n",
              m.kappa_bar, m.e_q_bar, m.e_h_bar, 100.0 * m.Lambda);
   fmt::print("  lambda2 min {:.4f} mean {:.4f}   max components {}   mean neighbours {:.2f}\n",
              m.lambda2_min, m.lambda2_mean, m.max_components, m.mean_neighbors);
@@ -103,17 +134,19 @@ void print_metrics(const Scenario& sc, const RunResult& r) {
              m.min_separation, m.collisions, sc.metrics.collision_radius);
   fmt::print("  min obstacle clearance {:.3f} m   UAV-steps inside obstacles {}\n",
              m.min_obstacle_clearance, m.steps_inside_obstacles);
-  fmt::print("  clamps (UAV-steps): speed command {}, speed state {}, turn rate {}, climb rate {}\n",
-             m.clamps.speed_command, m.clamps.speed_state, m.clamps.turn_rate,
-             m.clamps.climb_rate);
-  // The rate at the neighbours per UAV it was reached with.
-  fmt::print("  {:.3g} agent-steps/s in the steps, metrics and outputs at {:.2f} mean neighbours "
-             "(setup {:.3f} s and {:.3f} s of lambda2 samples apart)\n",
-             r.agent_steps_per_s(sc.swarm.n_uav, sc.simulation.steps() - r.first_step), m.mean_neighbors,
-             r.setup_wall_s, r.lambda2_window_wall_s);
+  // Shares: flying at a limit now and then is normal; past half of the UAV-steps, a limit on
+  // the motion is a warning (run_warnings).
+  const double uav_steps = std::max(1.0, static_cast<double>(m.steps) * static_cast<double>(sc.swarm.n_uav));
+  const auto share = [&](std::int64_t count) { return 100.0 * static_cast<double>(count) / uav_steps; };
+  fmt::print("  limits active, % of UAV-steps: speed command {:.1f}, speed {:.1f}, turn rate {:.1f}, "
+             "climb rate {:.1f}\n",
+             share(m.clamps.speed_command), share(m.clamps.speed_state), share(m.clamps.turn_rate),
+             share(m.clamps.climb_rate));
+  fmt::print("  speed {:.3g} UAV-steps/s (the initial draw and sparse lambda2 samples not counted)\n",
+             r.agent_steps_per_s(sc.swarm.n_uav, sc.simulation.steps() - r.first_step));
   if (r.steps_beside_lambda2 > 0) {
     fmt::print("  lambda2 samples: {:.3f} s on a thread of their own, beside {} steps that ran "
-               "on one thread fewer (apart above too)\n",
+               "on one thread fewer\n",
                r.lambda2_sample_wall_s, r.steps_beside_lambda2);
   }
   const double n = static_cast<double>(std::max<std::int64_t>(sc.swarm.n_uav, 1));
@@ -122,8 +155,15 @@ void print_metrics(const Scenario& sc, const RunResult& r) {
              static_cast<double>(r.memory.graph) / n);
 }
 
+/// Prints the run's warnings on stderr, one line each; under --strict, any of them is exit 8.
+int report_warnings(const Scenario& sc, const RunResult& r, bool strict) {
+  const std::vector<RunWarning> warnings = run_warnings(sc, r);
+  for (const RunWarning& w : warnings) fmt::print(stderr, "warning: {}\n", w.message);
+  return strict && !warnings.empty() ? cli::exit_warnings : cli::exit_ok;
+}
+
 int cmd_run(const ScenarioOptions& opts, const std::string& out,
-            std::optional<double> checkpoint_every) {
+            std::optional<double> checkpoint_every, bool strict) {
   const Scenario sc = opts.load();
   const std::filesystem::path folder =
       out.empty() ? default_run_folder("runs", sc) : std::filesystem::path(out);
@@ -140,10 +180,11 @@ int cmd_run(const ScenarioOptions& opts, const std::string& out,
   }
   print_metrics(sc, result);
   fmt::print("  run folder: {}\n", folder.string());
-  return cli::exit_ok;
+  std::fflush(stdout);  // the summary before the warnings, where both go to one terminal
+  return report_warnings(sc, result, strict);
 }
 
-int cmd_resume(const std::string& folder) {
+int cmd_resume(const std::string& folder, bool strict) {
   RunResult result;
   {
     cli::Progress progress("step");
@@ -153,22 +194,8 @@ int cmd_resume(const std::string& folder) {
   fmt::print("resumed at step {} of {}\n", result.first_step, sc.simulation.steps());
   print_metrics(sc, result);
   fmt::print("  run folder: {}\n", folder);
-  return cli::exit_ok;
-}
-
-/// The name among `names` that `word` most likely misspells (at most two edits, and fewer
-/// than half its letters), or an empty string.
-std::string closest(std::string_view word, const std::vector<std::string>& names) {
-  std::string best;
-  std::size_t best_distance = 3;
-  for (const std::string& name : names) {
-    const std::size_t d = edit_distance(word, name);
-    if (d < best_distance && 2 * d < word.size()) {
-      best = name;
-      best_distance = d;
-    }
-  }
-  return best;
+  std::fflush(stdout);
+  return report_warnings(sc, result, strict);
 }
 
 /// "error: ..." for an unknown command or flag, with the likeliest one meant.
@@ -230,7 +257,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "wingflock: fixed-wing UAV swarm flocking with altitude consensus (Zhang & Duan, 2016).\n"
       "Exit codes: 0 ok, 1 internal error, 2 usage, 3 bad scenario, 4 missing input file, "
-      "5 output I/O error, 6 numerical failure, 7 nothing to resume."};
+      "5 output I/O error, 6 numerical failure, 7 nothing to resume, 8 warnings under --strict."};
   app.require_subcommand(1);
   app.set_version_flag("--version", version_text());
 
@@ -238,7 +265,7 @@ int main(int argc, char** argv) {
   std::string out;
   CLI::App* run = app.add_subcommand("run", "Run one simulation and write its run folder");
   run_opts.add_to(*run);
-  run->add_option("--out", out,
+  run->add_option("-o,--out", out,
                   "Run folder to create (must not exist; default: a new folder under runs/ named "
                   "after the scenario, method and seed)");
   std::optional<double> checkpoint_every;
@@ -246,12 +273,19 @@ int main(int argc, char** argv) {
                   "Write a checkpoint into the run folder every S seconds of simulated time, "
                   "from which `wingflock resume` goes on after a kill")
       ->check(CLI::PositiveNumber);
+  bool strict = false;
+  constexpr const char* strict_help =
+      "Exit with code 8 when the run has warnings (UAVs inside obstacles, collisions, a swarm "
+      "never connected after 10 s, the airspeed band, turn or climb rate limit active in over "
+      "half the UAV-steps); the run folder is complete either way";
+  run->add_flag("--strict", strict, strict_help);
 
   std::string resume_folder;
   CLI::App* resume = app.add_subcommand(
       "resume", "Go on with a killed run from the last checkpoint in its folder (written with "
                 "--checkpoint-every); ends with the files of the run that was not interrupted");
   resume->add_option("RUN_FOLDER", resume_folder, "The run folder")->required();
+  resume->add_flag("--strict", strict, strict_help);
 
   ScenarioOptions check_opts;
   CLI::App* check = app.add_subcommand("check", "Validate a scenario without running it");
@@ -324,8 +358,8 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*run) return cmd_run(run_opts, out, checkpoint_every);
-    if (*resume) return cmd_resume(resume_folder);
+    if (*run) return cmd_run(run_opts, out, checkpoint_every, strict);
+    if (*resume) return cmd_resume(resume_folder, strict);
     if (*check) return cmd_check(check_opts);
     if (*reproduce) return cli::run_reproduce(repro);
     if (*view) return cli::run_view(view_opts);

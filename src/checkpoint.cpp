@@ -99,6 +99,14 @@ std::string encode_checkpoint(const CheckpointFile& file) {
   std::vector<std::int32_t> pairs;  // flat: std::pair is not trivially copyable
   for (const auto& [i, j] : m.pairs) pairs.insert(pairs.end(), {i, j});
   w.put_all(pairs);
+  w.put(static_cast<std::uint64_t>(m.incursions.size()));
+  for (const ObstacleIncursions& o : m.incursions) {
+    w.put(o.obstacle);
+    w.put(o.uav_steps);
+    w.put(o.deepest);
+    w.put(o.first_t);
+    w.put_all(o.uavs);
+  }
   w.put(file.timeseries_bytes);
   w.put(file.states_bytes);
   w.put(fnv1a(w.bytes()));
@@ -156,6 +164,17 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   const auto pairs = r.get_all<std::int32_t>(r.left() / sizeof(std::int32_t));
   if (pairs.size() % 2 != 0) throw CheckpointFormatError("half a colliding pair");
   for (std::size_t k = 0; k < pairs.size(); k += 2) m.pairs.emplace_back(pairs[k], pairs[k + 1]);
+  const auto entered = r.get<std::uint64_t>();
+  if (entered > r.left()) throw CheckpointFormatError("a count of " + std::to_string(entered) + " obstacles entered");
+  for (std::uint64_t k = 0; k < entered; ++k) {
+    ObstacleIncursions o;
+    o.obstacle = r.get<std::int32_t>();
+    o.uav_steps = r.get<std::int64_t>();
+    o.deepest = r.get<double>();
+    o.first_t = r.get<double>();
+    o.uavs = r.get_all<std::int32_t>(most);
+    m.incursions.push_back(std::move(o));
+  }
   file.timeseries_bytes = r.get<std::uint64_t>();
   file.states_bytes = r.get<std::uint64_t>();
   if (r.left() != sizeof(std::uint64_t)) throw CheckpointFormatError("bytes left over after its end");

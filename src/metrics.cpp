@@ -701,6 +701,7 @@ struct ChunkMetrics {
   double min_clearance = std::numeric_limits<double>::infinity();
   std::int64_t inside = 0;
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  std::vector<Incursion> incursions;
 };
 
 }  // namespace
@@ -809,8 +810,7 @@ template <class Graph>
 StepMetrics measure_graph_step(const Scenario& scenario, double t,
                                std::span<const VehicleState> now, const Graph& graph,
                                const LeaderSample& leader, std::span<const VehicleState> next,
-                               std::vector<std::pair<std::int32_t, std::int32_t>>& collisions,
-                               Lambda2Memo* memo, ComponentSearch* search, Lambda2Sample* defer,
+                               StepEvents& events, Lambda2Memo* memo, ComponentSearch* search, Lambda2Sample* defer,
                                std::span<const double> nearest2) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   const std::size_t n = now.size();
@@ -867,6 +867,16 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
       }
     }
     clearance.add(now.subspan(begin, end - begin));
+    if (clearance.inside() > 0) [[unlikely]] {  // which UAVs, in which obstacles, how deep
+      for (std::size_t i = begin; i < end; ++i) {
+        for (std::size_t k = 0; k < scenario.obstacles.size(); ++k) {
+          const double rho = signed_distance(scenario.obstacles[k], now[i].position());
+          if (rho <= 0.0) {
+            c.incursions.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(k), -rho});
+          }
+        }
+      }
+    }
     c.position_sum = position_sum;
     c.kappa_sum = kappa_sum;
     c.min2 = min2;
@@ -884,7 +894,8 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
     min2 = std::min(min2, c.min2);
     m.min_clearance = std::min(m.min_clearance, c.min_clearance);
     m.inside += c.inside;
-    collisions.insert(collisions.end(), c.collisions.begin(), c.collisions.end());
+    events.collisions.insert(events.collisions.end(), c.collisions.begin(), c.collisions.end());
+    events.incursions.insert(events.incursions.end(), c.incursions.begin(), c.incursions.end());
   }
   m.degree_sum = degree_sum(graph);
 
@@ -987,11 +998,12 @@ StepView view_of_step(const Workspace& ws, double t, std::span<const VehicleStat
 }
 
 StepMetrics measure_step(const Scenario& scenario, const StepView& step, MeasureScratch& scratch) {
-  scratch.collisions.clear();
+  scratch.events.collisions.clear();
+  scratch.events.incursions.clear();
   return std::visit(
       [&](const auto* graph) {
         return measure_graph_step(scenario, step.t, step.now, *graph, step.leader, step.next,
-                                  scratch.collisions, &scratch.memo, &scratch.components,
+                                  scratch.events, &scratch.memo, &scratch.components,
                                   scratch.defer, step.nearest2);
       },
       step.graph);
@@ -1017,14 +1029,15 @@ RunMetricsAccumulator::RunMetricsAccumulator(std::size_t n_uav, const Sums& sums
       degree_sum_(sums.degree_sum),
       lambda2_steps_(sums.lambda2_steps),
       connected_steps_(sums.connected_steps),
-      pairs_(sums.pairs.begin(), sums.pairs.end()) {}
+      pairs_(sums.pairs.begin(), sums.pairs.end()),
+      incursions_(sums.incursions) {}
 
 RunMetricsAccumulator::Sums RunMetricsAccumulator::sums() const {
-  return {sum_, degree_sum_, lambda2_steps_, connected_steps_, {pairs_.begin(), pairs_.end()}};
+  return {sum_, degree_sum_, lambda2_steps_, connected_steps_, {pairs_.begin(), pairs_.end()},
+          incursions_};
 }
 
-void RunMetricsAccumulator::add(const StepMetrics& m,
-                                std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
+void RunMetricsAccumulator::add(const StepMetrics& m, const StepEvents& events,
                                 const ClampCounts& clamps) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   if (sum_.steps == 0) {
@@ -1042,14 +1055,28 @@ void RunMetricsAccumulator::add(const StepMetrics& m,
     sum_.lambda2_min = std::min(sum_.lambda2_min, m.lambda2);
     sum_.lambda2_largest_mean += m.lambda2_largest;
   }
-  connected_steps_ += m.connected ? 1 : 0;
+  if (m.connected) {
+    ++connected_steps_;
+    sum_.last_connected_t = m.t;
+  }
   sum_.min_separation = std::min(sum_.min_separation, m.min_separation);
   sum_.min_obstacle_clearance = std::min(sum_.min_obstacle_clearance, m.min_clearance);
   sum_.steps_inside_obstacles += m.inside;
   sum_.max_components = std::max(sum_.max_components, m.components);
   degree_sum_ += static_cast<double>(m.degree_sum);
-  if (!collisions.empty()) ++sum_.collision_steps;
-  pairs_.insert(collisions.begin(), collisions.end());
+  if (!events.collisions.empty()) ++sum_.collision_steps;
+  pairs_.insert(events.collisions.begin(), events.collisions.end());
+  for (const Incursion& in : events.incursions) {
+    auto at = std::lower_bound(incursions_.begin(), incursions_.end(), in.obstacle,
+                               [](const ObstacleIncursions& o, std::int32_t k) { return o.obstacle < k; });
+    if (at == incursions_.end() || at->obstacle != in.obstacle) {
+      at = incursions_.insert(at, ObstacleIncursions{in.obstacle, 0, 0.0, m.t, {}});
+    }
+    ++at->uav_steps;
+    at->deepest = std::max(at->deepest, in.depth);
+    const auto uav = std::lower_bound(at->uavs.begin(), at->uavs.end(), in.uav);
+    if (uav == at->uavs.end() || *uav != in.uav) at->uavs.insert(uav, in.uav);
+  }
   sum_.clamps += clamps;
 }
 

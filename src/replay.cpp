@@ -368,13 +368,14 @@ ReplayPayload make_replay_payload(std::span<const fs::path> runs, const ReplayOp
     }
 
     json run;
-    run["label"] = fmt::format("{} · {} · seed {}", sc.name, method_preset(sc.control),
+    run["label"] = fmt::format("{} · {} · seed {}", sc.name, variant_name(sc.control),
                                sc.simulation.seed);
     run["folder"] = folder_name(folder);
     run["scenario"] = sc.name;
     run["description"] = sc.description;
     run["flocking"] = to_string(sc.control.flocking);
     run["avoidance"] = to_string(sc.control.avoidance);
+    run["variant"] = variant_name(sc.control);
     run["seed"] = sc.simulation.seed;
     run["n_uav"] = n;
     run["shown_uav"] = info.shown_uav;

@@ -14,28 +14,28 @@ namespace wingflock {
 std::vector<Variant> ablation_variants() {
   const Override gains_b1{"control.altitude_consensus.c_ql", "1"};
   const Override gains_b2{"control.altitude_consensus.c_pl", "2"};
-  const auto pairing = [](const char* flocking, const char* avoidance) {
-    return std::vector<Override>{{"control.flocking", flocking}, {"control.avoidance", avoidance}};
-  };
-  std::vector<Variant> v{
-      {"normal", "normal flocking + basic APF (the paper's normal method)",
-       pairing("normal", "apf")},
-      {"normal+lm-apf", "normal flocking + improved APF", pairing("normal", "lm-apf")},
-      {"altitude-consensus+apf", "altitude consensus + basic APF",
-       pairing("altitude-consensus", "apf")},
-      {"proposed", "altitude consensus + improved APF (the paper's method)",
-       pairing("altitude-consensus", "lm-apf")},
-      {"altitude-consensus+apf/B", "altitude consensus + basic APF, c_ql = 1, c_pl = 2",
-       pairing("altitude-consensus", "apf")},
-      {"proposed/B", "the paper's method with c_ql = 1, c_pl = 2",
-       pairing("altitude-consensus", "lm-apf")},
-  };
-  for (Variant& b : v) {
-    if (b.name.ends_with("/B")) {
-      b.overrides.push_back(gains_b1);
-      b.overrides.push_back(gains_b2);
+  // Named as runs are (variant_name), the other gain reading with "/B".
+  const auto variant = [&](FlockingMethod flocking, AvoidanceMethod avoidance, const char* label,
+                           bool gains_b = false) {
+    Variant out{variant_name(flocking, avoidance), label,
+                {{"control.flocking", to_string(flocking)}, {"control.avoidance", to_string(avoidance)}}};
+    if (gains_b) {
+      out.name += "/B";
+      out.overrides.push_back(gains_b1);
+      out.overrides.push_back(gains_b2);
     }
-  }
+    return out;
+  };
+  using F = FlockingMethod;
+  using A = AvoidanceMethod;
+  std::vector<Variant> v{
+      variant(F::normal, A::apf, "normal flocking + basic APF (the paper's normal method)"),
+      variant(F::normal, A::lm_apf, "normal flocking + improved APF"),
+      variant(F::altitude_consensus, A::apf, "altitude consensus + basic APF"),
+      variant(F::altitude_consensus, A::lm_apf, "altitude consensus + improved APF (the paper's method)"),
+      variant(F::altitude_consensus, A::apf, "altitude consensus + basic APF, c_ql = 1, c_pl = 2", true),
+      variant(F::altitude_consensus, A::lm_apf, "the paper's method with c_ql = 1, c_pl = 2", true),
+  };
   return v;
 }
 
@@ -172,7 +172,7 @@ std::pair<std::size_t, std::size_t> paper_methods(const Reproduction& r) {
 }  // namespace
 
 std::string table3_csv(const Reproduction& r) {
-  std::string out = "case,method,metric,paper,n,mean,sd,ci95_low,ci95_high\n";
+  std::string out = "case,variant,metric,paper,n,mean,sd,ci95_low,ci95_high\n";
   const auto [vn, vp] = paper_methods(r);
   for (std::size_t c = 0; c < r.cases.size(); ++c) {
     for (const std::size_t v : {vn, vp}) {

@@ -94,23 +94,23 @@ class alignas(cache_line) StepMeasurer {
     taken_.taken = false;
     scratch_.defer = sample_beside_ ? &taken_ : nullptr;
     StepMetrics m = measure_step(scenario_, step, scratch_);
-    std::vector<std::pair<std::int32_t, std::int32_t>>& collisions = scratch_.collisions;
-    for (auto& [i, j] : collisions) {  // slots to UAVs, the smaller first
-      const auto a = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(i)));
-      const auto b = static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(j)));
-      std::tie(i, j) = std::minmax(a, b);
-    }
+    StepEvents& events = scratch_.events;
+    const auto uav = [&](std::int32_t slot) {
+      return static_cast<std::int32_t>(slots.uav_id(static_cast<std::size_t>(slot)));
+    };
+    for (auto& [i, j] : events.collisions) std::tie(i, j) = std::minmax(uav(i), uav(j));  // the smaller first
+    for (Incursion& in : events.incursions) in.uav = uav(in.uav);
     if (taken_.taken) {
       finish_sample();
-      held_.push_back({m, collisions, clamps});
+      held_.push_back({m, events, clamps});
       start_sample();
     } else if (!held_.empty()) {
-      held_.push_back({m, collisions, clamps});
+      held_.push_back({m, events, clamps});
       ++steps_beside_;
       if (solved_flag_.load(std::memory_order_acquire)) finish_sample();
     } else {
       lambda2_window_wall_s_ += m.lambda2_sample_wall_s;  // a sample solved in line, if any
-      report(m, collisions, clamps);
+      report(m, events, clamps);
     }
   }
   /// Measures the step of r, from the states `now` at t_k.
@@ -145,11 +145,14 @@ class alignas(cache_line) StepMeasurer {
     sampled.lambda2 = solved_.lambda2;
     sampled.lambda2_largest = solved_.lambda2_largest;
     sampled.lambda2_sample_wall_s = solved_.lambda2_sample_wall_s;
-    for (const Held& h : held_) report(h.m, h.collisions, h.clamps);
+    for (const Held& h : held_) report(h.m, h.events, h.clamps);
     held_.clear();
   }
 
   [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
+  [[nodiscard]] const std::vector<ObstacleIncursions>& incursions() const {
+    return accumulator_.incursions();
+  }
   [[nodiscard]] RunMetricsAccumulator::Sums sums() const { return accumulator_.sums(); }
   [[nodiscard]] double lambda2_sample_wall_s() const { return lambda2_sample_wall_s_; }
   /// Wall time while a sparse sample ran: in line, the samples; beside the steps, from each
@@ -162,14 +165,13 @@ class alignas(cache_line) StepMeasurer {
   /// A step measured while a sample is being solved, held until its value is in.
   struct Held {
     StepMetrics m;
-    std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+    StepEvents events;
     ClampCounts clamps;
   };
 
   /// Folds and reports one step's metrics.
-  void report(const StepMetrics& m, std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
-              const ClampCounts& clamps) {
-    accumulator_.add(m, collisions, clamps);
+  void report(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps) {
+    accumulator_.add(m, events, clamps);
     lambda2_sample_wall_s_ += m.lambda2_sample_wall_s;
     if (hooks_.on_step) hooks_.on_step(m);
     if (hooks_.keep_series) result_.series.push_back(m);
@@ -437,6 +439,7 @@ RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks&
   if (on_snapshot) on_snapshot(state);  // the final snapshot, at T
 
   result.metrics = measurer.result();
+  result.incursions = measurer.incursions();
   result.lambda2_sample_wall_s = measurer.lambda2_sample_wall_s();
   result.lambda2_window_wall_s = measurer.lambda2_window_wall_s();
   result.steps_beside_lambda2 = measurer.steps_beside_lambda2();

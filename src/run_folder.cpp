@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 
 fs::path default_run_folder(const fs::path& root, const Scenario& scenario) {
   const std::string base = fmt::format("{}-{}-seed{}", scenario.name,
-                                       method_preset(scenario.control), scenario.simulation.seed);
+                                       variant_name(scenario.control), scenario.simulation.seed);
   fs::path folder = root / base;
   for (int k = 2; fs::exists(folder); ++k) folder = root / fmt::format("{}-{}", base, k);
   return folder;
@@ -88,11 +88,17 @@ void write_text_file(const fs::path& path, const std::string& text) {
 std::string summary_json(const Scenario& scenario, const RunResult& result) {
   const RunMetrics& m = result.metrics;
   nlohmann::ordered_json j;
-  j["schema"] = 1;
+  const ControlParams& control = scenario.control;
+  j["schema"] = 2;
   j["scenario"] = scenario.name;
-  j["method"] = to_string(scenario.control.flocking);
-  j["avoidance"] = to_string(scenario.control.avoidance);
-  j["preset"] = method_preset(scenario.control);
+  j["flocking"] = to_string(control.flocking);
+  j["avoidance"] = to_string(control.avoidance);
+  if (const char* preset = method_preset(control.flocking, control.avoidance)) {
+    j["preset"] = preset;
+  } else {
+    j["preset"] = nullptr;
+  }
+  j["variant"] = variant_name(control);
   j["seed"] = scenario.simulation.seed;
   j["n_uav"] = scenario.swarm.n_uav;
   j["dt"] = scenario.simulation.dt;
@@ -124,7 +130,22 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
         {"speed_state", m.clamps.speed_state},
         {"turn_rate", m.clamps.turn_rate},
         {"climb_rate", m.clamps.climb_rate}}},
+      {"last_connected_t", json_number(m.last_connected_t)},
   };
+  nlohmann::ordered_json entered = nlohmann::ordered_json::array();
+  for (const ObstacleIncursions& o : result.incursions) {
+    entered.push_back({{"obstacle", o.obstacle},
+                       {"uav_steps", o.uav_steps},
+                       {"deepest", o.deepest},
+                       {"first_t", o.first_t},
+                       {"uavs", o.uavs}});
+  }
+  j["metrics"]["obstacles_entered"] = std::move(entered);
+  nlohmann::ordered_json warnings = nlohmann::ordered_json::array();
+  for (const RunWarning& w : run_warnings(scenario, result)) {
+    warnings.push_back({{"kind", w.kind}, {"message", w.message}});
+  }
+  j["warnings"] = std::move(warnings);
   j["state_hash"] = fmt::format("{:016x}", result.state_hash);
   return j.dump(2) + "\n";
 }

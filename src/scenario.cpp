@@ -52,15 +52,21 @@ const char* to_string(AvoidanceMethod m) { return m == AvoidanceMethod::apf ? "a
 
 const char* to_string(Integrator m) { return m == Integrator::rk4 ? "rk4" : "euler"; }
 
-const char* method_preset(const ControlParams& control) {
-  if (control.flocking == FlockingMethod::normal && control.avoidance == AvoidanceMethod::apf) {
-    return "normal";
-  }
-  if (control.flocking == FlockingMethod::altitude_consensus &&
-      control.avoidance == AvoidanceMethod::lm_apf) {
+const char* method_preset(FlockingMethod flocking, AvoidanceMethod avoidance) {
+  if (flocking == FlockingMethod::normal && avoidance == AvoidanceMethod::apf) return "normal";
+  if (flocking == FlockingMethod::altitude_consensus && avoidance == AvoidanceMethod::lm_apf) {
     return "proposed";
   }
-  return "custom";
+  return nullptr;
+}
+
+std::string variant_name(FlockingMethod flocking, AvoidanceMethod avoidance) {
+  if (const char* preset = method_preset(flocking, avoidance)) return preset;
+  return std::string(to_string(flocking)) + "+" + to_string(avoidance);
+}
+
+std::string variant_name(const ControlParams& control) {
+  return variant_name(control.flocking, control.avoidance);
 }
 
 }  // namespace wingflock

@@ -875,7 +875,7 @@ void validate(const Scenario& s, const Context& ctx) {
   Checker checker(ctx, "");
   checker.write(copy);
 
-  // The name becomes the name of a folder (runs/<name>-<preset>-seed<N>, reproduce's case
+  // The name becomes the name of a folder (runs/<name>-<variant>-seed<N>, reproduce's case
   // folders): a scenario from elsewhere must not choose where files go.
   require(is_safe_name(s.name), "name",
           fmt::format("`{}` is not a name for a folder (expected 1 to 64 letters, digits, '.', "

@@ -436,10 +436,37 @@ TEST_F(Cli, AMistypedCommandOrFlagNamesTheOneMeant) {
   const Outcome flag = run("run " + case1() + " --methd proposed");
   EXPECT_EQ(flag.code, 2);
   EXPECT_NE(flag.err.find("unknown flag `--methd` (did you mean `--method`?)"), std::string::npos) << flag.err;
+  const Outcome value = run("run " + case1() + " --method propsed");
+  EXPECT_EQ(value.code, 2);
+  EXPECT_NE(value.err.find("--method: `propsed` is not one of normal, proposed (did you mean `proposed`?)"),
+            std::string::npos) << value.err;
   const Outcome far = run("reproduce --frobnicate");
   EXPECT_EQ(far.code, 2);
   EXPECT_NE(far.err.find("unknown flag `--frobnicate`\n"), std::string::npos) << far.err;
   EXPECT_FALSE(fs::exists(dir_ / "runs"));
+}
+
+TEST_F(Cli, ARunThroughAnObstacleWarnsAndStrictMakesItFail) {
+  // A tower on the leader's path, barely repelling: UAVs fly into it.
+  const std::string through = case1() + " --duration 30 --set control.potential.eta=1 "
+                              "--set obstacles.0.axis=[200,0] --set obstacles.0.radius=15";
+  const Outcome o = run("run " + through + " --out a");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.err.find("warning: "), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find(" entered obstacle 0 (cylinder at (200, 0) m, radius 15 m): "), std::string::npos) << o.err;
+  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << "one line a warning: " << o.err;
+  const std::string summary = slurp(dir_ / "a" / "summary.json");
+  EXPECT_NE(summary.find("\"warnings\": [\n    {\n      \"kind\": \"obstacle\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"obstacles_entered\": [\n      {\n        \"obstacle\": 0,"), std::string::npos) << summary;
+
+  const Outcome strict = run("run " + through + " --out b --strict");
+  EXPECT_EQ(strict.code, 8) << strict.err;
+  EXPECT_TRUE(fs::exists(dir_ / "b" / "summary.json")) << "the folder is complete all the same";
+  // The paper's run has none: no warning, exit 0 under --strict, an empty list.
+  const Outcome clean = run("run " + case1() + " --duration 30 --out c --strict");
+  EXPECT_EQ(clean.code, 0) << clean.err;
+  EXPECT_TRUE(clean.err.empty()) << clean.err;
+  EXPECT_NE(slurp(dir_ / "c" / "summary.json").find("\"warnings\": []"), std::string::npos);
 }
 
 TEST_F(Cli, VersionSaysWhatTheBuildCanDo) {

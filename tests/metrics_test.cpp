@@ -37,7 +37,7 @@ StepMetrics measure_step(const Scenario& sc, double t, std::span<const VehicleSt
   step.leader = leader;
   step.nearest2 = nearest2;
   const StepMetrics m = measure_step(sc, step, scratch);
-  collisions = scratch.collisions;
+  collisions = scratch.events.collisions;
   return m;
 }
 
@@ -161,6 +161,34 @@ TEST(MeasureStep, TrackingErrorsSeparationAndObstacles) {
   EXPECT_EQ(m.inside, 1);
   EXPECT_NEAR(m.min_clearance, -2.0, 1e-12);
   EXPECT_TRUE(collisions.empty());
+}
+
+TEST(MeasureStep, NamesTheUavsInsideEachObstacleAndHowDeep) {
+  Scenario sc;
+  // UAV 2 inside the cylinder (2 m deep) and the sphere within it (1 m); UAV 1 just outside.
+  sc.obstacles = {Cylinder{{0.0, 50.0}, 5.0, {}, {}}, Sphere{{0.0, 47.0, 100.0}, 1.0}};
+  const std::vector<VehicleState> uav{{-3, 0, 101, 10, 0, 0}, {0, 44.9, 100, 10, 0, 0}, {0, 47, 100, 10, 0, 0}};
+  std::vector<Vec3> q;
+  for (const auto& v : uav) q.push_back(v.position());
+  NeighborGraph g;
+  find_neighbors_brute_force(q, sc.control.r, g);
+  MeasureScratch scratch;
+  StepView step;
+  step.now = uav;
+  step.next = uav;
+  step.graph = &g;
+  const StepMetrics m = measure_step(sc, step, scratch);
+  EXPECT_EQ(m.inside, 1);
+  ASSERT_EQ(scratch.events.incursions.size(), 2u);
+  EXPECT_EQ(scratch.events.incursions[0].uav, 2);
+  EXPECT_EQ(scratch.events.incursions[0].obstacle, 0);
+  EXPECT_NEAR(scratch.events.incursions[0].depth, 2.0, 1e-12);
+  EXPECT_EQ(scratch.events.incursions[1].obstacle, 1);
+  EXPECT_NEAR(scratch.events.incursions[1].depth, 1.0, 1e-12);
+  // The next step outside: the list is the step's own.
+  const std::vector<VehicleState> out{uav[0], uav[1], {0, 60, 100, 10, 0, 0}};
+  (void)measure_step(sc, StepView{0.0, out, out, &g, {}, {}}, scratch);
+  EXPECT_TRUE(scratch.events.incursions.empty());
 }
 
 TEST(MeasureStep, SeparationOfAnEdgelessGraphAndCollisions) {
@@ -750,7 +778,8 @@ TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
   b.connected = false;
   b.components = 3;
   b.degree_sum = 4;
-  const std::vector<std::pair<std::int32_t, std::int32_t>> pair{{0, 1}};
+  b.t = 0.025;
+  const StepEvents pair{{{0, 1}}, {}};
   ClampCounts clamps;
   clamps.turn_rate = 2;
   acc.add(a, pair, clamps);
@@ -766,6 +795,34 @@ TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
   EXPECT_EQ(r.max_components, 3);
   EXPECT_EQ(r.mean_neighbors, 1.5);
   EXPECT_EQ(r.clamps.turn_rate, 4);
+  EXPECT_EQ(r.last_connected_t, 0.0);
+}
+
+TEST(RunMetrics, ObstaclesEnteredByWhomHowLongHowDeep) {
+  RunMetricsAccumulator acc(4);
+  StepMetrics a;
+  a.t = 1.0;
+  StepMetrics b = a;
+  b.t = 1.025;
+  acc.add(a, StepEvents{{}, {{3, 1, 0.5}}}, {});
+  acc.add(b, StepEvents{{}, {{2, 1, 0.8}, {3, 0, 0.1}, {3, 1, 0.2}}}, {});
+  const std::vector<ObstacleIncursions>& in = acc.incursions();
+  ASSERT_EQ(in.size(), 2u);
+  EXPECT_EQ(in[0].obstacle, 0);
+  EXPECT_EQ(in[0].uav_steps, 1);
+  EXPECT_EQ(in[0].first_t, 1.025);
+  EXPECT_EQ(in[0].uavs, std::vector<std::int32_t>{3});
+  EXPECT_EQ(in[1].obstacle, 1);
+  EXPECT_EQ(in[1].uav_steps, 3);
+  EXPECT_EQ(in[1].deepest, 0.8);
+  EXPECT_EQ(in[1].first_t, 1.0);
+  EXPECT_EQ(in[1].uavs, (std::vector<std::int32_t>{2, 3}));
+  EXPECT_TRUE(std::isnan(acc.result().last_connected_t));  // never connected
+  // A run resumed from the sums goes on with them.
+  RunMetricsAccumulator resumed(4, acc.sums());
+  resumed.add(b, StepEvents{{}, {{1, 0, 0.3}}}, {});
+  EXPECT_EQ(resumed.incursions()[0].uavs, (std::vector<std::int32_t>{1, 3}));
+  EXPECT_EQ(resumed.incursions()[0].deepest, 0.3);
 }
 
 }  // namespace

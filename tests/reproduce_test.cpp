@@ -48,7 +48,7 @@ TEST(Reproduce, RunsEveryCaseVariantAndSeed) {
 TEST(Reproduce, Table3FilesAreWellFormed) {
   const Reproduction& r = tiny();
   const std::string csv = table3_csv(r);
-  EXPECT_TRUE(csv.starts_with("case,method,metric,paper,n,mean,sd,ci95_low,ci95_high\n"));
+  EXPECT_TRUE(csv.starts_with("case,variant,metric,paper,n,mean,sd,ci95_low,ci95_high\n"));
   EXPECT_EQ(lines(csv), 1u + 2 * 2 * 4);
   EXPECT_NE(csv.find("case1,normal,e_q_bar,4.57,3,"), std::string::npos);
   EXPECT_NE(csv.find("case2,proposed,Lambda,0.9909,3,"), std::string::npos);

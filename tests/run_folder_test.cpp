@@ -1,5 +1,6 @@
 #include "wingflock/run_folder.hpp"
 
+#include "wingflock/reproduce.hpp"
 #include "wingflock/scenario_io.hpp"
 
 #include "test_support.hpp"
@@ -68,7 +69,7 @@ TEST(RunFolder, FilesHaveTheSpecColumnsAndRows) {
   const std::string states = read(dir / "states.csv");
   EXPECT_EQ(std::count(states.begin(), states.end(), '\n'), 1 + 20 * 21);  // t_0, t_4 .. t_80
   const std::string summary = read(dir / "summary.json");
-  for (const char* key : {"\"schema\": 1", "\"scenario\": \"case1\"", "\"kappa_bar\"",
+  for (const char* key : {"\"schema\": 2", "\"scenario\": \"case1\"", "\"kappa_bar\"",
                           "\"Lambda\"", "\"clamps\"", "\"steps\": 80", "\"state_hash\""}) {
     EXPECT_NE(summary.find(key), std::string::npos) << key;
   }
@@ -114,6 +115,31 @@ TEST(RunFolder, ExistingFolderIsNeverOverwritten) {
   EXPECT_EQ(first.filename(), "case1-proposed-seed1");
   (void)run_to_folder(sc, first);
   EXPECT_EQ(default_run_folder(tmp.path(), sc).filename(), "case1-proposed-seed1-2");
+}
+
+TEST(RunFolder, APairingHasOneNameInTheFolderTheSummaryAndReproduce) {
+  TempDir tmp;
+  Scenario sc = short_case("case1", 0.25);
+  sc.control.flocking = FlockingMethod::altitude_consensus;
+  sc.control.avoidance = AvoidanceMethod::apf;
+  const fs::path folder = default_run_folder(tmp.path(), sc);
+  EXPECT_EQ(folder.filename(), "case1-altitude-consensus+apf-seed1");
+  (void)run_to_folder(sc, folder);
+  const std::string summary = read(folder / "summary.json");
+  for (const char* key : {"\"flocking\": \"altitude-consensus\"", "\"avoidance\": \"apf\"",
+                          "\"preset\": null", "\"variant\": \"altitude-consensus+apf\""}) {
+    EXPECT_NE(summary.find(key), std::string::npos) << key;
+  }
+  EXPECT_EQ(summary.find("\"method\""), std::string::npos);
+  // reproduce's rows carry the same names.
+  std::vector<std::string> names;
+  for (const Variant& v : ablation_variants()) names.push_back(v.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"normal", "normal+lm-apf", "altitude-consensus+apf",
+                                             "proposed", "altitude-consensus+apf/B", "proposed/B"}));
+  sc.control.avoidance = AvoidanceMethod::lm_apf;
+  (void)run_to_folder(sc, tmp.path() / "p");
+  EXPECT_NE(read(tmp.path() / "p" / "summary.json").find("\"preset\": \"proposed\""),
+            std::string::npos);
 }
 
 TEST(RunFolder, StatesAreDecimatedOrLeftOut) {

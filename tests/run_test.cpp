@@ -348,3 +348,95 @@ TEST(Run, GoldenStateHash) {
 
 }  // namespace
 }  // namespace wingflock
+
+namespace wingflock {
+namespace {
+
+TEST(Run, NamesTheUavsEachObstacleHeldWhenAndHowDeep) {
+  // 300 UAVs, stepped in cell order (slots are not UAVs): a ball around the initial draw holds
+  // some from the start, a weakly repelling tower stands ahead. The run's account of each
+  // obstacle against one taken UAV by UAV from every snapshot measured (t_0 .. t_{K-1}).
+  Scenario sc = load_scenario_file(test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+                                   {{"swarm.n_uav", "300"},
+                                    {"simulation.duration", "8"},
+                                    {"control.potential.eta", "1"}});
+  sc.obstacles = {Sphere{{0.0, 0.0, 100.0}, 60.0}, Cylinder{{150.0, 0.0}, 25.0, {}, {}}};
+  in_line_and_beside([&](bool beside) {
+    std::vector<ObstacleIncursions> expected(sc.obstacles.size());
+    for (std::size_t k = 0; k < expected.size(); ++k) expected[k].obstacle = static_cast<std::int32_t>(k);
+    RunHooks hooks;
+    hooks.measure_beside = beside;
+    hooks.on_snapshot = [&](const SwarmState& s) {
+      if (s.step == sc.simulation.steps()) return;  // the final state is not measured
+      for (std::size_t slot = 0; slot < s.uav.size(); ++slot) {
+        const auto id = static_cast<std::int32_t>(s.uav_id(slot));
+        for (ObstacleIncursions& e : expected) {
+          const double rho = signed_distance(sc.obstacles[static_cast<std::size_t>(e.obstacle)],
+                                             s.uav[slot].position());
+          if (rho > 0.0) continue;
+          if (e.uav_steps++ == 0) e.first_t = s.t;
+          e.deepest = std::max(e.deepest, -rho);
+          if (std::find(e.uavs.begin(), e.uavs.end(), id) == e.uavs.end()) e.uavs.push_back(id);
+        }
+      }
+    };
+    const RunResult r = simulate(sc, hooks);
+    std::erase_if(expected, [](const ObstacleIncursions& e) { return e.uav_steps == 0; });
+    for (ObstacleIncursions& e : expected) std::sort(e.uavs.begin(), e.uavs.end());
+    ASSERT_EQ(expected.size(), 2u) << "the scenario no longer sends UAVs into both obstacles";
+    ASSERT_EQ(r.incursions.size(), expected.size()) << beside;
+    for (std::size_t k = 0; k < expected.size(); ++k) {
+      EXPECT_EQ(r.incursions[k].obstacle, expected[k].obstacle) << beside;
+      EXPECT_EQ(r.incursions[k].uav_steps, expected[k].uav_steps) << beside;
+      EXPECT_EQ(r.incursions[k].deepest, expected[k].deepest) << beside;
+      EXPECT_EQ(r.incursions[k].first_t, expected[k].first_t) << beside;
+      EXPECT_EQ(r.incursions[k].uavs, expected[k].uavs) << beside;
+    }
+    EXPECT_EQ(expected[0].first_t, 0.0) << "the ball holds UAVs from the start";
+  });
+}
+
+TEST(Run, WarnsOfWhatDefeatsARun) {
+  Scenario sc = load_scenario_file(test::paper_scenario("case1"));
+  RunResult r;
+  RunMetrics& m = r.metrics;
+  m.steps = sc.simulation.steps();  // 3200 steps of 20 UAVs: 64 000 UAV-steps
+  m.last_connected_t = 79.975;
+  EXPECT_TRUE(run_warnings(sc, r).empty());
+
+  r.incursions = {{1, 639, 6.614, 17.25, {2, 5, 7}}};
+  m.collisions = 2;
+  m.collision_steps = 3;
+  m.min_separation = 0.42;
+  m.last_connected_t = 9.975;  // the last step before 10 s
+  m.clamps.turn_rate = 32001;  // just over half
+  m.clamps.climb_rate = 32000;  // half: no warning
+  m.clamps.speed_command = 64000;  // the command's clamp: never a warning
+  const std::vector<RunWarning> w = run_warnings(sc, r);
+  ASSERT_EQ(w.size(), 4u);
+  EXPECT_EQ(w[0].kind, "obstacle");
+  EXPECT_EQ(w[0].message, "3 UAVs (2, 5 and 7) entered obstacle 1 (cylinder at (200, -30) m, "
+                          "radius 8 m): 639 UAV-steps inside from t = 17.25 s, 6.61 m deep at most");
+  EXPECT_EQ(w[1].kind, "collision");
+  EXPECT_EQ(w[1].message, "2 pairs of UAVs came closer than 1 m (metrics.collision_radius) at 3 "
+                          "steps; the closest 0.42 m apart");
+  EXPECT_EQ(w[2].kind, "disconnected");
+  EXPECT_EQ(w[2].message, "the swarm was never connected after t = 10 s (last at t = 9.975 s; "
+                          "at most 0 components)");
+  EXPECT_EQ(w[3].kind, "clamp");
+  EXPECT_NE(w[3].message.find("turn rate"), std::string::npos);
+  EXPECT_NE(w[3].message.find("50.0 %"), std::string::npos);
+
+  m.last_connected_t = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(run_warnings(sc, r)[2].message.find("the swarm was never connected ("), 0u);
+  // A run that ends before 10 s is not judged on its connection.
+  m.steps = 400;
+  for (const RunWarning& each : run_warnings(sc, r)) EXPECT_NE(each.kind, "disconnected");
+  // Twelve UAVs are named by their first eight.
+  r.incursions[0].uavs = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+  EXPECT_NE(run_warnings(sc, r)[0].message.find("12 UAVs (0, 1, 2, 3, 4, 5, 6, 7 and 4 more)"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace wingflock

@@ -170,10 +170,24 @@ struct StepView {
 /// The StepView of the step `ws` just took from the states it left in ws.next to `next`.
 [[nodiscard]] StepView view_of_step(const Workspace& ws, double t, std::span<const VehicleState> next);
 
-/// What measure_step keeps from step to step, and the pairs it found.
-struct MeasureScratch {
-  /// (output) the pairs of slots (i, j), i < j, closer than the collision radius at t_k
+/// A UAV inside an obstacle at a step.
+struct Incursion {
+  std::int32_t uav = 0;       ///< its slot (from measure_step) or its number
+  std::int32_t obstacle = 0;  ///< index in scenario.obstacles
+  double depth = 0.0;         ///< how far inside, -rho >= 0 [m]
+};
+
+/// What measure_step found at a step beside its StepMetrics: the events a run reports UAV by UAV.
+struct StepEvents {
+  /// the pairs (i, j), i < j, closer than the collision radius at t_k
   std::vector<std::pair<std::int32_t, std::int32_t>> collisions;
+  /// the UAVs inside an obstacle at t_k, one entry per UAV and obstacle it is in
+  std::vector<Incursion> incursions;
+};
+
+/// What measure_step keeps from step to step, and the events it found.
+struct MeasureScratch {
+  StepEvents events;            ///< (output) the step's events, UAVs by slot
   Lambda2Memo memo;             ///< lambda2 of graphs seen lately (the same values, sooner)
   ComponentSearch components;   ///< the component search's arrays (their contents: scratch)
   /// Where set, a sparse lambda2 sample is not solved but left here (Lambda2Sample).
@@ -181,7 +195,7 @@ struct MeasureScratch {
 };
 
 /// Measures the step: the snapshot at t_k and the step from it to t_k + dt. Pairs closer than
-/// the collision radius go to scratch.collisions. lambda2 of a graph (or of a disconnected
+/// the collision radius and UAVs inside obstacles go to scratch.events. lambda2 of a graph (or of a disconnected
 /// graph's largest component) seen lately is taken from the memo instead of solved again (the
 /// same value).
 [[nodiscard]] StepMetrics measure_step(const Scenario& scenario, const StepView& step,
@@ -206,6 +220,17 @@ struct RunMetrics {
   std::int64_t max_components = 0; ///< largest number of connected components
   double mean_neighbors = 0.0;     ///< mean number of neighbours per UAV over the run
   ClampCounts clamps;              ///< clamps that bit, per kind, in UAV-steps
+  /// the last t_k at which the graph was connected [s]; NaN if it never was
+  double last_connected_t = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The UAVs that entered one obstacle over a run.
+struct ObstacleIncursions {
+  std::int32_t obstacle = 0;       ///< index in scenario.obstacles
+  std::int64_t uav_steps = 0;      ///< UAV-steps inside it
+  double deepest = 0.0;            ///< the deepest a UAV went inside [m]
+  double first_t = 0.0;            ///< the first t_k with a UAV inside [s]
+  std::vector<std::int32_t> uavs;  ///< the UAVs that were inside, ascending
 };
 
 /// Accumulates StepMetrics into RunMetrics; sums are in step order, so results are exact
@@ -220,15 +245,18 @@ class RunMetricsAccumulator {
     std::int64_t lambda2_steps = 0;  ///< steps with lambda2
     std::int64_t connected_steps = 0;
     std::vector<std::pair<std::int32_t, std::int32_t>> pairs;  ///< colliding pairs, ascending
+    std::vector<ObstacleIncursions> incursions;  ///< by obstacle, ascending; only those entered
   };
 
   explicit RunMetricsAccumulator(std::size_t n_uav) : n_uav_(n_uav) {}
   /// Goes on from the sums another accumulator of the same run left.
   RunMetricsAccumulator(std::size_t n_uav, const Sums& sums);
-  void add(const StepMetrics& m, std::span<const std::pair<std::int32_t, std::int32_t>> collisions,
-           const ClampCounts& clamps);
+  /// Folds a step in, with its events (UAVs by number).
+  void add(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps);
   [[nodiscard]] RunMetrics result() const;
   [[nodiscard]] Sums sums() const;
+  /// The obstacles UAVs entered, ascending.
+  [[nodiscard]] const std::vector<ObstacleIncursions>& incursions() const { return incursions_; }
 
  private:
   std::size_t n_uav_;
@@ -237,6 +265,7 @@ class RunMetricsAccumulator {
   std::int64_t lambda2_steps_ = 0;
   std::int64_t connected_steps_ = 0;
   std::set<std::pair<std::int32_t, std::int32_t>> pairs_;
+  std::vector<ObstacleIncursions> incursions_;
 };
 
 }  // namespace wingflock

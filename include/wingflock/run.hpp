@@ -54,6 +54,7 @@ struct RunHooks {
 struct RunResult {
   std::vector<StepMetrics> series;  ///< (steps) metrics of every step k = 0 .. steps - 1, if kept
   RunMetrics metrics;               ///< run-level metrics
+  std::vector<ObstacleIncursions> incursions;  ///< the obstacles UAVs entered, ascending
   SwarmState final_state;           ///< state at T, UAV k in slot k
   std::uint64_t state_hash = 0;     ///< FNV-1a hash of the final state's bytes
   double wall_time_s = 0.0;         ///< wall time of the run: the setup, the steps, the metrics [s]
@@ -92,6 +93,21 @@ struct RunResult {
 /// not fit the scenario (another swarm size, a step beyond the end).
 [[nodiscard]] RunResult resume(const Scenario& scenario, const RunCheckpoint& from,
                                const RunHooks& hooks = {});
+
+/// Something in a finished run that may defeat its purpose, in one line.
+struct RunWarning {
+  std::string kind;     ///< "obstacle", "collision", "disconnected" or "clamp"
+  std::string message;  ///< what happened, with the UAVs, obstacle and figures it concerns
+};
+
+/// The swarm is expected to have gathered from its initial draw by then [s].
+inline constexpr double settle_time_s = 10.0;
+
+/// The run's warnings, in this order: for each obstacle UAVs entered, which UAVs, for how many
+/// UAV-steps and how deep; colliding pairs; a swarm never connected at or after settle_time_s
+/// (when the run gets that far); each limit on the motion (airspeed band, turn rate, climb
+/// rate) active in more than half of the UAV-steps.
+[[nodiscard]] std::vector<RunWarning> run_warnings(const Scenario& scenario, const RunResult& result);
 
 /// FNV-1a 64-bit hash of the state's time, vehicle states and damping, byte by byte, in UAV
 /// order (the same for any arrangement of the slots).

@@ -17,7 +17,7 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// `runs/<name>-<preset>-seed<N>` under `root`, with `-2`, `-3`, ... appended while the
+/// `runs/<name>-<variant>-seed<N>` (variant_name) under `root`, with `-2`, `-3`, ... appended while the
 /// folder exists, so that no run is ever overwritten.
 [[nodiscard]] std::filesystem::path default_run_folder(const std::filesystem::path& root,
                                                        const Scenario& scenario);

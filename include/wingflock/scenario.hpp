@@ -96,8 +96,14 @@ void scale_geometry(Scenario& scenario, double factor);
 [[nodiscard]] const char* to_string(AvoidanceMethod m);  ///< "apf" or "lm-apf"
 [[nodiscard]] const char* to_string(Integrator m);       ///< "rk4" or "euler"
 
-/// "normal" (normal flocking + basic APF), "proposed" (altitude consensus + improved APF), or
-/// "custom" for the two ablation pairings.
-[[nodiscard]] const char* method_preset(const ControlParams& control);
+/// The paper's method whose pairing this is: "normal" (normal flocking + basic APF) or
+/// "proposed" (altitude consensus + improved APF); nullptr for the two other pairings.
+[[nodiscard]] const char* method_preset(FlockingMethod flocking, AvoidanceMethod avoidance);
+
+/// The name of a pairing wherever one is shown or becomes a path (run folders, summary.json's
+/// `variant`, reproduce's rows, the replay): its preset where it is one, else
+/// "<flocking>+<avoidance>", e.g. "altitude-consensus+apf".
+[[nodiscard]] std::string variant_name(FlockingMethod flocking, AvoidanceMethod avoidance);
+[[nodiscard]] std::string variant_name(const ControlParams& control);
 
 }  // namespace wingflock
