@@ -125,7 +125,8 @@ int run_reproduce(const ReproduceOptions& options) {
   fmt::print("{}\n", plain_text(table3_markdown(r)));  // the files keep the Markdown
   fmt::print("{} runs ({} seeds x {} variants x {} cases) in {:.1f} s, {:.1f} s in all.\n",
              r.runs.size(), r.seeds.size(), r.variants.size(), r.cases.size(), run_seconds, total);
-  fmt::print("Tables, ablation, representative runs and figures: {}\n", out.string());
+  fmt::print("Tables, ablation, representative runs{}: {}\n", options.figures ? " and figures" : "",
+             out.string());
   if (viewer) {
     fmt::print("3D replays, normal | proposed (open in a browser): {}\n", fmt::join(replays, ", "));
   } else {

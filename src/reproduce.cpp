@@ -87,7 +87,8 @@ const std::vector<MetricColumn>& table3_metrics() {
       {"kappa_bar", "kappa_bar", [](const RunMetrics& x) { return x.kappa_bar; }, 1.0, 3, false},
       {"e_q_bar", "e_q_bar [m]", [](const RunMetrics& x) { return x.e_q_bar; }, 1.0, 2, false},
       {"e_h_bar", "e_h_bar [m]", [](const RunMetrics& x) { return x.e_h_bar; }, 1.0, 2, false},
-      {"Lambda", "Lambda [%]", [](const RunMetrics& x) { return x.Lambda; }, 100.0, 2, true},
+      {"Lambda", "Lambda [%]", [](const RunMetrics& x) { return x.Lambda; }, 100.0, 2, true,
+       Domain::share},
   };
   return m;
 }
@@ -103,13 +104,17 @@ const std::vector<MetricColumn>& ablation_metrics() {
                    [](const RunMetrics& x) { return x.min_obstacle_clearance; }, 1.0, 2, true});
     all.push_back({"steps_inside_obstacles", "inside obstacles [UAV-steps]",
                    [](const RunMetrics& x) { return static_cast<double>(x.steps_inside_obstacles); },
-                   1.0, 0, false});
+                   1.0, 0, false, Domain::count});
     all.push_back({"turn_rate_clamps", "turn-rate clamps [UAV-steps]",
                    [](const RunMetrics& x) { return static_cast<double>(x.clamps.turn_rate); },
-                   1.0, 0, false});
+                   1.0, 0, false, Domain::count});
     return all;
   }();
   return m;
+}
+
+SampleSummary summarize(const MetricColumn& m, std::span<const double> x) {
+  return m.domain == Domain::real ? summarize(x) : summarize_bootstrap(x);
 }
 
 std::vector<double> sample(const Reproduction& r, std::size_t c, std::size_t v,
@@ -155,10 +160,6 @@ const char* better(const PairedComparison& pc, const MetricColumn& m) {
   return (pc.mean_diff < 0) != m.higher_is_better ? "proposed" : "normal";
 }
 
-const char* lower(const PairedComparison& pc) {
-  return pc.mean_diff < 0 ? "proposed" : pc.mean_diff > 0 ? "normal" : "equal";
-}
-
 std::string p_text(double p) {
   if (!std::isfinite(p)) return "n/a";
   return p < 1e-4 ? "< 0.0001" : fmt::format("{:.4f}", p);
@@ -178,7 +179,7 @@ std::string table3_csv(const Reproduction& r) {
     for (const std::size_t v : {vn, vp}) {
       const PaperCell* p = paper_cell(r.cases[c], r.variants[v].name);
       for (const MetricColumn& m : table3_metrics()) {
-        const SampleSummary s = summarize(sample(r, c, v, m));
+        const SampleSummary s = summarize(m, sample(r, c, v, m));
         out += fmt::format("{},{},{},{},{},{},{},{},{}\n", r.cases[c], r.variants[v].name, m.key,
                            p ? csv_number(paper_value(*p, m.key)) : "", s.n, csv_number(s.mean),
                            csv_number(s.sd), csv_number(s.ci_low), csv_number(s.ci_high));
@@ -191,15 +192,15 @@ std::string table3_csv(const Reproduction& r) {
 std::string table3_paired_csv(const Reproduction& r) {
   std::string out =
       "case,metric,n,mean_diff_proposed_minus_normal,ci95_low,ci95_high,t,p_value,"
-      "proposed_lower_seeds,normal_lower_seeds,lower,significant,better\n";
+      "proposed_lower_seeds,normal_lower_seeds,significant,better\n";
   const auto [vn, vp] = paper_methods(r);
   for (std::size_t c = 0; c < r.cases.size(); ++c) {
     for (const MetricColumn& m : table3_metrics()) {
       const PairedComparison pc = paired_t_test(sample(r, c, vn, m), sample(r, c, vp, m));
-      out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.cases[c], m.key, pc.n,
+      out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", r.cases[c], m.key, pc.n,
                          csv_number(pc.mean_diff), csv_number(pc.ci_low), csv_number(pc.ci_high),
                          csv_number(pc.t), csv_number(pc.p_value), pc.b_lower, pc.a_lower,
-                         lower(pc), pc.significant ? "yes" : "no", better(pc, m));
+                         pc.significant ? "yes" : "no", better(pc, m));
     }
   }
   return out;
@@ -208,7 +209,8 @@ std::string table3_paired_csv(const Reproduction& r) {
 std::string table3_markdown(const Reproduction& r) {
   const auto [vn, vp] = paper_methods(r);
   std::string out = fmt::format(
-      "Mean over {} seeds ({} .. {}) with its 95% confidence interval (Student t), the "
+      "Mean over {} seeds ({} .. {}) with its 95% confidence interval (Student t; bootstrap "
+      "for Lambda, which stays within [0, 100] %), the "
       "standard deviation after ±, and the paper's single run in the last row of each cell.\n\n",
       r.seeds.size(), r.seeds.front(), r.seeds.back());
   out += "| case | method |";
@@ -221,7 +223,7 @@ std::string table3_markdown(const Reproduction& r) {
       const PaperCell* p = paper_cell(r.cases[c], r.variants[v].name);
       out += fmt::format("| {} | {} |", r.cases[c], r.variants[v].name);
       for (const MetricColumn& m : table3_metrics()) {
-        const SampleSummary s = summarize(sample(r, c, v, m));
+        const SampleSummary s = summarize(m, sample(r, c, v, m));
         out += fmt::format(" {} ± {:.{}f}<br>paper {} |", md_interval(s, m), m.scale * s.sd,
                            m.digits,
                            p ? fmt::format("{:.{}f}", m.scale * paper_value(*p, m.key), m.digits)
@@ -232,16 +234,16 @@ std::string table3_markdown(const Reproduction& r) {
   }
   out += "\nPaired comparison on the same seeds: proposed − normal, mean with 95% interval, "
          "paired t-test p-value, and on how many seeds the proposed method was lower.\n\n";
-  out += "| case | metric | proposed − normal | p | proposed lower on | lower | significant (5%) "
-         "| better |\n|---|---|---|---|---|---|---|---|\n";
+  out += "| case | metric | proposed − normal | p | proposed lower on | better (5% level) |\n"
+         "|---|---|---|---|---|---|\n";
   for (std::size_t c = 0; c < r.cases.size(); ++c) {
     for (const MetricColumn& m : table3_metrics()) {
       const PairedComparison pc = paired_t_test(sample(r, c, vn, m), sample(r, c, vp, m));
       out += fmt::format(
-          "| {} | {} | {:+.{}f} [{:+.{}f}, {:+.{}f}] | {} | {} / {} | {} | {} | {} |\n",
+          "| {} | {} | {:+.{}f} [{:+.{}f}, {:+.{}f}] | {} | {} / {} | {} |\n",
           r.cases[c], m.heading, m.scale * pc.mean_diff, m.digits + 1, m.scale * pc.ci_low,
           m.digits + 1, m.scale * pc.ci_high, m.digits + 1, p_text(pc.p_value), pc.b_lower, pc.n,
-          lower(pc), pc.significant ? "yes" : "no", better(pc, m));
+          better(pc, m));
     }
   }
   return out;
@@ -252,7 +254,7 @@ std::string ablation_csv(const Reproduction& r) {
   for (std::size_t c = 0; c < r.cases.size(); ++c) {
     for (std::size_t v = 0; v < r.variants.size(); ++v) {
       for (const MetricColumn& m : ablation_metrics()) {
-        const SampleSummary s = summarize(sample(r, c, v, m));
+        const SampleSummary s = summarize(m, sample(r, c, v, m));
         out += fmt::format("{},{},{},{},{},{},{},{}\n", r.cases[c], r.variants[v].name, m.key,
                            s.n, csv_number(s.mean), csv_number(s.sd), csv_number(s.ci_low),
                            csv_number(s.ci_high));
@@ -264,7 +266,8 @@ std::string ablation_csv(const Reproduction& r) {
 
 std::string ablation_markdown(const Reproduction& r) {
   std::string out = fmt::format(
-      "Mean over {} seeds with its 95% confidence interval. Variants: ", r.seeds.size());
+      "Mean over {} seeds with its 95% confidence interval (Student t; bootstrap for shares "
+      "and counts, which stay within their range). Variants: ", r.seeds.size());
   for (std::size_t v = 0; v < r.variants.size(); ++v) {
     out += fmt::format("{}`{}` = {}", v ? "; " : "", r.variants[v].name, r.variants[v].label);
   }
@@ -278,7 +281,7 @@ std::string ablation_markdown(const Reproduction& r) {
     for (std::size_t v = 0; v < r.variants.size(); ++v) {
       out += fmt::format("| {} |", r.variants[v].name);
       for (const MetricColumn& m : ablation_metrics()) {
-        out += fmt::format(" {} |", md_interval(summarize(sample(r, c, v, m)), m));
+        out += fmt::format(" {} |", md_interval(summarize(m, sample(r, c, v, m)), m));
       }
       out += "\n";
     }

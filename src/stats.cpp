@@ -1,6 +1,11 @@
 #include "wingflock/stats.hpp"
 
+#include "wingflock/rng.hpp"
+
+#include <boost/math/distributions/normal.hpp>
 #include <boost/math/distributions/students_t.hpp>
+
+#include <algorithm>
 
 #include <cassert>
 #include <cmath>
@@ -34,6 +39,31 @@ SampleSummary summarize(std::span<const double> x, double confidence) {
   const double half = t_critical(s.n, confidence) * s.sd / std::sqrt(static_cast<double>(s.n));
   s.ci_low = s.mean - half;
   s.ci_high = s.mean + half;
+  return s;
+}
+
+SampleSummary summarize_bootstrap(std::span<const double> x, double confidence, int resamples) {
+  SampleSummary s = summarize(x, confidence);
+  if (s.n < 2 || resamples < 1) return s;
+  Rng rng(0x5eed'b007);
+  std::vector<double> means(static_cast<std::size_t>(resamples));
+  const auto n = static_cast<double>(s.n);
+  for (double& mean : means) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < s.n; ++k) sum += x[static_cast<std::size_t>(rng.uniform01() * n)];
+    mean = sum / n;
+  }
+  std::sort(means.begin(), means.end());
+  // The expanded percentile interval (Hesterberg 2015): the plain one is as narrow as the
+  // normal interval with the sample's biased sd, too narrow for small samples; its tails are
+  // taken at the normal probability of the t quantile widened by sqrt(n / (n - 1)).
+  const boost::math::normal normal;
+  const double widened = std::sqrt(n / (n - 1.0)) * t_critical(s.n, confidence);
+  const double tail = boost::math::cdf(normal, -widened) * static_cast<double>(resamples);
+  const auto low = static_cast<std::size_t>(std::floor(tail));
+  const auto high = static_cast<std::size_t>(std::ceil(static_cast<double>(resamples) - tail)) - 1;
+  s.ci_low = std::min(means[low], s.mean);
+  s.ci_high = std::max(means[std::min(high, means.size() - 1)], s.mean);
   return s;
 }
 

@@ -82,6 +82,47 @@ TEST(Reproduce, AblationFilesAreWellFormed) {
   EXPECT_NE(md.find("| altitude-consensus+apf/B |"), std::string::npos);
 }
 
+TEST(Reproduce, IntervalsOfSharesAndCountsStayInTheirRange) {
+  const Reproduction& r = tiny();
+  std::stringstream rows(ablation_csv(r));
+  std::string line;
+  std::getline(rows, line);
+  int bounded = 0;
+  while (std::getline(rows, line)) {
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string cell; std::getline(cs, cell, ',');) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 8u) << line;
+    const std::string& metric = cells[2];
+    const double low = std::stod(cells[6]), high = std::stod(cells[7]);
+    if (metric == "Lambda") {
+      EXPECT_GE(low, 0.0) << line;
+      EXPECT_LE(high, 1.0) << line;
+      ++bounded;
+    } else if (metric == "steps_inside_obstacles" || metric == "turn_rate_clamps") {
+      EXPECT_GE(low, 0.0) << line;
+      ++bounded;
+    }
+  }
+  EXPECT_EQ(bounded, 2 * 6 * 3);
+  // One seed in ten connected half the time, the others always: the t interval passes 1.
+  std::vector<double> lambda(10, 1.0);
+  lambda[4] = 0.5;
+  const MetricColumn& share = table3_metrics()[3];
+  ASSERT_EQ(std::string(share.key), "Lambda");
+  EXPECT_GT(summarize(lambda).ci_high, 1.0);
+  EXPECT_LE(summarize(share, lambda).ci_high, 1.0);
+  EXPECT_EQ(summarize(table3_metrics()[1], lambda).ci_high, summarize(lambda).ci_high);  // e_q_bar: t
+}
+
+TEST(Reproduce, ThePairedTableSaysWhichIsBetterOnce) {
+  const std::string paired = table3_paired_csv(tiny());
+  EXPECT_TRUE(paired.starts_with("case,metric,n,mean_diff_proposed_minus_normal,ci95_low,ci95_high,t,"
+                                 "p_value,proposed_lower_seeds,normal_lower_seeds,significant,better\n"))
+      << paired;
+  EXPECT_NE(table3_markdown(tiny()).find("| proposed lower on | better (5% level) |\n"), std::string::npos);
+}
+
 TEST(Reproduce, RepresentativeSeedIsOneOfTheSeeds) {
   const Reproduction& r = tiny();
   for (std::size_t c = 0; c < r.cases.size(); ++c) {

@@ -1,5 +1,7 @@
 #include "wingflock/stats.hpp"
 
+#include "wingflock/rng.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,6 +38,56 @@ TEST(Stats, DegenerateSamples) {
   const SampleSummary same = summarize(std::vector<double>{2.0, 2.0, 2.0});
   EXPECT_EQ(same.sd, 0.0);
   EXPECT_EQ(same.ci_high, 2.0);
+}
+
+TEST(Stats, BootstrapIntervalsStayWithinTheDomain) {
+  // A count that one seed in twenty has: the t interval goes below 0, the bootstrap does not.
+  std::vector<double> count(20, 0.0);
+  count[7] = 20.0;
+  EXPECT_LT(summarize(count).ci_low, 0.0);
+  const SampleSummary c = summarize_bootstrap(count);
+  EXPECT_EQ(c.mean, 1.0);
+  EXPECT_EQ(c.ci_low, 0.0);
+  EXPECT_GT(c.ci_high, 1.0);
+  EXPECT_LT(c.ci_high, 20.0);
+  // Shares near 1: the t interval passes 1, the bootstrap does not.
+  std::vector<double> share(20, 1.0);
+  share[3] = 0.95;
+  share[11] = 0.97;
+  EXPECT_GT(summarize(share).ci_high, 1.0);
+  const SampleSummary sh = summarize_bootstrap(share);
+  EXPECT_LE(sh.ci_high, 1.0);
+  EXPECT_LT(sh.ci_low, sh.mean);
+  // The same interval on every call.
+  EXPECT_EQ(summarize_bootstrap(share).ci_low, sh.ci_low);
+}
+
+TEST(Stats, BootstrapIntervalOfALargeSymmetricSampleIsTheNormalOne) {
+  std::vector<double> x(1000);
+  for (std::size_t k = 0; k < x.size(); ++k) x[k] = (k % 2) ? 1.0 : -1.0;
+  const SampleSummary t = summarize(x);
+  const SampleSummary b = summarize_bootstrap(x);
+  EXPECT_NEAR((b.ci_high - b.ci_low) / (t.ci_high - t.ci_low), 1.0, 0.05);
+  EXPECT_NEAR(b.ci_low + b.ci_high, 0.0, 0.01);
+}
+
+TEST(Stats, BootstrapIntervalsCoverTheMeanAtLeastAsOftenAsTheT) {
+  // 1000 samples of 20 from a skewed count (0 with probability 0.8, else 1 .. 10; mean 1.1).
+  // So small and skewed a sample defeats both intervals a little: over 4000 samples the 95 %
+  // bootstrap held the mean in 89.9 % of them, the t interval in 87.9 %.
+  Rng rng(42);
+  int bootstrap = 0, t = 0;
+  const int trials = 1000;
+  const auto holds = [](const SampleSummary& s) { return s.ci_low <= 1.1 && 1.1 <= s.ci_high ? 1 : 0; };
+  for (int k = 0; k < trials; ++k) {
+    std::vector<double> x(20);
+    for (double& v : x) v = rng.uniform01() < 0.8 ? 0.0 : std::floor(rng.uniform(1.0, 11.0));
+    bootstrap += holds(summarize_bootstrap(x, 0.95, 2000));
+    t += holds(summarize(x));
+  }
+  EXPECT_GE(bootstrap, static_cast<int>(0.87 * trials));
+  EXPECT_LE(bootstrap, static_cast<int>(0.985 * trials));
+  EXPECT_GE(bootstrap, t);
 }
 
 TEST(Stats, PairedTTestKnownAnswer) {

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -58,6 +59,13 @@ struct Reproduction {
                                             const ProgressSink& on_progress = {},
                                             const std::vector<Override>& common = {});
 
+/// What values a metric takes, which decides its interval over seeds.
+enum class Domain {
+  real,   ///< any value: the Student-t interval
+  count,  ///< >= 0, often 0: the bootstrap interval (summarize_bootstrap), never below 0
+  share,  ///< in [0, 1], often 1: the bootstrap interval, within [0, 1]
+};
+
 /// A per-run metric as the tables show it.
 struct MetricColumn {
   const char* key;       ///< summary.json name, e.g. "e_q_bar"
@@ -66,7 +74,11 @@ struct MetricColumn {
   double scale;          ///< multiplier for markdown (100 for Lambda in %)
   int digits;            ///< decimals in markdown
   bool higher_is_better; ///< Lambda, lambda2, separations: yes; errors and kappa: no
+  Domain domain = Domain::real;
 };
+
+/// A metric's values over seeds summarised, with the interval its domain calls for.
+[[nodiscard]] SampleSummary summarize(const MetricColumn& m, std::span<const double> x);
 [[nodiscard]] const std::vector<MetricColumn>& table3_metrics();    ///< kappa, e_q, e_h, Lambda
 [[nodiscard]] const std::vector<MetricColumn>& ablation_metrics();  ///< those and more
 

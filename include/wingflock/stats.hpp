@@ -1,6 +1,7 @@
 #pragma once
-/// Statistics over seeds: mean, standard deviation and a Student-t confidence interval of the
-/// mean; a paired comparison of two methods run on the same seeds.
+/// Statistics over seeds: mean, standard deviation and a confidence interval of the mean
+/// (Student t, or bootstrap for bounded quantities); a paired comparison of two methods run on
+/// the same seeds.
 
 #include <cstddef>
 #include <span>
@@ -18,6 +19,15 @@ struct SampleSummary {
 
 /// Mean, standard deviation and the two-sided Student-t interval of the mean at `confidence`.
 [[nodiscard]] SampleSummary summarize(std::span<const double> x, double confidence = 0.95);
+
+/// The same, with the expanded percentile-bootstrap interval of the mean (Hesterberg 2015):
+/// quantiles of the means of `resamples` resamples of x (drawn with replacement from a fixed
+/// seed, so the same interval on every run), at tails widened for a small sample's
+/// narrowness (stats.cpp). Every resampled mean lies within x's range, so the interval
+/// of a mean of counts never goes below 0, nor one of shares past [0, 1], where the
+/// symmetric t interval of a skewed sample near its bound does.
+[[nodiscard]] SampleSummary summarize_bootstrap(std::span<const double> x, double confidence = 0.95,
+                                                int resamples = 10000);
 
 /// Paired comparison of b against a on the same seeds: d_k = b_k - a_k.
 struct PairedComparison {
