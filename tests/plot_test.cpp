@@ -76,6 +76,34 @@ TEST_F(Plot, DrawsEveryFigureForTwoRuns) {
   }
 }
 
+TEST_F(Plot, HeadingsAreUnwrappedAndTheBoxIsToScale) {
+  // The script's own functions, imported: a heading that turns through +-pi stays
+  // continuous, and one UAV a whole turn off the leader is drawn on the leader's line.
+  std::ofstream(dir_ / "check.py") << R"(
+import importlib.machinery, math, sys
+import numpy as np
+plot = importlib.machinery.SourceFileLoader("plot", sys.argv[1]).load_module()
+t = np.linspace(0, 10, 401)
+true = np.stack([0.9 * t, 0.9 * t + 2 * math.pi, -0.3 * t], axis=1)  # two turn left, one right
+wrapped = np.angle(np.exp(1j * true))
+psi = plot.unwrap_headings(wrapped, reference=true[-1, 0])
+assert np.abs(np.diff(psi, axis=0)).max() < 0.1, "a jump left in the headings"
+assert np.allclose(psi[:, 0], true[:, 0]) and np.allclose(psi[:, 1], true[:, 0]), "not on the leader's line"
+assert np.allclose(psi[:, 2], true[:, 2] + 2 * math.pi * round((true[-1, 0] - true[-1, 2]) / (2 * math.pi)))
+hlim, box = plot.box_to_scale((0, 300), (-50, 150), (90, 130))
+assert box == [300, 200, 75] and hlim == (72.5, 147.5), (hlim, box)
+hlim, box = plot.box_to_scale((0, 100), (0, 100), (0, 80))
+assert box == [100, 100, 80] and hlim == (0, 80), (hlim, box)
+)";
+  const std::string cmd = words({"/usr/bin/python3", q(dir_ / "check.py"),
+                                 q(test::source_dir() / "scripts" / "plot"), "2>", q(dir_ / "err.txt")});
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(dir_ / "err.txt");
+  std::stringstream err;
+  err << in.rdbuf();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << err.str();
+}
+
 TEST_F(Plot, FolderThatIsNotARunFailsClearly) {
   fs::create_directories(dir_ / "empty");
   std::string err;

@@ -30,6 +30,7 @@ class Replay {
       ...runs.map((r) => (r.times.length > 1 ? r.times[1] - r.times[0] : r.duration || 1)));
 
     const panes = document.getElementById('panes');
+    document.getElementById('loading')?.remove();  // drawn until the panes are built
     this.panes = runs.map((run, k) => {
       const box = element('div', { class: 'pane' });
       panes.appendChild(box);
@@ -177,14 +178,27 @@ function start() {
       seek: (t) => replay.seek(t),
       uavCount: (k) => replay.panes[k].scene.children.filter((o) => o.isMesh && o.name === 'uav').length,
       uavPositions: (k) => replay.panes[k].uavs.map((m) => [m.position.x, m.position.y, m.position.z]),
+      // Where each UAV is drawn in pane k's view, in normalised device coordinates ([-1, 1]
+      // across and up is inside the pane).
+      uavOnScreen: (k) => {
+        const pane = replay.panes[k];
+        pane.camera.updateMatrixWorld();
+        return pane.uavs.map((m) => { const p = m.position.clone().project(pane.camera); return [p.x, p.y]; });
+      },
       shown: (k) => replay.runs[k].shown,
       duration: replay.duration,
       ready: true,
     };
   } catch (error) {
     title.textContent = `wingflock replay: cannot show this file: ${error.message}`;
+    const loading = document.getElementById('loading');
+    if (loading) {
+      loading.classList.add('failed');
+      loading.lastElementChild.textContent = `Cannot show this file: ${error.message}`;
+    }
     throw error;
   }
 }
 
-start();
+// After a frame, so the loading state is on screen while the data is decoded and the scene built.
+requestAnimationFrame(() => setTimeout(start, 0));

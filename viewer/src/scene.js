@@ -203,6 +203,10 @@ export class Pane {
     this.orbit.target.copy(this.center);
     this.orbit.update();
 
+    // Until the user moves a camera, each resize frames the whole scene anew.
+    this.framed = true;
+    this.orbit.addEventListener('start', () => { this.framed = false; });
+
     this.ortho = new THREE.OrthographicCamera(-1, 1, 1, -1, -far, far);
     this.ortho.up.set(0, 1, 0);
     this.ortho.position.set(this.center.x, this.center.y, this.center.z + this.extent);
@@ -212,10 +216,38 @@ export class Pane {
     this.planControls.screenSpacePanning = true;
     this.planControls.target.set(this.center.x, this.center.y, 0);
     this.planControls.enabled = false;
+    this.planControls.addEventListener('start', () => { this.planFramed = false; });
+    this.planFramed = true;
     this.planHalfHeight = this.extent * 0.6;
 
     this.onChange = () => {};
     for (const c of [this.orbit, this.planControls]) c.addEventListener('change', () => this.onChange());
+  }
+
+  /**
+   * Moves the perspective camera along its line of sight to the nearest distance at which
+   * every corner of the run's bounds (the swarm at every frame, the leader's path) lies in
+   * the view, with a margin. A corner v from the target, seen from distance d along the unit
+   * w, is at depth d - v.w, and in view while |v.right| and |v.up| stay within depth times
+   * the tangents of the half angles.
+   */
+  frameAll() {
+    const camera = this.perspective;
+    const target = this.orbit.target;
+    const w = camera.position.clone().sub(target).normalize();
+    const right = new THREE.Vector3().crossVectors(camera.up, w).normalize();
+    const up = new THREE.Vector3().crossVectors(w, right);
+    const margin = 0.9;
+    const tanV = Math.tan((camera.fov * Math.PI) / 360) * margin;
+    const tanH = tanV * camera.aspect;
+    const b = this.run.bounds;
+    let d = this.extent / 100;
+    for (const x of [b.min[0], b.max[0]]) for (const y of [b.min[1], b.max[1]]) for (const z of [b.min[2], b.max[2]]) {
+      const v = new THREE.Vector3(x, y, z).sub(target);
+      d = Math.max(d, v.dot(w) + Math.abs(v.dot(right)) / tanH, v.dot(w) + Math.abs(v.dot(up)) / tanV);
+    }
+    camera.position.copy(target).addScaledVector(w, d);
+    this.orbit.update();
   }
 
   get camera() {
@@ -240,6 +272,12 @@ export class Pane {
     const across = Math.tan(Math.PI / 6) / this.perspective.aspect;
     this.perspective.fov = Math.max(45, (2 * Math.atan(across) * 180) / Math.PI);
     this.perspective.updateProjectionMatrix();
+    if (this.framed) this.frameAll();
+    if (this.planFramed) {
+      const b = this.run.bounds;
+      const halfX = (b.max[0] - b.min[0]) / 2, halfY = (b.max[1] - b.min[1]) / 2;
+      this.planHalfHeight = Math.max(halfY, (halfX * h) / w, 10) * 1.1;
+    }
     const hh = this.planHalfHeight;
     this.ortho.left = (-hh * w) / h;
     this.ortho.right = (hh * w) / h;

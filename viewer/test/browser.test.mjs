@@ -1,8 +1,9 @@
 // Headless-browser test of `wingflock view`: Debian's Chromium driven by playwright-core (its
 // executablePath; no browser is ever downloaded). Runs the CLI to make a paper run pair and a
-// 10^4-UAV run, writes their replays, opens each from disk and checks that it loads without a
-// console error, draws one mesh per shown UAV, moves them when the slider moves, seeks from a
-// plot click, and saves screenshots.
+// 10^4-UAV run, writes their replays, opens each from disk and checks that it shows a loading
+// state, then loads without a console error with every UAV of the first frame in view, draws
+// one mesh per shown UAV, moves them when the slider moves, seeks from a plot click, and saves
+// screenshots.
 //
 // Environment: WINGFLOCK (the binary), WINGFLOCK_SOURCE_DIR (the source tree), CHROMIUM
 // (default /usr/bin/chromium), WINGFLOCK_SCREENSHOTS (folder for the PNGs; default a temp one).
@@ -82,6 +83,39 @@ async function clickSlider(page, fraction) {
   const box = await page.locator('#time').boundingBox();
   await page.mouse.click(box.x + box.width * fraction, box.y + box.height / 2);
 }
+
+/** Largest |coordinate| of pane k's UAVs on screen, in normalised device coordinates. */
+async function farthestOnScreen(page, k) {
+  const points = await page.evaluate((run) => window.wingflockReplay.uavOnScreen(run), k);
+  return Math.max(...points.flat().map(Math.abs));
+}
+
+test('the page shows a loading state, then every UAV of the first frame within its pane', async () => {
+  // What is on screen while the browser still reads the data: the page before its script runs.
+  const still = await browser.newContext({ javaScriptEnabled: false, viewport: { width: 1500, height: 850 } });
+  const before = await still.newPage();
+  await before.goto(pathToFileURL(replays.pair).href);
+  assert.ok(await before.locator('#loading').isVisible(), 'no loading state before the script runs');
+  assert.match(await before.locator('#loading').innerText(), /Loading the replay/);
+  await before.screenshot({ path: join(shots, 'replay-loading.png') });
+  await still.close();
+
+  for (const [name, panes] of [['pair', 2], ['single', 1], ['big', 1]]) {
+    const { page, errors } = await open(replays[name]);
+    assert.equal(await page.locator('#loading').count(), 0, `${name}: the loading state stays`);
+    for (let k = 0; k < panes; ++k) {
+      const far = await farthestOnScreen(page, k);
+      assert.ok(far < 0.98, `${name}, pane ${k}: a UAV of the first frame drawn at ${far} (outside 1)`);
+    }
+    await page.check('#plan');
+    for (let k = 0; k < panes; ++k) {
+      const far = await farthestOnScreen(page, k);
+      assert.ok(far < 0.98, `${name}, pane ${k}, plan view: a UAV drawn at ${far}`);
+    }
+    assert.deepEqual(errors, []);
+    await page.close();
+  }
+});
 
 test('two paper runs: a mesh per UAV in each pane, slider moves them, no errors', async () => {
   const { page, errors } = await open(replays.pair);
