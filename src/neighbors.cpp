@@ -534,7 +534,11 @@ class Cells {
     // cells then hold almost all of the UAVs [p n / parts, (p + 1) n / parts), the part's own,
     // and the few others (strays, the UAVs that changed cells) are listed by the part that
     // owns them. Each part reads its own UAVs' keys and the lists, not every key.
-    const auto parts = static_cast<std::size_t>(std::clamp(detail::max_threads(), 1, 64));
+    // A small swarm's sort is one part: its loops cost a few ns a UAV, less than waking a
+    // thread, and a team woken at every step keeps spinning on the core the rest would use.
+    const auto parts = n < detail::parallel_min_items
+                           ? std::size_t{1}
+                           : static_cast<std::size_t>(std::clamp(detail::max_threads(), 1, 64));
     std::vector<std::uint64_t> bound(parts + 1, cells);
     bound[0] = 0;
     for (std::size_t p = 1; p < parts; ++p) {

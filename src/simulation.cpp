@@ -339,10 +339,11 @@ void compute_commands(const Scenario& scenario, const SwarmState& state, Workspa
   ws.command.resize(n);
   ws.clamp_bits.resize(n);
   const Commander command(scenario, state, ws);
+  // Threads only for more than parallel_min_items UAVs (in whole blocks), as the step's loops.
   detail::parallel_for((n + block - 1) / block, [&](std::size_t b) {
     command(b * block, std::min(n, (b + 1) * block), ws.command.data() + b * block,
             ws.clamp_bits.data() + b * block);
-  }, detail::parallel_min_items / block);
+  }, (detail::parallel_min_items + block) / block);
 }
 
 namespace {
