@@ -1,4 +1,4 @@
-# Paper case 1 (Zhang & Duan 2016, Sec. "Numerical simulations"; SPEC 5): a rectangle at fixed
+# Paper case 1 (Zhang & Duan 2016, Sec. "Numerical simulations"; docs/model.md §5): a rectangle at fixed
 # speed with jumping altitude, past two towers. Units are SI, angles in radians.
 # Every key is listed in docs/scenario-format.md; `wingflock check` validates this file.
 name: case1
@@ -19,7 +19,7 @@ swarm:
     speed_max: 15              # V_i(0) upper bound [m/s]
     heading_min: -3.141592653589793   # psi_i(0) lower bound [rad] (-pi)
     heading_max: 3.141592653589793    # psi_i(0) upper bound [rad] (pi)
-    climb_rate: 0              # hdot_i(0) [m/s] (SPEC 5; the paper prints h_i(0) = 0)
+    climb_rate: 0              # hdot_i(0) [m/s] (docs/model.md §5; the paper prints h_i(0) = 0)
 
 vehicle:             # Table 1
   tau_v: 5           # airspeed time constant tau_v [s]
@@ -38,7 +38,7 @@ control:             # Table 2
   avoidance: lm-apf              # apf (eq. 12) | lm-apf (eq. 22, Algorithm 1); --method sets it
   r: 25              # interaction radius r [m] (eq. 6)
   d: 20              # desired distance d [m] (eq. 7, 10)
-  s_min: 0.5         # singularity guard of the pair potential's gradient s_min [m] (SPEC 3)
+  s_min: 0.5         # singularity guard of the pair potential's gradient s_min [m] (docs/model.md §3)
   normal:            # normal 3D flocking, eq. 9 and 13
     c1: 1            # velocity consensus c_1 [1/s]
     c2: 4            # pair potential c_2 [m^2/s^2]
@@ -47,7 +47,7 @@ control:             # Table 2
   altitude_consensus:  # eq. 18 and 21
     c_p: 1           # horizontal velocity consensus c_p [1/s]
     c_q: 4           # horizontal pair potential c_q [m^2/s^2]
-    c_ql: 2          # local-average position tracking c_q^l [1/s^2] (Table 2 is ambiguous; SPEC 3)
+    c_ql: 2          # local-average position tracking c_q^l [1/s^2] (Table 2 is ambiguous; docs/model.md §3)
     c_pl: 1          # local-average velocity tracking c_p^l [1/s] (other reading: c_ql 1, c_pl 2)
     c_hd: 1          # climb-rate consensus c_hdot [1/s]
     c_h: 2           # altitude consensus c_h [1/s^2]
@@ -60,7 +60,7 @@ control:             # Table 2
   apf:               # basic APF, eq. 12
     c3: 1            # gain c_3 [-]
   lm_apf:            # improved APF, eq. 22 and Algorithm 1
-    c_o: 1           # gain c_o [1/s^2] (the paper gives no value; SPEC 4)
+    c_o: 1           # gain c_o [1/s^2] (the paper gives no value; docs/model.md §4)
     nu_init: 1       # damping nu at t = 0 [1/s^2]
     nu_min: 1.0e-6   # lower bound of nu [1/s^2]
     nu_max: 1.0e+6   # upper bound of nu [1/s^2]
