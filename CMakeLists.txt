@@ -116,7 +116,8 @@ if(CMAKE_INTERPROCEDURAL_OPTIMIZATION)
   target_compile_options(wingflock PRIVATE -ffat-lto-objects)
 endif()
 
-add_executable(wingflock_cli apps/main.cpp apps/progress.cpp apps/reproduce.cpp apps/view.cpp)
+add_executable(wingflock_cli apps/main.cpp apps/laws.cpp apps/progress.cpp apps/reproduce.cpp
+                             apps/view.cpp)
 set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
 target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
 target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

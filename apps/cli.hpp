@@ -54,6 +54,10 @@ struct ReproduceOptions {
   std::vector<std::string> sets;              ///< key.path=value overrides for every case
 };
 
+/// `wingflock laws`: the laws and their parameters, as text or as docs/scenario-format.md's
+/// Markdown table.
+int run_laws(bool as_markdown);
+
 /// `wingflock reproduce`: Table 3 with statistics, the ablation, and the figures.
 int run_reproduce(const ReproduceOptions& options);
 

@@ -291,6 +291,13 @@ int main(int argc, char** argv) {
   CLI::App* check = app.add_subcommand("check", "Validate a scenario without running it");
   check_opts.add_to(*check);
 
+  bool laws_markdown = false;
+  CLI::App* laws = app.add_subcommand(
+      "laws", "List the flocking and avoidance laws a scenario can pick, with their parameters "
+              "(key, default, unit, meaning, valid values)");
+  laws->add_flag("--markdown", laws_markdown,
+                 "Print the parameters as the Markdown table of docs/scenario-format.md");
+
   cli::ReproduceOptions repro;
   CLI::App* reproduce = app.add_subcommand(
       "reproduce",
@@ -361,6 +368,7 @@ int main(int argc, char** argv) {
     if (*run) return cmd_run(run_opts, out, checkpoint_every, strict);
     if (*resume) return cmd_resume(resume_folder, strict);
     if (*check) return cmd_check(check_opts);
+    if (*laws) return cli::run_laws(laws_markdown);
     if (*reproduce) return cli::run_reproduce(repro);
     if (*view) return cli::run_view(view_opts);
   } catch (const ScenarioFileError& e) {

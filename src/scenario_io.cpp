@@ -235,6 +235,7 @@ class Reader {
     return node_[key];
   }
 
+  void doc(const char*, const char*) {}
   void required(const char* key, const char* expected) {
     if (!node_[key]) missing(key, expected);
   }
@@ -539,6 +540,7 @@ class Writer {
     indent_ -= 2;
   }
 
+  void doc(const char*, const char*) {}
   void required(const char*, const char*) {}
 
   template <class T>
@@ -617,6 +619,7 @@ class Checker {
     }
     // Text, booleans, seeds and choices cannot be out of range once they are in a Scenario.
   }
+  void doc(const char*, const char*) {}
   void required(const char*, const char*) {}
 
   template <class T>
@@ -657,6 +660,38 @@ class Checker {
   const Context& ctx_;
   std::string path_;
 };
+
+// ---------------------------------------------------------------------------------------------
+// The describer: a law's parameter block as `wingflock laws` and the docs list it, from the
+// same field list, at its default values.
+
+class Describer {
+ public:
+  explicit Describer(std::string path) : path_(std::move(path)) {}
+
+  template <class T>
+    requires std::is_arithmetic_v<T>
+  void field(const char* key, T value, Check check = any_number) {
+    rows_.push_back({child_path(path_, key), check.expected, fmt::format("{}", value), "", ""});
+  }
+  void doc(const char* unit, const char* text) {
+    rows_.back().unit = unit;
+    rows_.back().doc = text;
+  }
+  [[nodiscard]] std::vector<LawParameter> rows() && { return std::move(rows_); }
+
+ private:
+  std::string path_;
+  std::vector<LawParameter> rows_;
+};
+
+template <class T>
+std::vector<LawParameter> describe(const char* path) {
+  T defaults;
+  Describer describer(path);
+  io_fields(describer, defaults);
+  return std::move(describer).rows();
+}
 
 // ---------------------------------------------------------------------------------------------
 // Field lists: the one place that names the keys of each struct (docs/scenario-format.md
@@ -704,45 +739,69 @@ void io_fields(IO& io, VehicleParams& v) {
   io.field("g", v.g, positive);
 }
 
+// The laws' parameter blocks. Each field's unit and meaning (io.doc) are what `wingflock laws`
+// and docs/scenario-format.md show.
+
 template <class IO>
 void io_fields(IO& io, NormalFlockingParams& g) {
   io.field("c1", g.c1, nonnegative);
+  io.doc("1/s", "velocity consensus c_1 (eq. 9)");
   io.field("c2", g.c2, nonnegative);
+  io.doc("m^2/s^2", "pair potential c_2 (eq. 9)");
   io.field("c4", g.c4, nonnegative);
+  io.doc("1/s", "leader velocity feedback c_4 (eq. 13)");
   io.field("c5", g.c5, nonnegative);
+  io.doc("1/s^2", "leader position feedback c_5 (eq. 13)");
 }
 
 template <class IO>
 void io_fields(IO& io, AltitudeConsensusParams& g) {
   io.field("c_p", g.c_p, nonnegative);
+  io.doc("1/s", "horizontal velocity consensus c_p (eq. 18)");
   io.field("c_q", g.c_q, nonnegative);
+  io.doc("m^2/s^2", "horizontal pair potential c_q (eq. 18)");
   io.field("c_ql", g.c_ql, nonnegative);
+  io.doc("1/s^2", "local-average position tracking c_q^l (eq. 18; Table 2 is ambiguous, docs/model.md §3)");
   io.field("c_pl", g.c_pl, nonnegative);
+  io.doc("1/s", "local-average velocity tracking c_p^l (eq. 18)");
   io.field("c_hd", g.c_hd, nonnegative);
+  io.doc("1/s", "climb-rate consensus c_hdot (eq. 21)");
   io.field("c_h", g.c_h, nonnegative);
+  io.doc("1/s^2", "altitude consensus c_h (eq. 21)");
   io.field("c_hdl", g.c_hdl, nonnegative);
+  io.doc("1/s", "leader climb-rate feedback c_hdot^l (eq. 21)");
   io.field("c_hl", g.c_hl, nonnegative);
+  io.doc("1/s^2", "leader altitude feedback c_h^l (eq. 21)");
 }
 
 template <class IO>
 void io_fields(IO& io, ObstaclePotentialParams& p) {
   io.field("eta", p.eta, positive);
+  io.doc("m^4/s^2", "scale eta of the repulsive potential U_o (eq. 11)");
   io.field("rho0", p.rho0, positive);
+  io.doc("m", "detection range rho_0: U_o = 0 beyond it (eq. 11)");
   io.field("rho_min", p.rho_min, positive);
+  io.doc("m", "U_o continues linearly below this distance, a guard not in the paper (below rho0)");
 }
 
 template <class IO>
 void io_fields(IO& io, ApfParams& p) {
   io.field("c3", p.c3, nonnegative);
+  io.doc("", "gain c_3 of -c_3 grad U_o (eq. 12)");
 }
 
 template <class IO>
 void io_fields(IO& io, LmApfParams& p) {
   io.field("c_o", p.c_o, nonnegative);
+  io.doc("1/s^2", "gain c_o of the damped Newton step (eq. 22; the paper gives no value, docs/model.md §4)");
   io.field("nu_init", p.nu_init, positive);
+  io.doc("1/s^2", "damping nu at t = 0 (within [nu_min, nu_max])");
   io.field("nu_min", p.nu_min, positive);
+  io.doc("1/s^2", "lower bound of nu (Algorithm 1)");
   io.field("nu_max", p.nu_max, positive);
+  io.doc("1/s^2", "upper bound of nu (Algorithm 1)");
   io.field("max_iterations", p.max_iterations, at_least_one);
+  io.doc("", "cap on Algorithm 1's steps per call");
 }
 
 template <class IO>
@@ -1149,6 +1208,35 @@ std::string to_yaml(const Scenario& scenario) {
   io_fields(writer, copy);
   return "# wingflock resolved scenario (every key; see docs/scenario-format.md)\n" +
          writer.text();
+}
+
+const std::vector<LawInfo>& laws() {
+  static const std::vector<LawInfo> all = [] {
+    const auto with = [](std::vector<LawParameter> a, const std::vector<LawParameter>& b) {
+      a.insert(a.end(), b.begin(), b.end());
+      return a;
+    };
+    const std::vector<LawParameter> potential = describe<ObstaclePotentialParams>("control.potential");
+    std::vector<LawInfo> v{
+        {enum_name(FlockingMethod::normal), LawKind::flocking,
+         "Olfati-Saber-style 3D flocking: velocity consensus, pair potential and leader feedback "
+         "in 3D (eq. 8-13; the paper's baseline)",
+         describe<NormalFlockingParams>("control.normal")},
+        {enum_name(FlockingMethod::altitude_consensus), LawKind::flocking,
+         "horizontal flocking tracking the local average, with altitude and climb-rate consensus "
+         "(eq. 17-21; the paper's method)",
+         describe<AltitudeConsensusParams>("control.altitude_consensus")},
+        {enum_name(AvoidanceMethod::apf), LawKind::avoidance,
+         "basic APF: the gradient of the obstacles' repulsive potential (eq. 11-12)",
+         with(potential, describe<ApfParams>("control.apf"))},
+        {enum_name(AvoidanceMethod::lm_apf), LawKind::avoidance,
+         "improved APF: a Levenberg-Marquardt-damped Newton step on the repulsive potential "
+         "(eq. 22, Algorithm 1; the paper's method)",
+         with(potential, describe<LmApfParams>("control.lm_apf"))},
+    };
+    return v;
+  }();
+  return all;
 }
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {

@@ -469,6 +469,36 @@ TEST_F(Cli, ARunThroughAnObstacleWarnsAndStrictMakesItFail) {
   EXPECT_NE(slurp(dir_ / "c" / "summary.json").find("\"warnings\": []"), std::string::npos);
 }
 
+TEST_F(Cli, LawsListsEveryLawWithItsParametersAsTheDocsDo) {
+  const Outcome o = run("laws");
+  ASSERT_EQ(o.code, 0) << o.err;
+  for (const char* text : {"Flocking laws (control.flocking: NAME)", "\n  normal\n", "\n  altitude-consensus\n",
+                           "Avoidance laws (control.avoidance: NAME)", "\n  apf\n", "\n  lm-apf\n",
+                           "control.normal.c1  1  1/s      velocity consensus c_1 (eq. 9) (a number >= 0)",
+                           "control.lm_apf.max_iterations      200           cap on Algorithm 1's steps per call (an integer >= 1)"}) {
+    EXPECT_NE(o.out.find(text), std::string::npos) << text << "\n" << o.out;
+  }
+  // Every key the loader reads in a law's block is listed, with the loader's default: a
+  // scenario written back holds each key the listing names, at that value.
+  const Outcome md = run("laws --markdown");
+  ASSERT_EQ(md.code, 0) << md.err;
+  const std::string yaml = to_yaml(Scenario{});
+  std::istringstream rows(md.out);
+  int listed = 0;
+  for (std::string row; std::getline(rows, row);) {
+    const std::size_t tick = row.find('`');
+    if (tick == std::string::npos) continue;
+    const std::string key = row.substr(tick + 1, row.find('`', tick + 1) - tick - 1);
+    const std::string leaf = key.substr(key.rfind('.') + 1);
+    EXPECT_NE(yaml.find(leaf + ": "), std::string::npos) << key;
+    ++listed;
+  }
+  EXPECT_EQ(listed, 4 + 8 + 3 + 1 + 5);
+  // docs/scenario-format.md holds the same table, so the docs cannot drift from the loader.
+  EXPECT_NE(slurp(test::source_dir() / "docs" / "scenario-format.md").find(md.out), std::string::npos)
+      << "docs/scenario-format.md lacks `wingflock laws --markdown`'s table:\n" << md.out;
+}
+
 TEST_F(Cli, VersionSaysWhatTheBuildCanDo) {
   const Outcome v = run("--version");
   EXPECT_EQ(v.code, 0);

@@ -38,6 +38,29 @@ struct Override {
 /// did-you-mean of scenario keys and command-line flags).
 [[nodiscard]] std::size_t edit_distance(std::string_view a, std::string_view b);
 
+/// One parameter of a law, as a scenario file holds it.
+struct LawParameter {
+  std::string key;            ///< its path, e.g. "control.normal.c1"
+  std::string expected;       ///< its valid values, e.g. "a number >= 0"
+  std::string default_value;  ///< as a scenario file writes it
+  std::string unit;           ///< e.g. "1/s"; empty: none
+  std::string doc;            ///< what it does
+};
+
+enum class LawKind { flocking, avoidance };
+
+/// A law a scenario can pick by name (`control.flocking`, `control.avoidance`), with its
+/// parameters: those the loader reads and checks, listed from the same field list.
+struct LawInfo {
+  std::string name;      ///< as the scenario names it
+  LawKind kind;
+  std::string summary;   ///< one line
+  std::vector<LawParameter> parameters;  ///< in file order (an APF's shared potential first)
+};
+
+/// Every law, the flocking laws first.
+[[nodiscard]] const std::vector<LawInfo>& laws();
+
 /// Parses `key.path=value` (throws ScenarioError when there is no `=` or the path is empty).
 [[nodiscard]] Override parse_override(std::string_view text);
 
