@@ -157,7 +157,38 @@ template <FlockingMethod method>
   return {u_h.x(), u_h.y(), u_z};
 }
 
+/// A paper law's accelerations of a block: its sums from the pass over pairs where given,
+/// else from the rows; the sums and the law inlined, so the sums pass to the law in registers.
+/// Everything it calls is inlined (`flatten`: the pair gradient too); u is restrict, since a
+/// store to it could otherwise alias the gains and the snapshot, loaded again for every UAV.
+template <FlockingMethod method>
+[[gnu::flatten]] void accelerate(const FlockingInputs& in, std::size_t from, std::size_t to,
+                                 Vec3* __restrict u) {
+  const auto law = [&](const NeighbourSums& sums, std::size_t i) {
+    if constexpr (method == FlockingMethod::normal) {
+      return normal_flocking(in.params, in.kin, sums, in.leader, i);
+    } else {
+      return altitude_consensus(in.params, in.kin, sums, in.leader, i);
+    }
+  };
+  if (!in.sums.empty()) {
+    for (std::size_t i = from; i < to; ++i) u[i - from] = law(in.sums[i], i);
+  } else {
+    for (std::size_t i = from; i < to; ++i) {
+      u[i - from] = law(sums_of_row<method>(in.params, in.kin, in.graph, i), i);
+    }
+  }
+}
+
 }  // namespace
+
+const FlockingLaw& flocking_law(FlockingMethod method) {
+  static constexpr FlockingLaw normal{pass_over_pairs<FlockingMethod::normal>,
+                                      accelerate<FlockingMethod::normal>};
+  static constexpr FlockingLaw altitude{pass_over_pairs<FlockingMethod::altitude_consensus>,
+                                        accelerate<FlockingMethod::altitude_consensus>};
+  return method == FlockingMethod::normal ? normal : altitude;
+}
 
 NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
                              const NeighborGraph& graph, std::size_t i) {

@@ -158,14 +158,16 @@ void sense_in_place(const Scenario& scenario, const SwarmState& state, Workspace
   detail::parallel_for((n + detail::reduction_chunk - 1) / detail::reduction_chunk, [&](std::size_t c) {
     sense_uavs(state.uav, ws, c * detail::reduction_chunk, std::min(n, (c + 1) * detail::reduction_chunk));
   }, detail::parallel_min_chunks);
-  if (n < grid_min_uav) {
+  const FlockingLaw& law = flocking_law(scenario.control.flocking);
+  if (n < grid_min_uav && law.pairs) {
     ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
     ws.sums.resize(n);
-    neighbours_and_sums(scenario.control, Kinematics{ws.q, ws.p}, ws.sums, ws.graph_bits);
+    law.pairs(scenario.control, Kinematics{ws.q, ws.p}, ws.sums, ws.graph_bits);
     ws.graph.offsets.clear();
     ws.graph.indices.clear();
     return;
   }
+  ws.sums.clear();  // the law reads the rows
   ws.graph_bits = {};
   ws.grid.skin = grid_skin(scenario);
   ws.cells_key = 0;  // the cells are the search's own, not those of the state's anchors
@@ -221,6 +223,7 @@ void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) 
   ws.p.resize(n);
   ws.heading.resize(n);
   ws.graph_bits = {};
+  ws.sums.clear();  // the law reads the rows
   ws.grid.skin = skin;
   ws.nearest2.resize(n);
   ws.leader = sample_leader(scenario.leader, state.t);
@@ -277,22 +280,22 @@ constexpr std::size_t block = 64;
 class Commander {
  public:
   Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
-      : scenario_(scenario), state_(state), ws_(ws), kin_{ws.q, ws.p},
-        small_(state.uav.size() < grid_min_uav) {}
+      : scenario_(scenario), state_(state), ws_(ws),
+        law_(flocking_law(scenario.control.flocking)),
+        inputs_{scenario.control, Kinematics{ws.q, ws.p}, ws.graph, ws.sums, ws.leader} {}
 
   /// UAVs [from, to), at most a block; UAV i's command and clamp bits to command[i - from]
-  /// and clamp_bits[i - from]. Everything it calls is inlined (`flatten`: the flocking sums
-  /// and laws, the obstacle field and the autopilot), but it is not inlined into the step's
-  /// pass over blocks, where the commands left the flocking law out of line.
+  /// and clamp_bits[i - from]. The flocking law takes the block in one call; the rest it
+  /// calls is inlined (`flatten`: the obstacle field and the autopilot), but it is not
+  /// inlined into the step's pass over blocks, where the commands left the law out of line.
   [[gnu::noinline, gnu::flatten]] void operator()(std::size_t from, std::size_t to, Command* command,
                                                   unsigned* clamp_bits) const {
     const ControlParams& cp = scenario_.control;
     std::array<Vec3, block> u;
+    law_.accelerate(inputs_, from, to, u.data());
     for (std::size_t i = from; i < to; ++i) {
-      const Vec3 flocking = small_ ? flocking_acceleration(cp, kin_, ws_.sums[i], ws_.leader, i)
-                                   : flocking_acceleration(cp, kin_, ws_.graph, ws_.leader, i);
       ws_.nu_next[i] = state_.nu[i];
-      u[i - from] = flocking + avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
+      u[i - from] += avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
     }
     for (std::size_t i = from; i < to; ++i) {
       unsigned& bits = clamp_bits[i - from];
@@ -306,8 +309,8 @@ class Commander {
   const Scenario& scenario_;
   const SwarmState& state_;
   Workspace& ws_;
-  Kinematics kin_;
-  bool small_;  ///< the sums of the pass over pairs, not the rows of the grid's graph
+  const FlockingLaw& law_;
+  FlockingInputs inputs_;
 };
 
 }  // namespace

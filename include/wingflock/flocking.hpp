@@ -105,6 +105,29 @@ void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                                          const NeighborGraph& graph, const LeaderSample& leader,
                                          std::size_t i);
 
+/// What a flocking law reads at a step: the snapshot in double-integrator form, the leader,
+/// and the neighbours: each UAV's sums from the law's pass over the pairs where the step took
+/// one (a small swarm, a law with a pass), else the graph's rows.
+struct FlockingInputs {
+  const ControlParams& params;
+  Kinematics kin;
+  const NeighborGraph& graph;            ///< the step's graph as rows (unused where sums are given)
+  std::span<const NeighbourSums> sums;   ///< (empty, or one a UAV) the pass over pairs' sums
+  LeaderSample leader;
+};
+
+/// How the step computes a flocking law, a block of UAVs at a time.
+struct FlockingLaw {
+  /// The graph as bits and every UAV's sums in one pass over the pairs (as
+  /// neighbours_and_sums), for swarms that step on one thread; nullptr: the law reads rows.
+  void (*pairs)(const ControlParams&, const Kinematics&, std::span<NeighbourSums>, BitGraph&);
+  /// The accelerations of UAVs [from, to) into u[0 .. to - from).
+  void (*accelerate)(const FlockingInputs& in, std::size_t from, std::size_t to, Vec3* u);
+};
+
+/// The law `method` names.
+[[nodiscard]] const FlockingLaw& flocking_law(FlockingMethod method);
+
 /// Obstacle-avoidance part f_o of the acceleration of a UAV at q [m/s^2], by the active APF.
 /// nu is the UAV's Levenberg-Marquardt damping (controller memory), updated in place.
 [[nodiscard]] Vec3 avoidance_acceleration(const ControlParams& params,
