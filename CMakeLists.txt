@@ -85,6 +85,7 @@ add_library(wingflock
   src/potentials.cpp
   src/replay.cpp
   src/reproduce.cpp
+  src/reynolds.cpp
   src/run.cpp
   src/checkpoint.cpp
   src/run_folder.cpp

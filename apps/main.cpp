@@ -60,6 +60,15 @@ CLI::Validator one_of(std::vector<std::string> names) {
       shown);
 }
 
+/// The names of the laws of a kind, as the scenario takes them.
+std::vector<std::string> law_names(LawKind kind) {
+  std::vector<std::string> names;
+  for (const LawInfo& law : laws()) {
+    if (law.kind == kind) names.push_back(law.name);
+  }
+  return names;
+}
+
 /// Options shared by `run` and `check`: the scenario and what overrides it.
 struct ScenarioOptions {
   std::string file;
@@ -80,10 +89,11 @@ struct ScenarioOptions {
                    "Paper pairing: normal (normal flocking + basic APF) or proposed (altitude "
                    "consensus + improved APF)")
         ->check(one_of({"normal", "proposed"}));
-    app.add_option("--flocking", flocking, "Flocking law, overrides --method's half")
-        ->check(one_of({"normal", "altitude-consensus"}));
+    app.add_option("--flocking", flocking,
+                   "Flocking law, overrides --method's half (`wingflock laws` lists them)")
+        ->check(one_of(law_names(LawKind::flocking)));
     app.add_option("--avoidance", avoidance, "Obstacle avoidance, overrides --method's half")
-        ->check(one_of({"apf", "lm-apf"}));
+        ->check(one_of(law_names(LawKind::avoidance)));
     app.add_option("--seed", seed, "Seed of the initial draw (default: the scenario's)");
     app.add_option("--n-uav", n_uav,
                    "Number of UAVs (= --set swarm.n_uav=N); a scenario with "

@@ -2,16 +2,24 @@
 
 #include "wingflock/potentials.hpp"
 
+#include "laws.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
 
 namespace wingflock {
 
+Vec3 leader_position_error(const ControlParams& cp, const Vec3& e) {
+  if (cp.leader_saturation <= 0.0) return e;
+  const double ratio = e.norm() / cp.leader_saturation;
+  return e / std::sqrt(1.0 + ratio * ratio);
+}
+
 namespace {
 
-/// The leader's position error as the feedback sees it: e itself, or saturated at L.
-Vec3 position_error(const ControlParams& cp, const Vec3& e) {
+/// The leader's position error as the feedback sees it, inlined into the laws.
+[[gnu::always_inline]] inline Vec3 position_error(const ControlParams& cp, const Vec3& e) {
   if (cp.leader_saturation <= 0.0) return e;
   const double ratio = e.norm() / cp.leader_saturation;
   return e / std::sqrt(1.0 + ratio * ratio);
@@ -187,7 +195,12 @@ const FlockingLaw& flocking_law(FlockingMethod method) {
                                       accelerate<FlockingMethod::normal>};
   static constexpr FlockingLaw altitude{pass_over_pairs<FlockingMethod::altitude_consensus>,
                                         accelerate<FlockingMethod::altitude_consensus>};
-  return method == FlockingMethod::normal ? normal : altitude;
+  switch (method) {
+    case FlockingMethod::normal: return normal;
+    case FlockingMethod::altitude_consensus: return altitude;
+    case FlockingMethod::reynolds: return detail::reynolds_law();
+  }
+  return normal;
 }
 
 NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
@@ -197,18 +210,15 @@ NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
       return sums_of_row<FlockingMethod::normal>(params, kin, graph, i);
     case FlockingMethod::altitude_consensus:
       return sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
+    case FlockingMethod::reynolds:
+      break;  // no sums
   }
   return {};
 }
 
 void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                          std::span<NeighbourSums> sums, BitGraph& graph) {
-  switch (params.flocking) {
-    case FlockingMethod::normal:
-      return pass_over_pairs<FlockingMethod::normal>(params, kin, sums, graph);
-    case FlockingMethod::altitude_consensus:
-      return pass_over_pairs<FlockingMethod::altitude_consensus>(params, kin, sums, graph);
-  }
+  flocking_law(params.flocking).pairs(params, kin, sums, graph);
 }
 
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
@@ -218,6 +228,8 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
       return normal_flocking(params, kin, sums, leader, i);
     case FlockingMethod::altitude_consensus:
       return altitude_consensus(params, kin, sums, leader, i);
+    case FlockingMethod::reynolds:
+      break;  // no sums
   }
   return Vec3::Zero();
 }
@@ -225,16 +237,9 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighborGraph& graph, const LeaderSample& leader,
                            std::size_t i) {
-  // The sums and the law in one place, for the compiler to inline both.
-  switch (params.flocking) {
-    case FlockingMethod::normal:
-      return normal_flocking(params, kin, sums_of_row<FlockingMethod::normal>(params, kin, graph, i),
-                             leader, i);
-    case FlockingMethod::altitude_consensus:
-      return altitude_consensus(
-          params, kin, sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i), leader, i);
-  }
-  return Vec3::Zero();
+  Vec3 u;
+  flocking_law(params.flocking).accelerate(FlockingInputs{params, kin, graph, {}, leader}, i, i + 1, &u);
+  return u;
 }
 
 Vec3 avoidance_acceleration(const ControlParams& params, std::span<const Obstacle> obstacles,

@@ -415,6 +415,7 @@ RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks&
         if (!ws.graph_bits.empty()) {
           r.bits = ws.graph_bits;
         } else {
+          r.bits = {};
           r.graph.offsets = ws.graph.offsets;
           r.graph.indices = ws.graph.indices;
         }

@@ -45,7 +45,12 @@ void scale_geometry(Scenario& s, double factor) {
 }
 
 const char* to_string(FlockingMethod m) {
-  return m == FlockingMethod::normal ? "normal" : "altitude-consensus";
+  switch (m) {
+    case FlockingMethod::normal: return "normal";
+    case FlockingMethod::altitude_consensus: return "altitude-consensus";
+    case FlockingMethod::reynolds: return "reynolds";
+  }
+  return "?";
 }
 
 const char* to_string(AvoidanceMethod m) { return m == AvoidanceMethod::apf ? "apf" : "lm-apf"; }

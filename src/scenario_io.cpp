@@ -43,8 +43,10 @@ template <class E>
 struct EnumNames;
 template <>
 struct EnumNames<FlockingMethod> {
-  static constexpr std::array<std::pair<const char*, FlockingMethod>, 2> values{
-      {{"normal", FlockingMethod::normal}, {"altitude-consensus", FlockingMethod::altitude_consensus}}};
+  static constexpr std::array<std::pair<const char*, FlockingMethod>, 3> values{
+      {{"normal", FlockingMethod::normal},
+       {"altitude-consensus", FlockingMethod::altitude_consensus},
+       {"reynolds", FlockingMethod::reynolds}}};
 };
 template <>
 struct EnumNames<AvoidanceMethod> {
@@ -775,6 +777,22 @@ void io_fields(IO& io, AltitudeConsensusParams& g) {
 }
 
 template <class IO>
+void io_fields(IO& io, ReynoldsParams& g) {
+  io.field("separation", g.separation, nonnegative);
+  io.doc("m^2/s^2", "separation c_s: sum of q_ij / |q_ij|^2 over neighbours closer than r_s");
+  io.field("separation_radius", g.separation_radius, positive);
+  io.doc("m", "separation radius r_s; beyond control.r it acts as r, since no UAV farther is seen");
+  io.field("alignment", g.alignment, nonnegative);
+  io.doc("1/s", "alignment c_a: towards the neighbours' mean velocity");
+  io.field("cohesion", g.cohesion, nonnegative);
+  io.doc("1/s^2", "cohesion c_c: towards the neighbours' mean position");
+  io.field("leader_position", g.leader_position, nonnegative);
+  io.doc("1/s^2", "leader position feedback c_lq");
+  io.field("leader_velocity", g.leader_velocity, nonnegative);
+  io.doc("1/s", "leader velocity feedback c_lp");
+}
+
+template <class IO>
 void io_fields(IO& io, ObstaclePotentialParams& p) {
   io.field("eta", p.eta, positive);
   io.doc("m^4/s^2", "scale eta of the repulsive potential U_o (eq. 11)");
@@ -814,6 +832,7 @@ void io_fields(IO& io, ControlParams& c) {
   io.field("leader_saturation", c.leader_saturation, nonnegative);
   io.section("normal", c.normal);
   io.section("altitude_consensus", c.altitude_consensus);
+  io.section("reynolds", c.reynolds);
   io.section("potential", c.potential);
   io.section("apf", c.apf);
   io.section("lm_apf", c.lm_apf);
@@ -1226,6 +1245,10 @@ const std::vector<LawInfo>& laws() {
          "horizontal flocking tracking the local average, with altitude and climb-rate consensus "
          "(eq. 17-21; the paper's method)",
          describe<AltitudeConsensusParams>("control.altitude_consensus")},
+        {enum_name(FlockingMethod::reynolds), LawKind::flocking,
+         "Reynolds' boids (1987): separation, alignment and cohesion within the interaction "
+         "radius, with leader feedback (docs/laws.md)",
+         describe<ReynoldsParams>("control.reynolds")},
         {enum_name(AvoidanceMethod::apf), LawKind::avoidance,
          "basic APF: the gradient of the obstacles' repulsive potential (eq. 11-12)",
          with(potential, describe<ApfParams>("control.apf"))},

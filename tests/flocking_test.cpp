@@ -57,6 +57,18 @@ std::vector<ControlParams> every_pairing() {
   return out;
 }
 
+/// Every law of every kind, the paper's pairings and Reynolds' boids with each APF.
+std::vector<ControlParams> every_law() {
+  std::vector<ControlParams> out = every_pairing();
+  for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
+    ControlParams cp;
+    cp.flocking = FlockingMethod::reynolds;
+    cp.avoidance = a;
+    out.push_back(cp);
+  }
+  return out;
+}
+
 /// The bits of a vector's components.
 std::array<std::uint64_t, 3> bits_of(const Vec3& v) {
   return {std::bit_cast<std::uint64_t>(v.x()), std::bit_cast<std::uint64_t>(v.y()),
@@ -111,7 +123,7 @@ TEST(Flocking, TranslationOfEverythingLeavesControlsUnchanged) {
   moved.leader.q += shift;
   moved.obstacles = {Cylinder{{20.0 + shift.x(), 25.0 + shift.y()}, 8.0, {}, {}},
                      Sphere{Vec3(-25.0, -10.0, 100.0) + shift, 6.0}};
-  for (const ControlParams& cp : every_pairing()) {
+  for (const ControlParams& cp : every_law()) {
     const auto a = accelerations(cp, s);
     const auto b = accelerations(cp, moved);
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -131,7 +143,7 @@ TEST(Flocking, RelabellingPermutesControls) {
     relabelled.q[k] = s.q[perm[k]];
     relabelled.p[k] = s.p[perm[k]];
   }
-  for (const ControlParams& cp : every_pairing()) {
+  for (const ControlParams& cp : every_law()) {
     const auto a = accelerations(cp, s);
     const auto b = accelerations(cp, relabelled);
     for (std::size_t k = 0; k < perm.size(); ++k) {
@@ -154,6 +166,49 @@ TEST(Flocking, PairwiseTermsSumToZero) {
     for (const Vec3& u : accelerations(cp, s)) sum += u;
     EXPECT_TRUE(sum.isZero(1e-10)) << to_string(f) << ": " << sum.transpose();
   }
+}
+
+TEST(Reynolds, AccelerationByHand) {
+  // UAV 0 at the origin; UAV 1 6 m east (inside r_s = 10 m), UAV 2 20 m north (beyond r_s, within
+  // r); UAV 3 40 m away (no neighbour). Gains c_s 40, c_a 1, c_c 0.1, c_lq 2, c_lp 1.
+  Swarm s;
+  s.q = {{0, 0, 100}, {6, 0, 100}, {0, 20, 100}, {0, 60, 100}};
+  s.p = {{10, 0, 0}, {8, 2, 0}, {12, -2, 1}, {10, 0, 0}};
+  s.leader = {{-5, 5, 104}, {10, 1, 0}};
+  ControlParams cp;
+  cp.flocking = FlockingMethod::reynolds;
+  cp.reynolds.separation_radius = 10.0;
+  const auto u = accelerations(cp, s);
+  // separation 40 (0 - 6, 0, 0) / 36; alignment ((8 + 12) / 2 - 10, 0, 0.5); cohesion
+  // 0.1 ((3, 10, 100) - (0, 0, 100)); leader -2 (5, -5, -4) - (0, -1, 0).
+  const Vec3 expected = Vec3(-240.0 / 36.0, 0, 0) + Vec3(0, 0, 0.5) + Vec3(0.3, 1.0, 0) +
+                        Vec3(-10, 10, 8) + Vec3(0, 1, 0);
+  EXPECT_TRUE(test::near_rel(u[0], expected, 1e-14)) << u[0].transpose();
+  // UAV 3 alone: the leader feedback only.
+  const Vec3 lone = -2.0 * (s.q[3] - s.leader.q) - (s.p[3] - s.leader.p);
+  EXPECT_TRUE(test::near_rel(u[3], lone, 1e-15)) << u[3].transpose();
+}
+
+TEST(Reynolds, TwoUavsSettleWhereSeparationMeetsCohesion) {
+  // Without the leader, two UAVs flying alike are at rest relative to each other at
+  // x = sqrt(c_s / c_c) (separation c_s / x against cohesion c_c x); nearer they part, farther
+  // they close.
+  ControlParams cp;
+  cp.flocking = FlockingMethod::reynolds;
+  cp.reynolds.leader_position = cp.reynolds.leader_velocity = 0.0;
+  const double x = std::sqrt(cp.reynolds.separation / cp.reynolds.cohesion);
+  EXPECT_NEAR(x, cp.d, 1e-12) << "the defaults settle at the paper's d";
+  const auto pair_at = [&](double distance) {
+    Swarm s;
+    s.q = {{0, 0, 100}, {distance, 0, 100}};
+    s.p = {{10, 1, 0}, {10, 1, 0}};
+    return accelerations(cp, s);
+  };
+  const auto at = pair_at(x);
+  EXPECT_NEAR(at[0].norm(), 0.0, 1e-12);
+  EXPECT_NEAR(at[1].norm(), 0.0, 1e-12);
+  EXPECT_LT(pair_at(0.8 * x)[0].x(), 0.0);  // pushed apart
+  EXPECT_GT(pair_at(1.2 * x)[0].x(), 0.0);  // drawn together
 }
 
 TEST(Flocking, AltitudeConsensusSeparatesTheChannels) {

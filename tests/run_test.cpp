@@ -189,10 +189,10 @@ std::vector<std::uint64_t> bits_of(const RunMetrics& m) {
 
 TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
   // 20 UAVs hand the graph over as bits, 150 (searched by the grid; lambda2 at every step, so
-  // measured beside) as rows; 396 steps are no whole number of the batches in which steps are
-  // handed over.
+  // measured beside) and 20 under a law without a pass over pairs as rows; 396 steps are no
+  // whole number of the batches in which steps are handed over.
   for (const auto& [method, n_uav] : {std::pair{"normal", 20}, std::pair{"altitude-consensus", 20},
-                                      std::pair{"altitude-consensus", 150}}) {
+                                      std::pair{"altitude-consensus", 150}, std::pair{"reynolds", 20}}) {
     const Scenario sc = load_scenario_file(
         test::paper_scenario("case2"),
         {{"control.flocking", method}, {"control.avoidance", "lm-apf"}, {"simulation.seed", "3"},

@@ -73,6 +73,14 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
        "t.yaml:4:6: control.r: -1 is out of range (expected a number > 0)"},
       {"d >= r", doc("control:\n  d: 30\n"),
        "t.yaml:4:6: control.d: 30 is not below control.r = 25 (expected d < r) [m]"},
+      {"separation radius not positive", doc("control:\n  reynolds:\n    separation_radius: 0\n"),
+       "t.yaml:5:24: control.reynolds.separation_radius: 0 is out of range (expected a number > 0)"},
+      {"a law misspelt", doc("control:\n  flocking: reynold\n"),
+       "t.yaml:4:13: control.flocking: `reynold` is not a choice here (expected one of normal, "
+       "altitude-consensus, reynolds; did you mean `reynolds`?)"},
+      {"a gain of another law", doc("control:\n  reynolds:\n    c1: 1\n"),
+       "t.yaml:5:5: control.reynolds.c1: unknown key (expected one of separation, "
+       "separation_radius, alignment, cohesion, leader_position, leader_velocity)"},
       {"n_uav < 1", doc("swarm:\n  n_uav: 0\n"),
        "t.yaml:4:10: swarm.n_uav: 0 is out of range (expected an integer in [1, 10000000])"},
       {"absurd n_uav", doc("swarm:\n  n_uav: 1e12\n"),
@@ -82,7 +90,7 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
        "start outside every obstacle)"},
       {"unknown choice", doc("control:\n  flocking: altitude_consensus\n"),
        "t.yaml:4:13: control.flocking: `altitude_consensus` is not a choice here (expected one "
-       "of normal, altitude-consensus; did you mean `altitude-consensus`?)"},
+       "of normal, altitude-consensus, reynolds; did you mean `altitude-consensus`?)"},
       {"unknown type", "leader: {type: polyfine, waypoints: [[0, 0], [1, 0]]}\nobstacles: []\n",
        "t.yaml:1:16: leader.type: `polyfine` is not a known type (expected one of polyline, "
        "harmonic; did you mean `polyline`?)"},

@@ -360,11 +360,12 @@ TEST(CellOrder, TheSkinKeepsTheSlotsUntilAUavLeavesIt) {
 TEST(Step, AStateCopiedMidRunGoesOnWithAFreshWorkspaceBitForBit) {
   // Everything that decides a run's future is in its state: a copy taken at step k and
   // stepped with a new workspace (as a resumed run is) ends with the bits of the run that
-  // went on, at the default grid skin, under both flocking laws, small (the pass over the
-  // pairs) and large (re-sorted into cells) swarms; a workspace that served another state
-  // serves it too.
+  // went on, at the default grid skin, under every flocking law, small (the pass over the
+  // pairs, or the grid for a law without one) and large (re-sorted into cells) swarms; a
+  // workspace that served another state serves it too.
   for (const int n : {20, 5000, 50000}) {
-    for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+    for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus,
+                                        FlockingMethod::reynolds}) {
       Scenario sc = large_swarm(n);
       sc.control.flocking = method;
       const std::string what = std::to_string(n) + " UAVs, " + to_string(method);
@@ -429,10 +430,13 @@ TEST(Step, ComputeCommandsGivesTheCommandsTheStepApplied) {
 TEST(CellOrder, LargeRunsAreTheSameForOneTwoAndFourThreads) {
   Scenario sc = large_swarm();
   sc.simulation.duration = 0.25;  // 10 steps, each re-sorted
-  expect_same_for_one_two_and_four_threads([&] {
-    const RunResult r = simulate(sc);
-    return std::pair{r.state_hash, r.metrics.e_q_bar};
-  });
+  for (const FlockingMethod method : {FlockingMethod::altitude_consensus, FlockingMethod::reynolds}) {
+    sc.control.flocking = method;
+    expect_same_for_one_two_and_four_threads([&] {
+      const RunResult r = simulate(sc);
+      return std::pair{r.state_hash, r.metrics.e_q_bar};
+    });
+  }
 }
 
 TEST(CellOrder, RunsReportUavsNotSlots) {

@@ -12,10 +12,11 @@
 
 namespace wingflock {
 
-/// Which flocking law computes the acceleration.
+/// Which flocking law computes the acceleration (docs/laws.md).
 enum class FlockingMethod {
   normal,              ///< Olfati-Saber-style 3D flocking, eq. 8-13 (the paper's baseline)
   altitude_consensus,  ///< horizontal flocking + altitude consensus, eq. 18-21 (the paper's)
+  reynolds,            ///< Reynolds' boids (1987) with leader feedback
 };
 
 /// Which obstacle-avoidance term is added.
@@ -45,6 +46,18 @@ struct AltitudeConsensusParams {
   double c_hl = 2.0;   ///< leader altitude gain c_h^l [1/s^2] (eq. 21)
 };
 
+/// Gains of Reynolds' boids (docs/laws.md). Reynolds gives no numbers: these make two UAVs
+/// settle at sqrt(separation / cohesion) = 20 m, the paper's d, and track the leader as the
+/// paper's gains do.
+struct ReynoldsParams {
+  double separation = 40.0;         ///< separation gain c_s [m^2/s^2]
+  double separation_radius = 25.0;  ///< neighbours closer than r_s push apart [m] (above r: as r)
+  double alignment = 1.0;           ///< alignment gain c_a [1/s]
+  double cohesion = 0.1;            ///< cohesion gain c_c [1/s^2]
+  double leader_position = 2.0;     ///< leader position feedback c_lq [1/s^2]
+  double leader_velocity = 1.0;     ///< leader velocity feedback c_lp [1/s]
+};
+
 /// Everything the controller of one UAV needs besides the snapshot. Both flocking gain sets
 /// and both avoidance parameter sets are kept, so a scenario holds all of Table 2 and a method
 /// switch needs no other edit; `flocking` and `avoidance` pick the active ones.
@@ -60,6 +73,7 @@ struct ControlParams {
   double leader_saturation = 0.0;
   NormalFlockingParams normal;                  ///< gains of eq. 9 and 13
   AltitudeConsensusParams altitude_consensus;   ///< gains of eq. 18 and 21
+  ReynoldsParams reynolds;                      ///< gains of Reynolds' boids
   ObstaclePotentialParams potential;            ///< U_o of eq. 11 (both APFs)
   ApfParams apf;                                ///< basic APF gain (eq. 12)
   LmApfParams lm_apf;                           ///< improved APF (eq. 22, Algorithm 1)
@@ -82,7 +96,8 @@ struct NeighbourSums {
   double degree = 0.0;            ///< |N_i|
 };
 
-/// UAV i's sums, from its row of the graph.
+/// UAV i's sums, from its row of the graph (the paper's two laws: those with a pass over
+/// pairs; zero for the others).
 [[nodiscard]] NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
                                            const NeighborGraph& graph, std::size_t i);
 
@@ -90,20 +105,26 @@ struct NeighbourSums {
 /// (graph_from_bits turns it into the same rows, bit for bit), and every UAV's
 /// neighbour_sums, in one pass over the pairs that visits each pair once: a pair within r adds
 /// to the sums of both UAVs (the pair gradient is odd in q_i - q_j bit for bit, and each sum
-/// still runs over ascending j). O(n^2), serial: for swarms that step on one thread.
+/// still runs over ascending j). O(n^2), serial: for swarms that step on one thread. Only for
+/// a law with a pass over pairs (FlockingLaw::pairs).
 void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                          std::span<NeighbourSums> sums, BitGraph& graph);
 
-/// Flocking part of UAV i's acceleration (everything but the obstacle term) [m/s^2]:
-/// f_f + f_n of eq. 8 for normal flocking, eq. 18 and 21 without f_o for altitude consensus.
+/// Flocking part of UAV i's acceleration (everything but the obstacle term) [m/s^2] from the
+/// sums of a law with a pass over pairs: f_f + f_n of eq. 8 for normal flocking, eq. 18 and 21
+/// without f_o for altitude consensus.
 [[nodiscard]] Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                                          const NeighbourSums& sums, const LeaderSample& leader,
                                          std::size_t i);
 
-/// The same, with the sums taken from the graph.
+/// The same for any law, from the graph's rows (the step's own code for one UAV).
 [[nodiscard]] Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                                          const NeighborGraph& graph, const LeaderSample& leader,
                                          std::size_t i);
+
+/// The leader's position error e = q - q_L as the leader feedback of every law sees it: e
+/// itself, or saturated at control.leader_saturation.
+[[nodiscard]] Vec3 leader_position_error(const ControlParams& params, const Vec3& e);
 
 /// What a flocking law reads at a step: the snapshot in double-integrator form, the leader,
 /// and the neighbours: each UAV's sums from the law's pass over the pairs where the step took
