@@ -82,6 +82,7 @@ add_library(wingflock
   src/metrics.cpp
   src/neighbors.cpp
   src/obstacles.cpp
+  src/olfati_saber.cpp
   src/potentials.cpp
   src/replay.cpp
   src/reproduce.cpp

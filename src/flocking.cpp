@@ -199,6 +199,7 @@ const FlockingLaw& flocking_law(FlockingMethod method) {
     case FlockingMethod::normal: return normal;
     case FlockingMethod::altitude_consensus: return altitude;
     case FlockingMethod::reynolds: return detail::reynolds_law();
+    case FlockingMethod::olfati_saber: return detail::olfati_saber_law();
   }
   return normal;
 }
@@ -211,6 +212,7 @@ NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
     case FlockingMethod::altitude_consensus:
       return sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
     case FlockingMethod::reynolds:
+    case FlockingMethod::olfati_saber:
       break;  // no sums
   }
   return {};
@@ -229,6 +231,7 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
     case FlockingMethod::altitude_consensus:
       return altitude_consensus(params, kin, sums, leader, i);
     case FlockingMethod::reynolds:
+    case FlockingMethod::olfati_saber:
       break;  // no sums
   }
   return Vec3::Zero();

@@ -6,6 +6,7 @@
 
 namespace wingflock::detail {
 
-[[nodiscard]] const FlockingLaw& reynolds_law();  ///< src/reynolds.cpp
+[[nodiscard]] const FlockingLaw& reynolds_law();      ///< src/reynolds.cpp
+[[nodiscard]] const FlockingLaw& olfati_saber_law();  ///< src/olfati_saber.cpp
 
 }  // namespace wingflock::detail

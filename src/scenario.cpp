@@ -49,6 +49,7 @@ const char* to_string(FlockingMethod m) {
     case FlockingMethod::normal: return "normal";
     case FlockingMethod::altitude_consensus: return "altitude-consensus";
     case FlockingMethod::reynolds: return "reynolds";
+    case FlockingMethod::olfati_saber: return "olfati-saber";
   }
   return "?";
 }

@@ -34,6 +34,7 @@ constexpr Check nonnegative{[](double x) { return x >= 0.0; }, "a number >= 0"};
 constexpr Check grid_skin_range{[](double x) { return x >= 0.0 && x <= 10.0; },
                                 "a number in [0, 10]"};
 constexpr Check negative{[](double x) { return x < 0.0; }, "a number < 0"};
+constexpr Check open_unit{[](double x) { return x > 0.0 && x < 1.0; }, "a number in (0, 1)"};
 constexpr Check at_least_one{[](double x) { return x >= 1.0; }, "an integer >= 1"};
 constexpr Check swarm_size{[](double x) { return x >= 1.0 && x <= 1e7; },
                            "an integer in [1, 10000000]"};
@@ -43,10 +44,11 @@ template <class E>
 struct EnumNames;
 template <>
 struct EnumNames<FlockingMethod> {
-  static constexpr std::array<std::pair<const char*, FlockingMethod>, 3> values{
+  static constexpr std::array<std::pair<const char*, FlockingMethod>, 4> values{
       {{"normal", FlockingMethod::normal},
        {"altitude-consensus", FlockingMethod::altitude_consensus},
-       {"reynolds", FlockingMethod::reynolds}}};
+       {"reynolds", FlockingMethod::reynolds},
+       {"olfati-saber", FlockingMethod::olfati_saber}}};
 };
 template <>
 struct EnumNames<AvoidanceMethod> {
@@ -793,6 +795,28 @@ void io_fields(IO& io, ReynoldsParams& g) {
 }
 
 template <class IO>
+void io_fields(IO& io, OlfatiSaberParams& g) {
+  io.field("c1_alpha", g.c1_alpha, nonnegative);
+  io.doc("1/s^2", "gain of the gradient term sum phi_a(||q_j - q_i||_sigma) n_ij");
+  io.field("c2_alpha", g.c2_alpha, nonnegative);
+  io.doc("1/s", "gain of the consensus term sum a_ij (p_j - p_i)");
+  io.field("a", g.a, positive);
+  io.doc("m/s^2", "action function phi's a (0 < a <= b)");
+  io.field("b", g.b, positive);
+  io.doc("m/s^2", "action function phi's b");
+  io.field("h", g.h, open_unit);
+  io.doc("", "plateau h of the bump function rho_h");
+  io.field("epsilon", g.epsilon, open_unit);
+  io.doc("1/m", "epsilon of the sigma-norm");
+  io.field("c1_gamma", g.c1_gamma, nonnegative);
+  io.doc("1/s^2", "navigation position gain");
+  io.field("c2_gamma", g.c2_gamma, nonnegative);
+  io.doc("1/s", "navigation velocity gain");
+  io.field("gamma_length", g.gamma_length, positive);
+  io.doc("m", "the navigation's sigma_1 saturates at this distance (Olfati-Saber's: 1 in his units)");
+}
+
+template <class IO>
 void io_fields(IO& io, ObstaclePotentialParams& p) {
   io.field("eta", p.eta, positive);
   io.doc("m^4/s^2", "scale eta of the repulsive potential U_o (eq. 11)");
@@ -833,6 +857,7 @@ void io_fields(IO& io, ControlParams& c) {
   io.section("normal", c.normal);
   io.section("altitude_consensus", c.altitude_consensus);
   io.section("reynolds", c.reynolds);
+  io.section("olfati_saber", c.olfati_saber);
   io.section("potential", c.potential);
   io.section("apf", c.apf);
   io.section("lm_apf", c.lm_apf);
@@ -1005,6 +1030,9 @@ void validate(const Scenario& s, const Context& ctx) {
   require(c.s_min < c.d, "control.s_min",
           fmt::format("{} is not below control.d = {} (expected s_min < d) [m]", num(c.s_min),
                       num(c.d)));
+  require(c.olfati_saber.a <= c.olfati_saber.b, "control.olfati_saber.a",
+          fmt::format("{} exceeds control.olfati_saber.b = {} (expected 0 < a <= b) [m/s^2]",
+                      num(c.olfati_saber.a), num(c.olfati_saber.b)));
   require(c.potential.rho_min < c.potential.rho0, "control.potential.rho_min",
           fmt::format("{} is not below control.potential.rho0 = {} (expected rho_min < rho0) [m]",
                       num(c.potential.rho_min), num(c.potential.rho0)));
@@ -1249,6 +1277,10 @@ const std::vector<LawInfo>& laws() {
          "Reynolds' boids (1987): separation, alignment and cohesion within the interaction "
          "radius, with leader feedback (docs/laws.md)",
          describe<ReynoldsParams>("control.reynolds")},
+        {enum_name(FlockingMethod::olfati_saber), LawKind::flocking,
+         "Olfati-Saber (2006), Algorithm 2: the alpha-lattice's gradient and consensus terms "
+         "over the sigma-norm, with gamma-agent navigation to the leader (docs/laws.md)",
+         describe<OlfatiSaberParams>("control.olfati_saber")},
         {enum_name(AvoidanceMethod::apf), LawKind::avoidance,
          "basic APF: the gradient of the obstacles' repulsive potential (eq. 11-12)",
          with(potential, describe<ApfParams>("control.apf"))},

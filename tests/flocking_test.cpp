@@ -57,14 +57,16 @@ std::vector<ControlParams> every_pairing() {
   return out;
 }
 
-/// Every law of every kind, the paper's pairings and Reynolds' boids with each APF.
+/// Every flocking law with each APF.
 std::vector<ControlParams> every_law() {
   std::vector<ControlParams> out = every_pairing();
-  for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
-    ControlParams cp;
-    cp.flocking = FlockingMethod::reynolds;
-    cp.avoidance = a;
-    out.push_back(cp);
+  for (const auto f : {FlockingMethod::reynolds, FlockingMethod::olfati_saber}) {
+    for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
+      ControlParams cp;
+      cp.flocking = f;
+      cp.avoidance = a;
+      out.push_back(cp);
+    }
   }
   return out;
 }
@@ -209,6 +211,78 @@ TEST(Reynolds, TwoUavsSettleWhereSeparationMeetsCohesion) {
   EXPECT_NEAR(at[1].norm(), 0.0, 1e-12);
   EXPECT_LT(pair_at(0.8 * x)[0].x(), 0.0);  // pushed apart
   EXPECT_GT(pair_at(1.2 * x)[0].x(), 0.0);  // drawn together
+}
+
+/// Olfati-Saber's pair terms from his definitions, written out for one pair: the gradient
+/// term phi_a(||q_j - q_i||_s) n_ij and the consensus term a_ij (p_j - p_i).
+Vec3 olfati_saber_pair(const ControlParams& cp, const Vec3& qi, const Vec3& pi, const Vec3& qj,
+                       const Vec3& pj) {
+  const OlfatiSaberParams& g = cp.olfati_saber;
+  const auto sigma_norm = [&](const Vec3& z) { return (std::sqrt(1 + g.epsilon * z.dot(z)) - 1) / g.epsilon; };
+  const auto bump = [&](double z) {
+    if (z < 0 || z > 1) return 0.0;
+    return z < g.h ? 1.0 : 0.5 * (1 + std::cos(M_PI * (z - g.h) / (1 - g.h)));
+  };
+  const auto s1 = [](double z) { return z / std::sqrt(1 + z * z); };
+  const double r_a = sigma_norm(Vec3(cp.r, 0, 0)), d_a = sigma_norm(Vec3(cp.d, 0, 0));
+  const double c = std::abs(g.a - g.b) / std::sqrt(4 * g.a * g.b);
+  const double z = sigma_norm(qj - qi);
+  const double phi_a = bump(z / r_a) * 0.5 * ((g.a + g.b) * s1(z - d_a + c) + (g.a - g.b));
+  const Vec3 n_ij = (qj - qi) / std::sqrt(1 + g.epsilon * (qj - qi).squaredNorm());
+  return g.c1_alpha * phi_a * n_ij + g.c2_alpha * bump(z / r_a) * (pj - pi);
+}
+
+TEST(OlfatiSaber, AccelerationFromTheDefinitions) {
+  // Three UAVs within r of UAV 0 at 8, 21 and 24.5 m (each part of rho_h's range), one beyond
+  // r; a > b's offset c in play; the leader's navigation term saturating.
+  Swarm s;
+  s.q = {{0, 0, 100}, {8, 0, 101}, {0, 21, 99}, {-17, -17, 103}, {30, 10, 100}};
+  s.p = {{10, 0, 0}, {9, 1, 0}, {11, -1, 0.5}, {10, 2, -1}, {0, 0, 0}};
+  s.leader = {{40, -30, 90}, {10, 1, 0}};
+  ControlParams cp;
+  cp.flocking = FlockingMethod::olfati_saber;
+  cp.olfati_saber.a = 3.0;
+  cp.olfati_saber.c1_alpha = 1.5;
+  const auto u = accelerations(cp, s);
+  Vec3 expected = Vec3::Zero();
+  for (std::size_t j = 1; j <= 3; ++j) expected += olfati_saber_pair(cp, s.q[0], s.p[0], s.q[j], s.p[j]);
+  const OlfatiSaberParams& g = cp.olfati_saber;
+  const Vec3 e = (s.q[0] - s.leader.q) / g.gamma_length;
+  expected += -g.c1_gamma * g.gamma_length * e / std::sqrt(1 + e.squaredNorm()) - g.c2_gamma * (s.p[0] - s.leader.p);
+  EXPECT_TRUE(test::near_rel(u[0], expected, 1e-12)) << u[0].transpose() << " vs " << expected.transpose();
+  // The navigation saturates at c1_gamma L however far the leader.
+  Swarm far = s;
+  far.q = {{1e5, 0, 100}};
+  far.p = {s.leader.p};
+  EXPECT_NEAR(accelerations(cp, far)[0].norm(), g.c1_gamma * g.gamma_length, 1e-6);
+}
+
+TEST(OlfatiSaber, TwoAgentsSettleAtDAndTheAlphaLatticeIsAnEquilibrium) {
+  // Without the leader: at d apart, flying alike, no force; nearer they part, farther (within
+  // r) they close, beyond r nothing. An equilateral triangle and a regular tetrahedron of
+  // side d, flying alike, are alpha-lattices: every UAV at rest relative to the others.
+  ControlParams cp;
+  cp.flocking = FlockingMethod::olfati_saber;
+  cp.olfati_saber.c1_gamma = cp.olfati_saber.c2_gamma = 0.0;
+  const double d = cp.d;
+  const auto pair_at = [&](double distance) {
+    Swarm s;
+    s.q = {{0, 0, 100}, {distance, 0, 100}};
+    s.p = {{10, 1, 0}, {10, 1, 0}};
+    return accelerations(cp, s);
+  };
+  EXPECT_NEAR(pair_at(d)[0].norm(), 0.0, 1e-12);
+  EXPECT_LT(pair_at(0.8 * d)[0].x(), 0.0);
+  EXPECT_GT(pair_at(1.1 * d)[0].x(), 0.0);
+  EXPECT_EQ(pair_at(1.01 * cp.r)[0].norm(), 0.0);
+  const double h = d * std::sqrt(3.0) / 2.0;
+  Swarm lattice;
+  lattice.q = {{0, 0, 100}, {d, 0, 100}, {d / 2, h, 100}, {d / 2, h / 3, 100 + d * std::sqrt(2.0 / 3.0)}};
+  lattice.p.assign(4, Vec3(10, 1, 0));
+  for (const Vec3& u : accelerations(cp, lattice)) EXPECT_NEAR(u.norm(), 0.0, 1e-11) << u.transpose();
+  lattice.q.pop_back();  // the triangle
+  lattice.p.pop_back();
+  for (const Vec3& u : accelerations(cp, lattice)) EXPECT_NEAR(u.norm(), 0.0, 1e-11) << u.transpose();
 }
 
 TEST(Flocking, AltitudeConsensusSeparatesTheChannels) {

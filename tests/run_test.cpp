@@ -192,7 +192,8 @@ TEST(Run, MetricsMeasuredBesideTheStepsAreTheSameBits) {
   // measured beside) and 20 under a law without a pass over pairs as rows; 396 steps are no
   // whole number of the batches in which steps are handed over.
   for (const auto& [method, n_uav] : {std::pair{"normal", 20}, std::pair{"altitude-consensus", 20},
-                                      std::pair{"altitude-consensus", 150}, std::pair{"reynolds", 20}}) {
+                                      std::pair{"altitude-consensus", 150}, std::pair{"reynolds", 20},
+                                      std::pair{"olfati-saber", 20}}) {
     const Scenario sc = load_scenario_file(
         test::paper_scenario("case2"),
         {{"control.flocking", method}, {"control.avoidance", "lm-apf"}, {"simulation.seed", "3"},

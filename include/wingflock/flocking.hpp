@@ -17,6 +17,7 @@ enum class FlockingMethod {
   normal,              ///< Olfati-Saber-style 3D flocking, eq. 8-13 (the paper's baseline)
   altitude_consensus,  ///< horizontal flocking + altitude consensus, eq. 18-21 (the paper's)
   reynolds,            ///< Reynolds' boids (1987) with leader feedback
+  olfati_saber,        ///< Olfati-Saber (2006), Algorithm 2: alpha-lattice + gamma navigation
 };
 
 /// Which obstacle-avoidance term is added.
@@ -58,6 +59,22 @@ struct ReynoldsParams {
   double leader_velocity = 1.0;     ///< leader velocity feedback c_lp [1/s]
 };
 
+/// Parameters of Olfati-Saber's Algorithm 2 (docs/laws.md); the alpha-lattice's r and d are
+/// control.r and control.d. Defaults: his simulations' a, b, h and epsilon, unit gains on the
+/// alpha terms, and navigation gains with his c2 = 2 sqrt(c1) (docs/laws.md says why not
+/// stronger).
+struct OlfatiSaberParams {
+  double c1_alpha = 1.0;      ///< gain of the gradient (lattice) term [1/s^2]
+  double c2_alpha = 1.0;      ///< gain of the consensus term [1/s]
+  double a = 5.0;             ///< action function phi's a, 0 < a <= b [m/s^2]
+  double b = 5.0;             ///< action function phi's b [m/s^2]
+  double h = 0.2;             ///< bump function's plateau h of rho_h, in (0, 1)
+  double epsilon = 0.1;       ///< sigma-norm's epsilon, in (0, 1) [1/m]
+  double c1_gamma = 1.0;      ///< navigation position gain [1/s^2]
+  double c2_gamma = 2.0;      ///< navigation velocity gain [1/s]
+  double gamma_length = 10.0; ///< the navigation's sigma_1 saturates at this distance [m]
+};
+
 /// Everything the controller of one UAV needs besides the snapshot. Both flocking gain sets
 /// and both avoidance parameter sets are kept, so a scenario holds all of Table 2 and a method
 /// switch needs no other edit; `flocking` and `avoidance` pick the active ones.
@@ -74,6 +91,7 @@ struct ControlParams {
   NormalFlockingParams normal;                  ///< gains of eq. 9 and 13
   AltitudeConsensusParams altitude_consensus;   ///< gains of eq. 18 and 21
   ReynoldsParams reynolds;                      ///< gains of Reynolds' boids
+  OlfatiSaberParams olfati_saber;               ///< Olfati-Saber's Algorithm 2
   ObstaclePotentialParams potential;            ///< U_o of eq. 11 (both APFs)
   ApfParams apf;                                ///< basic APF gain (eq. 12)
   LmApfParams lm_apf;                           ///< improved APF (eq. 22, Algorithm 1)

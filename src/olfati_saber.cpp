@@ -1,0 +1,84 @@
+// Olfati-Saber's flocking, Algorithm 2 (Olfati-Saber 2006, "Flocking for multi-agent dynamic
+// systems: algorithms and theory", IEEE TAC 51(3), eq. 8-11, 21-24, 59; docs/laws.md):
+//
+//   u_i = c1_a sum_{j in N_i} phi_a(||q_j - q_i||_s) n_ij        gradient (alpha-lattice)
+//       + c2_a sum_{j in N_i} a_ij(q) (p_j - p_i)                 consensus
+//       - c1_g L sigma_1((q_i - q_L) / L) - c2_g (p_i - p_L)      navigation (gamma agent)
+//
+// with the sigma-norm ||z||_s = (sqrt(1 + eps ||z||^2) - 1) / eps, n_ij = (q_j - q_i) /
+// sqrt(1 + eps ||q_j - q_i||^2), the bump rho_h, the adjacency a_ij = rho_h(||q_j - q_i||_s / r_a),
+// the action phi_a(z) = rho_h(z / r_a) phi(z - d_a), phi(z) = ((a + b) sigma_1(z + c) + a - b) / 2,
+// c = |a - b| / sqrt(4 a b), sigma_1(z) = z / sqrt(1 + z^2), r_a = ||r||_s, d_a = ||d||_s; r and
+// d are control.r and control.d. L scales the navigation's saturation: Olfati-Saber's sigma_1
+// is L = 1 in his units. It reads the graph's rows: no pass over pairs.
+
+#include "laws.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace wingflock::detail {
+
+namespace {
+
+/// The sigma-norm of a vector of squared norm z2.
+[[gnu::always_inline]] inline double sigma_norm(double z2, double eps) {
+  return (std::sqrt(1.0 + eps * z2) - 1.0) / eps;
+}
+
+/// The bump function rho_h: 1 on [0, h), a half cosine down to 0 on [h, 1], 0 beyond.
+[[gnu::always_inline]] inline double bump(double z, double h) {
+  if (z < h) return z >= 0.0 ? 1.0 : 0.0;
+  if (z > 1.0) return 0.0;
+  return 0.5 * (1.0 + std::cos(std::numbers::pi * (z - h) / (1.0 - h)));
+}
+
+[[gnu::always_inline]] inline double sigma_1(double z) { return z / std::sqrt(1.0 + z * z); }
+
+/// What the law computes once a step, not once a pair.
+struct Constants {
+  double r_a, d_a, c;
+  explicit Constants(const ControlParams& cp)
+      : r_a(sigma_norm(cp.r * cp.r, cp.olfati_saber.epsilon)),
+        d_a(sigma_norm(cp.d * cp.d, cp.olfati_saber.epsilon)),
+        c(std::abs(cp.olfati_saber.a - cp.olfati_saber.b) /
+          std::sqrt(4.0 * cp.olfati_saber.a * cp.olfati_saber.b)) {}
+};
+
+[[gnu::always_inline]] inline Vec3 olfati_saber(const ControlParams& cp, const Constants& k,
+                                                const Kinematics& kin, const NeighborGraph& graph,
+                                                const LeaderSample& leader, std::size_t i) {
+  const OlfatiSaberParams& g = cp.olfati_saber;
+  const Vec3 qi = kin.q[i], pi = kin.p[i];
+  Vec3 gradient = Vec3::Zero(), consensus = Vec3::Zero();
+  for (const std::int32_t jj : graph.of(i)) {
+    const auto j = static_cast<std::size_t>(jj);
+    const Vec3 qij = kin.q[j] - qi;
+    const double root = std::sqrt(1.0 + g.epsilon * qij.squaredNorm());
+    const double z = (root - 1.0) / g.epsilon;  // ||q_j - q_i||_sigma
+    const double phi = 0.5 * ((g.a + g.b) * sigma_1(z - k.d_a + k.c) + (g.a - g.b));
+    gradient += (bump(z / k.r_a, g.h) * phi / root) * qij;
+    consensus += bump(z / k.r_a, g.h) * (kin.p[j] - pi);
+  }
+  const Vec3 e = (qi - leader.q) / g.gamma_length;
+  const Vec3 navigation = -g.c1_gamma * g.gamma_length * e / std::sqrt(1.0 + e.squaredNorm()) -
+                          g.c2_gamma * (pi - leader.p);
+  return g.c1_alpha * gradient + g.c2_alpha * consensus + navigation;
+}
+
+[[gnu::flatten]] void accelerate(const FlockingInputs& in, std::size_t from, std::size_t to,
+                                 Vec3* __restrict u) {
+  const Constants k(in.params);
+  for (std::size_t i = from; i < to; ++i) {
+    u[i - from] = olfati_saber(in.params, k, in.kin, in.graph, in.leader, i);
+  }
+}
+
+}  // namespace
+
+const FlockingLaw& olfati_saber_law() {
+  static constexpr FlockingLaw law{nullptr, accelerate};
+  return law;
+}
+
+}  // namespace wingflock::detail
