@@ -117,6 +117,12 @@ SampleSummary summarize(const MetricColumn& m, std::span<const double> x) {
   return m.domain == Domain::real ? summarize(x) : summarize_bootstrap(x);
 }
 
+const SampleSummary& Reproduction::summary(std::size_t c, std::size_t v, const MetricColumn& m) const {
+  const auto key = std::tuple{c, v, std::string(m.key)};
+  if (const auto it = summaries_.find(key); it != summaries_.end()) return it->second;
+  return summaries_.emplace(key, summarize(m, sample(*this, c, v, m))).first->second;
+}
+
 std::vector<double> sample(const Reproduction& r, std::size_t c, std::size_t v,
                            const MetricColumn& m) {
   std::vector<double> x;
@@ -179,7 +185,7 @@ std::string table3_csv(const Reproduction& r) {
     for (const std::size_t v : {vn, vp}) {
       const PaperCell* p = paper_cell(r.cases[c], r.variants[v].name);
       for (const MetricColumn& m : table3_metrics()) {
-        const SampleSummary s = summarize(m, sample(r, c, v, m));
+        const SampleSummary s = r.summary(c, v, m);
         out += fmt::format("{},{},{},{},{},{},{},{},{}\n", r.cases[c], r.variants[v].name, m.key,
                            p ? csv_number(paper_value(*p, m.key)) : "", s.n, csv_number(s.mean),
                            csv_number(s.sd), csv_number(s.ci_low), csv_number(s.ci_high));
@@ -223,7 +229,7 @@ std::string table3_markdown(const Reproduction& r) {
       const PaperCell* p = paper_cell(r.cases[c], r.variants[v].name);
       out += fmt::format("| {} | {} |", r.cases[c], r.variants[v].name);
       for (const MetricColumn& m : table3_metrics()) {
-        const SampleSummary s = summarize(m, sample(r, c, v, m));
+        const SampleSummary s = r.summary(c, v, m);
         out += fmt::format(" {} ± {:.{}f}<br>paper {} |", md_interval(s, m), m.scale * s.sd,
                            m.digits,
                            p ? fmt::format("{:.{}f}", m.scale * paper_value(*p, m.key), m.digits)
@@ -254,7 +260,7 @@ std::string ablation_csv(const Reproduction& r) {
   for (std::size_t c = 0; c < r.cases.size(); ++c) {
     for (std::size_t v = 0; v < r.variants.size(); ++v) {
       for (const MetricColumn& m : ablation_metrics()) {
-        const SampleSummary s = summarize(m, sample(r, c, v, m));
+        const SampleSummary s = r.summary(c, v, m);
         out += fmt::format("{},{},{},{},{},{},{},{}\n", r.cases[c], r.variants[v].name, m.key,
                            s.n, csv_number(s.mean), csv_number(s.sd), csv_number(s.ci_low),
                            csv_number(s.ci_high));
@@ -281,7 +287,7 @@ std::string ablation_markdown(const Reproduction& r) {
     for (std::size_t v = 0; v < r.variants.size(); ++v) {
       out += fmt::format("| {} |", r.variants[v].name);
       for (const MetricColumn& m : ablation_metrics()) {
-        out += fmt::format(" {} |", md_interval(summarize(m, sample(r, c, v, m)), m));
+        out += fmt::format(" {} |", md_interval(r.summary(c, v, m), m));
       }
       out += "\n";
     }

@@ -1,11 +1,11 @@
 #include "wingflock/stats.hpp"
 
-#include "wingflock/rng.hpp"
-
 #include <boost/math/distributions/normal.hpp>
 #include <boost/math/distributions/students_t.hpp>
 
 #include <algorithm>
+#include <cstdint>
+#include <random>
 
 #include <cassert>
 #include <cmath>
@@ -45,13 +45,25 @@ SampleSummary summarize(std::span<const double> x, double confidence) {
 SampleSummary summarize_bootstrap(std::span<const double> x, double confidence, int resamples) {
   SampleSummary s = summarize(x, confidence);
   if (s.n < 2 || resamples < 1) return s;
-  Rng rng(0x5eed'b007);
+  // Two indices from each 64-bit draw, each half mapped onto [0, n) by a multiply and a shift
+  // (Lemire 2019; the bias, n / 2^32, is negligible): a quarter of the work of a double a
+  // draw, where a table of the reproduction takes some 40 intervals of 10^6 draws each.
+  std::mt19937_64 engine(0x5eed'b007);
+  const auto index = [&](std::uint64_t half) {
+    return static_cast<std::size_t>((half * static_cast<std::uint64_t>(s.n)) >> 32);
+  };
   std::vector<double> means(static_cast<std::size_t>(resamples));
   const auto n = static_cast<double>(s.n);
   for (double& mean : means) {
-    double sum = 0.0;
-    for (std::size_t k = 0; k < s.n; ++k) sum += x[static_cast<std::size_t>(rng.uniform01() * n)];
-    mean = sum / n;
+    double even = 0.0, odd = 0.0;  // two sums: two chains of additions, not one
+    std::size_t k = 0;
+    for (; k + 1 < s.n; k += 2) {
+      const std::uint64_t draw = engine();
+      even += x[index(draw >> 32)];
+      odd += x[index(draw & 0xffff'ffffu)];
+    }
+    if (k < s.n) even += x[index(engine() >> 32)];
+    mean = (even + odd) / n;
   }
   std::sort(means.begin(), means.end());
   // The expanded percentile interval (Hesterberg 2015): the plain one is as narrow as the

@@ -8,9 +8,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <span>
 #include <string>
 #include <string_view>
+#include <tuple>
 #include <vector>
 
 namespace wingflock {
@@ -37,28 +39,6 @@ struct PaperCell {
 };
 [[nodiscard]] const std::vector<PaperCell>& paper_table3();
 
-/// Every run of a reproduction: cases x variants x seeds.
-struct Reproduction {
-  std::vector<std::string> cases;      ///< scenario names, e.g. case1, case2
-  std::vector<Variant> variants;       ///< configurations
-  std::vector<std::uint64_t> seeds;    ///< the same seeds for every case and variant
-  std::vector<RunMetrics> runs;        ///< (cases x variants x seeds) metrics, seed fastest
-
-  [[nodiscard]] const RunMetrics& at(std::size_t c, std::size_t v, std::size_t s) const {
-    return runs[(c * variants.size() + v) * seeds.size() + s];
-  }
-  [[nodiscard]] std::size_t variant(const std::string& name) const;  ///< index by name
-};
-
-/// Loads each scenario file once per variant (so that bad files fail before any run), then
-/// runs every case x variant x seed on `jobs` threads (0: all cores). `common` overrides apply
-/// to every case before each variant's own.
-[[nodiscard]] Reproduction run_reproduction(const std::vector<std::filesystem::path>& scenario_files,
-                                            const std::vector<Variant>& variants, int seeds,
-                                            std::uint64_t first_seed, unsigned jobs,
-                                            const ProgressSink& on_progress = {},
-                                            const std::vector<Override>& common = {});
-
 /// What values a metric takes, which decides its interval over seeds.
 enum class Domain {
   real,   ///< any value: the Student-t interval
@@ -76,6 +56,37 @@ struct MetricColumn {
   bool higher_is_better; ///< Lambda, lambda2, separations: yes; errors and kappa: no
   Domain domain = Domain::real;
 };
+
+/// Every run of a reproduction: cases x variants x seeds.
+struct Reproduction {
+  std::vector<std::string> cases;      ///< scenario names, e.g. case1, case2
+  std::vector<Variant> variants;       ///< configurations
+  std::vector<std::uint64_t> seeds;    ///< the same seeds for every case and variant
+  std::vector<RunMetrics> runs;        ///< (cases x variants x seeds) metrics, seed fastest
+
+  [[nodiscard]] const RunMetrics& at(std::size_t c, std::size_t v, std::size_t s) const {
+    return runs[(c * variants.size() + v) * seeds.size() + s];
+  }
+  [[nodiscard]] std::size_t variant(const std::string& name) const;  ///< index by name
+
+  /// The metric `key`'s values over the seeds of case c and variant v summarised, with the
+  /// interval its domain calls for; computed once (a bootstrap takes milliseconds, and the
+  /// tables show each cell more than once).
+  [[nodiscard]] const SampleSummary& summary(std::size_t c, std::size_t v,
+                                             const MetricColumn& m) const;
+
+ private:
+  mutable std::map<std::tuple<std::size_t, std::size_t, std::string>, SampleSummary> summaries_;
+};
+
+/// Loads each scenario file once per variant (so that bad files fail before any run), then
+/// runs every case x variant x seed on `jobs` threads (0: all cores). `common` overrides apply
+/// to every case before each variant's own.
+[[nodiscard]] Reproduction run_reproduction(const std::vector<std::filesystem::path>& scenario_files,
+                                            const std::vector<Variant>& variants, int seeds,
+                                            std::uint64_t first_seed, unsigned jobs,
+                                            const ProgressSink& on_progress = {},
+                                            const std::vector<Override>& common = {});
 
 /// A metric's values over seeds summarised, with the interval its domain calls for.
 [[nodiscard]] SampleSummary summarize(const MetricColumn& m, std::span<const double> x);
