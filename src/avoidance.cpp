@@ -1,5 +1,9 @@
 #include "wingflock/avoidance.hpp"
 
+#include <cmath>
+#include <numbers>
+#include <variant>
+
 #include <Eigen/Cholesky>
 
 #include <algorithm>
@@ -59,6 +63,52 @@ Vec3 lm_apf_acceleration(const LmApfParams& params, const PotentialValue& field,
     return -params.c_o * field.grad / nu;
   }
   return -params.c_o * llt.solve(field.grad);
+}
+
+namespace {
+
+/// The bump function rho_h: 1 on [0, h), a half cosine down to 0 on [h, 1], 0 beyond.
+double bump(double z, double h) {
+  if (z < h) return z >= 0.0 ? 1.0 : 0.0;
+  if (z > 1.0) return 0.0;
+  return 0.5 * (1.0 + std::cos(std::numbers::pi * (z - h) / (1.0 - h)));
+}
+
+}  // namespace
+
+Vec3 beta_agent_acceleration(const BetaAgentParams& params, double epsilon,
+                             std::span<const Obstacle> obstacles, const Vec3& q, const Vec3& p) {
+  const double d_b = (std::sqrt(1.0 + epsilon * params.d_beta * params.d_beta) - 1.0) / epsilon;
+  Vec3 u = Vec3::Zero();
+  for (const Obstacle& obstacle : obstacles) {
+    // The centre, or the point of the axis at the UAV's altitude, and the radius.
+    Vec3 centre;
+    double radius = 0.0;
+    if (const auto* sphere = std::get_if<Sphere>(&obstacle)) {
+      centre = sphere->center;
+      radius = sphere->radius;
+    } else {
+      const auto& cylinder = std::get<Cylinder>(obstacle);
+      centre = {cylinder.axis.x(), cylinder.axis.y(), q.z()};
+      radius = cylinder.radius;
+    }
+    const Vec3 out = q - centre;
+    const double distance = out.norm();
+    if (distance == 0.0) continue;  // no direction to the surface
+    const double mu = radius / distance;
+    const Vec3 a = out / distance;
+    const Vec3 q_k = mu * q + (1.0 - mu) * centre;
+    const Vec3 p_k = mu * (p - a * a.dot(p));
+    const Vec3 to = q_k - q;
+    if (to.norm() >= params.r_beta) continue;
+    const double root = std::sqrt(1.0 + epsilon * to.squaredNorm());
+    const double z = (root - 1.0) / epsilon;
+    const double rho = bump(z / d_b, params.h);
+    const double s = z - d_b;
+    const double phi = rho * (s / std::sqrt(1.0 + s * s) - 1.0);
+    u += params.c1_beta * phi * to / root + params.c2_beta * rho * (p_k - p);
+  }
+  return u;
 }
 
 }  // namespace wingflock

@@ -246,14 +246,19 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
 }
 
 Vec3 avoidance_acceleration(const ControlParams& params, std::span<const Obstacle> obstacles,
-                            const Vec3& q, double& nu) {
+                            const Vec3& q, const Vec3& p, double& nu) {
   if (obstacles.empty()) return Vec3::Zero();
+  if (params.avoidance == AvoidanceMethod::beta_agents) {
+    return beta_agent_acceleration(params.beta, params.olfati_saber.epsilon, obstacles, q, p);
+  }
   const PotentialValue field = obstacle_field(params.potential, obstacles, q);
   switch (params.avoidance) {
     case AvoidanceMethod::apf:
       return apf_acceleration(params.apf, field);
     case AvoidanceMethod::lm_apf:
       return lm_apf_acceleration(params.lm_apf, field, nu);
+    case AvoidanceMethod::beta_agents:
+      break;
   }
   return Vec3::Zero();
 }

@@ -54,7 +54,14 @@ const char* to_string(FlockingMethod m) {
   return "?";
 }
 
-const char* to_string(AvoidanceMethod m) { return m == AvoidanceMethod::apf ? "apf" : "lm-apf"; }
+const char* to_string(AvoidanceMethod m) {
+  switch (m) {
+    case AvoidanceMethod::apf: return "apf";
+    case AvoidanceMethod::lm_apf: return "lm-apf";
+    case AvoidanceMethod::beta_agents: return "olfati-saber-beta";
+  }
+  return "?";
+}
 
 const char* to_string(Integrator m) { return m == Integrator::rk4 ? "rk4" : "euler"; }
 

@@ -52,8 +52,10 @@ struct EnumNames<FlockingMethod> {
 };
 template <>
 struct EnumNames<AvoidanceMethod> {
-  static constexpr std::array<std::pair<const char*, AvoidanceMethod>, 2> values{
-      {{"apf", AvoidanceMethod::apf}, {"lm-apf", AvoidanceMethod::lm_apf}}};
+  static constexpr std::array<std::pair<const char*, AvoidanceMethod>, 3> values{
+      {{"apf", AvoidanceMethod::apf},
+       {"lm-apf", AvoidanceMethod::lm_apf},
+       {"olfati-saber-beta", AvoidanceMethod::beta_agents}}};
 };
 template <>
 struct EnumNames<Integrator> {
@@ -847,6 +849,20 @@ void io_fields(IO& io, LmApfParams& p) {
 }
 
 template <class IO>
+void io_fields(IO& io, BetaAgentParams& p) {
+  io.field("c1_beta", p.c1_beta, nonnegative);
+  io.doc("1/s^2", "gain of the beta gradient term c1_beta phi_b n_k");
+  io.field("c2_beta", p.c2_beta, nonnegative);
+  io.doc("1/s", "gain of the beta consensus term c2_beta b_k (p_k - p)");
+  io.field("d_beta", p.d_beta, positive);
+  io.doc("m", "distance d' kept from an obstacle's surface (below r_beta)");
+  io.field("r_beta", p.r_beta, positive);
+  io.doc("m", "range r' within which an obstacle's beta-agent is seen");
+  io.field("h", p.h, open_unit);
+  io.doc("", "plateau h of the beta bump function");
+}
+
+template <class IO>
 void io_fields(IO& io, ControlParams& c) {
   io.field("flocking", c.flocking);
   io.field("avoidance", c.avoidance);
@@ -861,6 +877,7 @@ void io_fields(IO& io, ControlParams& c) {
   io.section("potential", c.potential);
   io.section("apf", c.apf);
   io.section("lm_apf", c.lm_apf);
+  io.section("olfati_saber_beta", c.beta);
 }
 
 template <class IO>
@@ -1033,6 +1050,10 @@ void validate(const Scenario& s, const Context& ctx) {
   require(c.olfati_saber.a <= c.olfati_saber.b, "control.olfati_saber.a",
           fmt::format("{} exceeds control.olfati_saber.b = {} (expected 0 < a <= b) [m/s^2]",
                       num(c.olfati_saber.a), num(c.olfati_saber.b)));
+  require(c.beta.d_beta < c.beta.r_beta, "control.olfati_saber_beta.d_beta",
+          fmt::format("{} is not below control.olfati_saber_beta.r_beta = {} (expected d_beta < "
+                      "r_beta) [m]",
+                      num(c.beta.d_beta), num(c.beta.r_beta)));
   require(c.potential.rho_min < c.potential.rho0, "control.potential.rho_min",
           fmt::format("{} is not below control.potential.rho0 = {} (expected rho_min < rho0) [m]",
                       num(c.potential.rho_min), num(c.potential.rho0)));
@@ -1289,6 +1310,14 @@ const std::vector<LawInfo>& laws() {
          "(eq. 22, Algorithm 1; the paper's method)",
          with(potential, describe<LmApfParams>("control.lm_apf"))},
     };
+    std::vector<LawParameter> epsilon;  // the beta-agents' sigma-norm is the alpha-lattice's
+    for (const LawParameter& p : describe<OlfatiSaberParams>("control.olfati_saber")) {
+      if (p.key.ends_with(".epsilon")) epsilon.push_back(p);
+    }
+    v.push_back({enum_name(AvoidanceMethod::beta_agents), LawKind::avoidance,
+                 "Olfati-Saber (2006), Algorithm 3: each obstacle seen as a beta-agent on its "
+                 "surface, kept at d' with the velocity towards it taken away (docs/laws.md)",
+                 with(describe<BetaAgentParams>("control.olfati_saber_beta"), epsilon)});
     return v;
   }();
   return all;

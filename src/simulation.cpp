@@ -295,7 +295,7 @@ class Commander {
     law_.accelerate(inputs_, from, to, u.data());
     for (std::size_t i = from; i < to; ++i) {
       ws_.nu_next[i] = state_.nu[i];
-      u[i - from] += avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.nu_next[i]);
+      u[i - from] += avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.p[i], ws_.nu_next[i]);
     }
     for (std::size_t i = from; i < to; ++i) {
       unsigned& bits = clamp_bits[i - from];

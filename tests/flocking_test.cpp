@@ -39,7 +39,7 @@ std::vector<Vec3> accelerations(const ControlParams& cp, const Swarm& s) {
   for (std::size_t i = 0; i < s.q.size(); ++i) {
     double nu = 1.0;
     u.push_back(flocking_acceleration(cp, kin, g, s.leader, i) +
-                avoidance_acceleration(cp, s.obstacles, s.q[i], nu));
+                avoidance_acceleration(cp, s.obstacles, s.q[i], s.p[i], nu));
   }
   return u;
 }
@@ -61,7 +61,7 @@ std::vector<ControlParams> every_pairing() {
 std::vector<ControlParams> every_law() {
   std::vector<ControlParams> out = every_pairing();
   for (const auto f : {FlockingMethod::reynolds, FlockingMethod::olfati_saber}) {
-    for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
+    for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf, AvoidanceMethod::beta_agents}) {
       ControlParams cp;
       cp.flocking = f;
       cp.avoidance = a;
@@ -283,6 +283,60 @@ TEST(OlfatiSaber, TwoAgentsSettleAtDAndTheAlphaLatticeIsAnEquilibrium) {
   lattice.q.pop_back();  // the triangle
   lattice.p.pop_back();
   for (const Vec3& u : accelerations(cp, lattice)) EXPECT_NEAR(u.norm(), 0.0, 1e-11) << u.transpose();
+}
+
+TEST(BetaAgents, AccelerationFromTheDefinitions) {
+  // A UAV 4 m outside a ball of radius 10 and 6 m from a tower of radius 5 (both within r'),
+  // flying obliquely at both; a third obstacle beyond r'. The beta-agents written out: the
+  // surface point and the velocity less its normal part, both scaled by mu = R / distance.
+  const BetaAgentParams b;
+  const double eps = OlfatiSaberParams{}.epsilon;
+  const Vec3 q(0, 0, 100), p(8, 5, -1);
+  const std::vector<Obstacle> obstacles{Sphere{{14, 0, 100}, 10.0}, Cylinder{{0, -11}, 5.0, {}, {}},
+                                        Sphere{{-60, 0, 100}, 10.0}};
+  const auto bump = [&](double z) {
+    if (z < 0 || z > 1) return 0.0;
+    return z < b.h ? 1.0 : 0.5 * (1 + std::cos(M_PI * (z - b.h) / (1 - b.h)));
+  };
+  const auto sigma_norm = [&](const Vec3& z) { return (std::sqrt(1 + eps * z.dot(z)) - 1) / eps; };
+  const double d_b = sigma_norm(Vec3(b.d_beta, 0, 0));
+  const auto agent = [&](const Vec3& centre, double radius) -> Vec3 {  // not an Eigen expression
+    const double mu = radius / (q - centre).norm();
+    const Vec3 a = (q - centre).normalized();
+    const Vec3 q_k = mu * q + (1 - mu) * centre;
+    const Vec3 p_k = mu * (Mat3::Identity() - a * a.transpose()) * p;
+    const double z = sigma_norm(q_k - q);
+    const double phi = bump(z / d_b) * ((z - d_b) / std::sqrt(1 + (z - d_b) * (z - d_b)) - 1);
+    const Vec3 n = (q_k - q) / std::sqrt(1 + eps * (q_k - q).squaredNorm());
+    return b.c1_beta * phi * n + b.c2_beta * bump(z / d_b) * (p_k - p);
+  };
+  const Vec3 expected = agent({14, 0, 100}, 10.0) + agent({0, -11, 100}, 5.0);
+  const Vec3 u = beta_agent_acceleration(b, eps, obstacles, q, p);
+  EXPECT_TRUE(test::near_rel(u, expected, 1e-13)) << u.transpose() << " vs " << expected.transpose();
+  // Through the scenario's avoidance switch, the same.
+  ControlParams cp;
+  cp.avoidance = AvoidanceMethod::beta_agents;
+  double nu = 1.0;
+  EXPECT_EQ(avoidance_acceleration(cp, obstacles, q, p, nu), u);
+  EXPECT_EQ(nu, 1.0) << "no damping to adapt";
+}
+
+TEST(BetaAgents, KeepDFromTheSurfaceAndBrakeTowardsIt) {
+  const BetaAgentParams b;
+  const double eps = OlfatiSaberParams{}.epsilon;
+  const std::vector<Obstacle> ball{Sphere{{0, 0, 100}, 10.0}};
+  const Vec3 tangent(0, 10, 0);
+  // At d' from the surface flying along it: no force; nearer: pushed out; beyond r': nothing.
+  EXPECT_NEAR(beta_agent_acceleration(b, eps, ball, {10 + b.d_beta, 0, 100}, tangent).norm(), 0.0, 1e-12);
+  EXPECT_GT(beta_agent_acceleration(b, eps, ball, {10 + 0.5 * b.d_beta, 0, 100}, tangent).x(), 0.0);
+  EXPECT_EQ(beta_agent_acceleration(b, eps, ball, {10 + 1.01 * b.r_beta, 0, 100}, {-10, 0, 0}).norm(), 0.0);
+  // Flying straight at it from d', where the gradient term is nil: the consensus term brakes.
+  const Vec3 u = beta_agent_acceleration(b, eps, ball, {10 + 0.99 * b.d_beta, 0, 100}, {-10, 0, 0});
+  EXPECT_GT(u.x(), 0.0);
+  EXPECT_NEAR(u.y(), 0.0, 1e-12);
+  // A tower's beta-agent is at the UAV's own altitude: no vertical push.
+  const std::vector<Obstacle> tower{Cylinder{{0, 0}, 10.0, {}, {}}};
+  EXPECT_EQ(beta_agent_acceleration(b, eps, tower, {15, 0, 123}, tangent).z(), 0.0);
 }
 
 TEST(Flocking, AltitudeConsensusSeparatesTheChannels) {

@@ -32,7 +32,7 @@ inline void reference_step(const Scenario& sc, SwarmState& s) {
   std::vector<double> nu = s.nu;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 u = flocking_acceleration(sc.control, kin, graph, leader, i) +
-                   avoidance_acceleration(sc.control, sc.obstacles, q[i], nu[i]);
+                   avoidance_acceleration(sc.control, sc.obstacles, q[i], p[i], nu[i]);
     unsigned clamps = 0;
     const Command c = command_from_acceleration(sc.vehicle, s.uav[i], u, clamps);
     next[i] = advance(sc.vehicle, sc.simulation.integrator, s.uav[i], c, sc.simulation.dt, clamps);

@@ -81,6 +81,9 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
       {"a > b", doc("control:\n  olfati_saber:\n    a: 6\n"),
        "t.yaml:5:8: control.olfati_saber.a: 6 exceeds control.olfati_saber.b = 5 (expected 0 < a "
        "<= b) [m/s^2]"},
+      {"d' beyond r'", doc("control:\n  olfati_saber_beta:\n    d_beta: 20\n"),
+       "t.yaml:5:13: control.olfati_saber_beta.d_beta: 20 is not below "
+       "control.olfati_saber_beta.r_beta = 14.4 (expected d_beta < r_beta) [m]"},
       {"h outside (0, 1)", doc("control:\n  olfati_saber:\n    h: 1\n"),
        "t.yaml:5:8: control.olfati_saber.h: 1 is out of range (expected a number in (0, 1))"},
       {"a gain of another law", doc("control:\n  reynolds:\n    c1: 1\n"),

@@ -4,6 +4,8 @@
 
 #include "wingflock/obstacles.hpp"
 
+#include <span>
+
 namespace wingflock {
 
 /// Basic artificial potential field: f_o = -c3 grad U_o (eq. 12).
@@ -19,6 +21,31 @@ struct LmApfParams {
   double nu_max = 1e6;      ///< upper bound of nu [1/s^2]
   int max_iterations = 200; ///< cap on the steps of Algorithm 1 per call
 };
+
+/// Olfati-Saber's obstacle beta-agents (Olfati-Saber 2006, Algorithm 3, docs/laws.md): each
+/// obstacle within r' of a UAV appears to it as an agent on the obstacle's surface, whose
+/// gradient term keeps it at d' and whose consensus term takes away its velocity towards the
+/// obstacle. Its sigma-norm shares control.olfati_saber.epsilon.
+/// Olfati-Saber gives no gains for these units: 10 and 2 keep every UAV out of the tower of
+/// scenarios/tower-on-path (docs/laws.md).
+struct BetaAgentParams {
+  double c1_beta = 10.0;  ///< gain of the beta gradient term [1/s^2]
+  double c2_beta = 2.0;   ///< gain of the beta consensus term [1/s]
+  double d_beta = 12.0;   ///< distance d' kept from an obstacle's surface [m] (his 0.6 d)
+  double r_beta = 14.4;   ///< range r' within which an obstacle is seen [m] (his 1.2 d')
+  double h = 0.9;         ///< plateau h of the beta bump function, in (0, 1)
+};
+
+/// The beta-agents' acceleration of a UAV at q with velocity p: with the beta-agent q_k, p_k
+/// of each obstacle k seen (its surface point nearest q, and p less its component normal to
+/// the surface, both scaled by mu = R / distance from the centre or the axis),
+///   sum_k c1 phi_b(||q_k - q||_s) n_k + c2 b_k (p_k - p),
+/// phi_b(z) = rho_h(z / d_b) (sigma_1(z - d_b) - 1), b_k = rho_h(||q_k - q||_s / d_b), n_k the
+/// sigma-norm's gradient, d_b = ||d'||_s. A cylinder with a bottom or top is treated as
+/// unbounded.
+[[nodiscard]] Vec3 beta_agent_acceleration(const BetaAgentParams& params, double epsilon,
+                                           std::span<const Obstacle> obstacles, const Vec3& q,
+                                           const Vec3& p);
 
 /// True when the symmetric matrix m is positive definite (tested by Cholesky, docs/model.md §4).
 [[nodiscard]] bool is_positive_definite(const Mat3& m);

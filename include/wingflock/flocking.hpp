@@ -22,8 +22,9 @@ enum class FlockingMethod {
 
 /// Which obstacle-avoidance term is added.
 enum class AvoidanceMethod {
-  apf,     ///< basic APF, eq. 12
-  lm_apf,  ///< Levenberg-Marquardt-damped Newton APF, eq. 22 and Algorithm 1
+  apf,          ///< basic APF, eq. 12
+  lm_apf,       ///< Levenberg-Marquardt-damped Newton APF, eq. 22 and Algorithm 1
+  beta_agents,  ///< Olfati-Saber's obstacle beta-agents (2006, Algorithm 3)
 };
 
 /// Gains of normal 3D flocking (eq. 9 and 13). Defaults are Table 2.
@@ -95,6 +96,7 @@ struct ControlParams {
   ObstaclePotentialParams potential;            ///< U_o of eq. 11 (both APFs)
   ApfParams apf;                                ///< basic APF gain (eq. 12)
   LmApfParams lm_apf;                           ///< improved APF (eq. 22, Algorithm 1)
+  BetaAgentParams beta;                         ///< Olfati-Saber's beta-agents
 };
 
 /// Read-only kinematic snapshot of the swarm at time t in double-integrator form (docs/model.md §2).
@@ -167,10 +169,11 @@ struct FlockingLaw {
 /// The law `method` names.
 [[nodiscard]] const FlockingLaw& flocking_law(FlockingMethod method);
 
-/// Obstacle-avoidance part f_o of the acceleration of a UAV at q [m/s^2], by the active APF.
-/// nu is the UAV's Levenberg-Marquardt damping (controller memory), updated in place.
+/// Obstacle-avoidance part f_o of the acceleration of a UAV at q with velocity p [m/s^2], by
+/// the active avoidance law. nu is the UAV's Levenberg-Marquardt damping (controller memory),
+/// updated in place by the improved APF.
 [[nodiscard]] Vec3 avoidance_acceleration(const ControlParams& params,
                                           std::span<const Obstacle> obstacles, const Vec3& q,
-                                          double& nu);
+                                          const Vec3& p, double& nu);
 
 }  // namespace wingflock
