@@ -52,6 +52,7 @@ struct ReproduceOptions {
   bool figures = true;                        ///< draw the figures with the plot script
   std::string plot_script;                    ///< default: scripts/plot of the source tree
   std::vector<std::string> sets;              ///< key.path=value overrides for every case
+  std::vector<std::string> laws;              ///< the variants to run (law_variants); empty: the ablation
 };
 
 /// `wingflock laws`: the laws and their parameters, as text or as docs/scenario-format.md's

@@ -329,6 +329,12 @@ int main(int argc, char** argv) {
                         "Override a scenario key in every case and variant (key.path=value), "
                         "repeatable; e.g. --set control.lm_apf.c_o=10")
       ->allow_extra_args(false);
+  reproduce->add_option("--laws", repro.laws,
+                        "Variants to run instead of the ablation, comma-separated: normal, "
+                        "proposed (both required), a flocking law (with the improved APF), "
+                        "or FLOCKING+AVOIDANCE; e.g. "
+                        "--laws normal,proposed,reynolds,olfati-saber+olfati-saber-beta")
+      ->delimiter(',');
   reproduce->add_flag("!--no-figures", repro.figures, "Skip the figures");
   reproduce->add_option("--plot-script", repro.plot_script,
                         "Figure script to call (default: scripts/plot of this source tree)");

@@ -47,7 +47,13 @@ int run_reproduce(const ReproduceOptions& options) {
                                     folder.string()));
   }
   std::sort(files.begin(), files.end());
-  const std::vector<Variant> variants = ablation_variants();
+  std::vector<Variant> variants;
+  try {
+    variants = options.laws.empty() ? ablation_variants() : law_variants(options.laws);
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "error: --laws: {}\n", e.what());
+    return exit_usage;
+  }
 
   fs::path out = options.out.empty() ? fs::path("runs") / fmt::format("reproduce-{}", options.seeds)
                                      : fs::path(options.out);
@@ -84,7 +90,9 @@ int run_reproduce(const ReproduceOptions& options) {
   if (!preface.empty()) preface += "\n";
   write_text_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r));
   write_text_file(out / "ablation.csv", ablation_csv(r));
-  write_text_file(out / "ablation.md", "# Ablation\n\n" + preface + ablation_markdown(r));
+  write_text_file(out / "ablation.md",
+                  (options.laws.empty() ? "# Ablation\n\n" : "# The laws compared\n\n") + preface +
+                      ablation_markdown(r));
 
   // One representative seed per case, both methods, as run folders, figures and a replay.
   std::string figures_note;

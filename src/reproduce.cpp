@@ -1,6 +1,7 @@
 #include "wingflock/reproduce.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <string_view>
@@ -37,6 +38,60 @@ std::vector<Variant> ablation_variants() {
       variant(F::altitude_consensus, A::lm_apf, "the paper's method with c_ql = 1, c_pl = 2", true),
   };
   return v;
+}
+
+std::vector<Variant> law_variants(const std::vector<std::string>& names) {
+  const std::vector<Variant> presets = ablation_variants();
+  const auto law_named = [](const std::string& name, LawKind kind) -> const LawInfo& {
+    std::vector<std::string> known;
+    for (const LawInfo& law : laws()) {
+      if (law.kind != kind) continue;
+      if (law.name == name) return law;
+      known.push_back(law.name);
+    }
+    std::string meant;
+    std::size_t best = std::max<std::size_t>(2, name.size() / 3) + 1;
+    for (const std::string& k : known) {
+      if (const std::size_t d = edit_distance(name, k); d < best) {
+        best = d;
+        meant = k;
+      }
+    }
+    throw std::invalid_argument(fmt::format(
+        "`{}` is not {} law (expected one of {}){}", name,
+        kind == LawKind::flocking ? "a flocking" : "an avoidance", fmt::join(known, ", "),
+        meant.empty() ? "" : fmt::format("; did you mean `{}`?", meant)));
+  };
+  std::vector<Variant> out;
+  for (const std::string& name : names) {
+    Variant v;
+    if (name == "normal" || name == "proposed") {
+      v = *std::find_if(presets.begin(), presets.end(), [&](const Variant& p) { return p.name == name; });
+    } else if (const std::size_t plus = name.find('+'); plus != std::string::npos) {
+      const LawInfo& flocking = law_named(name.substr(0, plus), LawKind::flocking);
+      const LawInfo& avoidance = law_named(name.substr(plus + 1), LawKind::avoidance);
+      v = {name, fmt::format("{} + {}", flocking.summary, avoidance.name),
+           {{"control.flocking", flocking.name}, {"control.avoidance", avoidance.name}}};
+    } else {
+      // Alone, with the paper's avoidance law, and named as the pairing is everywhere.
+      const LawInfo& flocking = law_named(name, LawKind::flocking);
+      const char* avoidance = to_string(AvoidanceMethod::lm_apf);
+      v = {fmt::format("{}+{}", flocking.name, avoidance), fmt::format("{} + {}", flocking.summary, avoidance),
+           {{"control.flocking", flocking.name}, {"control.avoidance", avoidance}}};
+    }
+    if (std::any_of(out.begin(), out.end(), [&](const Variant& o) { return o.name == v.name; })) {
+      throw std::invalid_argument(fmt::format("`{}` is named twice", name));
+    }
+    out.push_back(std::move(v));
+  }
+  for (const char* method : {"normal", "proposed"}) {
+    if (std::none_of(out.begin(), out.end(), [&](const Variant& v) { return v.name == method; })) {
+      throw std::invalid_argument(fmt::format(
+          "`{}` is missing: Table 3 compares the paper's two methods, so the list must hold "
+          "`normal` and `proposed`", method));
+    }
+  }
+  return out;
 }
 
 const std::vector<PaperCell>& paper_table3() {

@@ -499,6 +499,25 @@ TEST_F(Cli, LawsListsEveryLawWithItsParametersAsTheDocsDo) {
       << "docs/scenario-format.md lacks `wingflock laws --markdown`'s table:\n" << md.out;
 }
 
+TEST_F(Cli, ReproduceComparesTheLawsItIsGiven) {
+  const std::string paper = (test::source_dir() / "scenarios" / "paper").string();
+  const Outcome o = run("reproduce --seeds 2 --no-figures --out laws --set simulation.duration=4 "
+                        "--scenarios " + paper + " --laws normal,proposed,reynolds,olfati-saber+olfati-saber-beta");
+  ASSERT_EQ(o.code, 0) << o.err;
+  const std::string md = slurp(dir_ / "laws" / "ablation.md");
+  EXPECT_TRUE(md.starts_with("# The laws compared\n")) << md;
+  for (const char* row : {"| normal |", "| proposed |", "| reynolds+lm-apf |", "| olfati-saber+olfati-saber-beta |"}) {
+    EXPECT_NE(md.find(row), std::string::npos) << row;
+  }
+  EXPECT_TRUE(fs::exists(dir_ / "laws" / "table3.md"));
+  const Outcome bad = run("reproduce --seeds 2 --no-figures --out bad --scenarios " + paper +
+                          " --laws normal,proposed,olfati-sabre");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--laws: `olfati-sabre` is not a flocking law"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("did you mean `olfati-saber`?"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
+}
+
 TEST_F(Cli, VersionSaysWhatTheBuildCanDo) {
   const Outcome v = run("--version");
   EXPECT_EQ(v.code, 0);

@@ -123,6 +123,45 @@ TEST(Reproduce, ThePairedTableSaysWhichIsBetterOnce) {
   EXPECT_NE(table3_markdown(tiny()).find("| proposed lower on | better (5% level) |\n"), std::string::npos);
 }
 
+TEST(Reproduce, LawsAreNamedAsPairingsAndCheckedByName) {
+  const std::vector<Variant> v = law_variants({"normal", "proposed", "reynolds", "olfati-saber+olfati-saber-beta"});
+  std::vector<std::string> names;
+  for (const Variant& x : v) names.push_back(x.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"normal", "proposed", "reynolds+lm-apf",
+                                             "olfati-saber+olfati-saber-beta"}));
+  // Each variant makes the pairing its name says, as run folders name it.
+  for (const Variant& x : v) {
+    const Scenario sc = load_scenario_file(test::paper_scenario("case1"), x.overrides);
+    EXPECT_EQ(variant_name(sc.control), x.name);
+  }
+  const auto refused = [](std::vector<std::string> list) {
+    try {
+      (void)law_variants(list);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refused({"normal", "proposed", "reynold"}),
+            "`reynold` is not a flocking law (expected one of normal, altitude-consensus, reynolds, "
+            "olfati-saber); did you mean `reynolds`?");
+  EXPECT_EQ(refused({"normal", "proposed", "reynolds+apff"}),
+            "`apff` is not an avoidance law (expected one of apf, lm-apf, olfati-saber-beta); did "
+            "you mean `apf`?");
+  EXPECT_EQ(refused({"normal", "reynolds"}).find("`proposed` is missing"), 0u);
+  EXPECT_EQ(refused({"normal", "proposed", "normal"}), "`normal` is named twice");
+
+  // A reproduction of them: every variant's row in the tables, Table 3 as before.
+  const std::vector<std::filesystem::path> files{test::paper_scenario("case1")};
+  const Reproduction r = run_reproduction(files, v, 2, 1, 2, {},
+                                          {{"simulation.duration", "5"}});
+  EXPECT_EQ(r.runs.size(), 4u * 2u);
+  const std::string md = ablation_markdown(r);
+  for (const std::string& name : names) EXPECT_NE(md.find("| " + name + " |"), std::string::npos) << name;
+  EXPECT_NE(table3_csv(r).find("case1,proposed,Lambda,"), std::string::npos);
+  EXPECT_NE(r.at(0, 2, 0).e_q_bar, r.at(0, 3, 0).e_q_bar);  // the laws really differ
+}
+
 TEST(Reproduce, RepresentativeSeedIsOneOfTheSeeds) {
   const Reproduction& r = tiny();
   for (std::size_t c = 0; c < r.cases.size(); ++c) {

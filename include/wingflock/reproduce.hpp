@@ -30,6 +30,13 @@ struct Variant {
 /// are the paper's two methods.
 [[nodiscard]] std::vector<Variant> ablation_variants();
 
+/// The variants `reproduce --laws` names, in its order: a preset (`normal`, `proposed`), a
+/// pairing `<flocking>+<avoidance>`, or a flocking law alone, which takes the paper's
+/// improved APF (`<flocking>+lm-apf`); named as variant_name names the pairing. Table 3 compares the paper's two methods, so both must
+/// be among them. Throws std::invalid_argument naming an unknown law (with the likeliest one
+/// meant), a repeated name, or a missing method.
+[[nodiscard]] std::vector<Variant> law_variants(const std::vector<std::string>& names);
+
 /// One row of the paper's Table 3 (docs/model.md §6).
 struct PaperCell {
   const char* scenario;  ///< "case1" or "case2"
