@@ -1,7 +1,8 @@
 #include "wingflock/avoidance.hpp"
 
+#include "laws.hpp"
+
 #include <cmath>
-#include <numbers>
 #include <variant>
 
 #include <Eigen/Cholesky>
@@ -65,20 +66,10 @@ Vec3 lm_apf_acceleration(const LmApfParams& params, const PotentialValue& field,
   return -params.c_o * llt.solve(field.grad);
 }
 
-namespace {
-
-/// The bump function rho_h: 1 on [0, h), a half cosine down to 0 on [h, 1], 0 beyond.
-double bump(double z, double h) {
-  if (z < h) return z >= 0.0 ? 1.0 : 0.0;
-  if (z > 1.0) return 0.0;
-  return 0.5 * (1.0 + std::cos(std::numbers::pi * (z - h) / (1.0 - h)));
-}
-
-}  // namespace
-
 Vec3 beta_agent_acceleration(const BetaAgentParams& params, double epsilon,
                              std::span<const Obstacle> obstacles, const Vec3& q, const Vec3& p) {
-  const double d_b = (std::sqrt(1.0 + epsilon * params.d_beta * params.d_beta) - 1.0) / epsilon;
+  using detail::bump, detail::sigma_1, detail::sigma_norm;
+  const double d_b = sigma_norm(params.d_beta * params.d_beta, epsilon);
   Vec3 u = Vec3::Zero();
   for (const Obstacle& obstacle : obstacles) {
     // The centre, or the point of the axis at the UAV's altitude, and the radius.
@@ -104,8 +95,7 @@ Vec3 beta_agent_acceleration(const BetaAgentParams& params, double epsilon,
     const double root = std::sqrt(1.0 + epsilon * to.squaredNorm());
     const double z = (root - 1.0) / epsilon;
     const double rho = bump(z / d_b, params.h);
-    const double s = z - d_b;
-    const double phi = rho * (s / std::sqrt(1.0 + s * s) - 1.0);
+    const double phi = rho * (sigma_1(z - d_b) - 1.0);
     u += params.c1_beta * phi * to / root + params.c2_beta * rho * (p_k - p);
   }
   return u;

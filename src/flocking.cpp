@@ -10,20 +10,9 @@
 
 namespace wingflock {
 
-Vec3 leader_position_error(const ControlParams& cp, const Vec3& e) {
-  if (cp.leader_saturation <= 0.0) return e;
-  const double ratio = e.norm() / cp.leader_saturation;
-  return e / std::sqrt(1.0 + ratio * ratio);
-}
-
 namespace {
 
-/// The leader's position error as the feedback sees it, inlined into the laws.
-[[gnu::always_inline]] inline Vec3 position_error(const ControlParams& cp, const Vec3& e) {
-  if (cp.leader_saturation <= 0.0) return e;
-  const double ratio = e.norm() / cp.leader_saturation;
-  return e / std::sqrt(1.0 + ratio * ratio);
-}
+using detail::leader_position_error;
 
 /// q_i - q_j as the pair potential of the flocking law sees it: in 3D for normal flocking,
 /// horizontal (third component zero) for altitude consensus.
@@ -138,7 +127,7 @@ template <FlockingMethod method>
   const NormalFlockingParams& g = cp.normal;
   const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j)
   return -g.c1 * consensus - g.c2 * sums.potential - g.c4 * (kin.p[i] - leader.p) -
-         g.c5 * position_error(cp, kin.q[i] - leader.q);
+         g.c5 * leader_position_error(cp, kin.q[i] - leader.q);
 }
 
 /// Altitude-consensus flocking (eq. 18-21) without f_o. Horizontal channel: consensus and
@@ -157,7 +146,7 @@ template <FlockingMethod method>
   // Eq. 18 (horizontal components only).
   const Vec3 e_bar(q_bar.x() - leader.q.x(), q_bar.y() - leader.q.y(), 0.0);
   const Vec3 u_h = -g.c_p * consensus - g.c_q * sums.potential -
-                   g.c_ql * position_error(cp, e_bar) - g.c_pl * (p_bar - leader.p);
+                   g.c_ql * leader_position_error(cp, e_bar) - g.c_pl * (p_bar - leader.p);
   // Eq. 21 (vertical component only).
   const double u_z = -g.c_hd * consensus.z() - g.c_h * spacing.z() -
                      g.c_hdl * (kin.p[i].z() - leader.p.z()) -

@@ -1,10 +1,39 @@
 #pragma once
 // Internal: the laws beyond the paper's two, each in a file of its own, registered in
-// flocking_law() (src/flocking.cpp) under its FlockingMethod (docs/laws.md: adding a law).
+// flocking_law() (src/flocking.cpp) under its FlockingMethod (docs/laws.md: adding a law),
+// and the functions several laws share.
 
 #include "wingflock/flocking.hpp"
 
+#include <cmath>
+#include <numbers>
+
 namespace wingflock::detail {
+
+/// The leader's position error e = q - q_L as every law's leader feedback sees it: e itself,
+/// or saturated at control.leader_saturation (e / sqrt(1 + (|e| / L)^2)).
+[[gnu::always_inline]] inline Vec3 leader_position_error(const ControlParams& cp, const Vec3& e) {
+  if (cp.leader_saturation <= 0.0) return e;
+  const double ratio = e.norm() / cp.leader_saturation;
+  return e / std::sqrt(1.0 + ratio * ratio);
+}
+
+// Olfati-Saber's (2006) functions, shared by his flocking law and his obstacle beta-agents.
+
+/// The sigma-norm (sqrt(1 + eps ||z||^2) - 1) / eps of a vector of squared norm z2.
+[[gnu::always_inline]] inline double sigma_norm(double z2, double eps) {
+  return (std::sqrt(1.0 + eps * z2) - 1.0) / eps;
+}
+
+/// The bump function rho_h: 1 on [0, h), a half cosine down to 0 on [h, 1], 0 beyond.
+[[gnu::always_inline]] inline double bump(double z, double h) {
+  if (z < h) return z >= 0.0 ? 1.0 : 0.0;
+  if (z > 1.0) return 0.0;
+  return 0.5 * (1.0 + std::cos(std::numbers::pi * (z - h) / (1.0 - h)));
+}
+
+/// sigma_1(z) = z / sqrt(1 + z^2).
+[[gnu::always_inline]] inline double sigma_1(double z) { return z / std::sqrt(1.0 + z * z); }
 
 [[nodiscard]] const FlockingLaw& reynolds_law();      ///< src/reynolds.cpp
 [[nodiscard]] const FlockingLaw& olfati_saber_law();  ///< src/olfati_saber.cpp

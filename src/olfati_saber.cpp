@@ -15,25 +15,10 @@
 #include "laws.hpp"
 
 #include <cmath>
-#include <numbers>
 
 namespace wingflock::detail {
 
 namespace {
-
-/// The sigma-norm of a vector of squared norm z2.
-[[gnu::always_inline]] inline double sigma_norm(double z2, double eps) {
-  return (std::sqrt(1.0 + eps * z2) - 1.0) / eps;
-}
-
-/// The bump function rho_h: 1 on [0, h), a half cosine down to 0 on [h, 1], 0 beyond.
-[[gnu::always_inline]] inline double bump(double z, double h) {
-  if (z < h) return z >= 0.0 ? 1.0 : 0.0;
-  if (z > 1.0) return 0.0;
-  return 0.5 * (1.0 + std::cos(std::numbers::pi * (z - h) / (1.0 - h)));
-}
-
-[[gnu::always_inline]] inline double sigma_1(double z) { return z / std::sqrt(1.0 + z * z); }
 
 /// What the law computes once a step, not once a pair.
 struct Constants {

@@ -49,18 +49,10 @@ std::vector<Variant> law_variants(const std::vector<std::string>& names) {
       if (law.name == name) return law;
       known.push_back(law.name);
     }
-    std::string meant;
-    std::size_t best = std::max<std::size_t>(2, name.size() / 3) + 1;
-    for (const std::string& k : known) {
-      if (const std::size_t d = edit_distance(name, k); d < best) {
-        best = d;
-        meant = k;
-      }
-    }
     throw std::invalid_argument(fmt::format(
         "`{}` is not {} law (expected one of {}){}", name,
         kind == LawKind::flocking ? "a flocking" : "an avoidance", fmt::join(known, ", "),
-        meant.empty() ? "" : fmt::format("; did you mean `{}`?", meant)));
+        did_you_mean(name, known)));
   };
   std::vector<Variant> out;
   for (const std::string& name : names) {

@@ -18,6 +18,19 @@
 
 namespace wingflock {
 
+std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const std::string& c : candidates) {
+    const std::size_t dist = edit_distance(word, c);
+    if (dist < best_distance) {
+      best_distance = dist;
+      best = c;
+    }
+  }
+  return best.empty() ? "" : fmt::format("; did you mean `{}`?", best);
+}
+
 namespace {
 
 // ---------------------------------------------------------------------------------------------
@@ -86,20 +99,6 @@ const char* enum_name(E value) {
     if (v == value) return name;
   }
   return "?";
-}
-
-/// "; did you mean `x`?" for the closest candidate within a third of the word, or "".
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
-  std::string best;
-  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
-  for (const std::string& c : candidates) {
-    const std::size_t dist = edit_distance(word, c);
-    if (dist < best_distance) {
-      best_distance = dist;
-      best = c;
-    }
-  }
-  return best.empty() ? "" : fmt::format("; did you mean `{}`?", best);
 }
 
 std::string join(const std::vector<std::string>& words) {

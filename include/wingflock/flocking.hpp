@@ -142,10 +142,6 @@ void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                                          const NeighborGraph& graph, const LeaderSample& leader,
                                          std::size_t i);
 
-/// The leader's position error e = q - q_L as the leader feedback of every law sees it: e
-/// itself, or saturated at control.leader_saturation.
-[[nodiscard]] Vec3 leader_position_error(const ControlParams& params, const Vec3& e);
-
 /// What a flocking law reads at a step: the snapshot in double-integrator form, the leader,
 /// and the neighbours: each UAV's sums from the law's pass over the pairs where the step took
 /// one (a small swarm, a law with a pass), else the graph's rows.

@@ -38,6 +38,10 @@ struct Override {
 /// did-you-mean of scenario keys and command-line flags).
 [[nodiscard]] std::size_t edit_distance(std::string_view a, std::string_view b);
 
+/// "; did you mean `x`?" for the candidate closest to `word` within a third of its letters
+/// (two at least), or "": the suggestion every message for a misspelt name ends with.
+[[nodiscard]] std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
+
 /// One parameter of a law, as a scenario file holds it.
 struct LawParameter {
   std::string key;            ///< its path, e.g. "control.normal.c1"
