@@ -13,6 +13,9 @@ option(WINGFLOCK_JEMALLOC
 set(WINGFLOCK_VIEWER AUTO CACHE STRING
     "Build the browser viewer of `wingflock view` (Node.js + viewer/node_modules): AUTO, ON, OFF")
 set_property(CACHE WINGFLOCK_VIEWER PROPERTY STRINGS AUTO ON OFF)
+set(WINGFLOCK_PYTHON AUTO CACHE STRING
+    "Build the Python package `wingflock` (pybind11 and Python's headers): AUTO, ON, OFF")
+set_property(CACHE WINGFLOCK_PYTHON PROPERTY STRINGS AUTO ON OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -184,6 +187,15 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wingflockConfig.cmake
 if(WINGFLOCK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# The Python package: the extension wingflock._core (pybind11) beside the package's Python
+# files in <build>/python, importable with PYTHONPATH=<build>/python (python/CMakeLists.txt).
+# Not under the sanitizers, whose runtime the Python interpreter would have to load first.
+if(NOT WINGFLOCK_PYTHON STREQUAL "OFF" AND NOT (WINGFLOCK_SANITIZE OR WINGFLOCK_FUZZ))
+  add_subdirectory(python)
+elseif(WINGFLOCK_PYTHON STREQUAL "ON")
+  message(FATAL_ERROR "WINGFLOCK_PYTHON=ON is not built under the sanitizers")
 endif()
 
 if(WINGFLOCK_BUILD_BENCHMARKS)

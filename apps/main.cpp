@@ -110,14 +110,7 @@ struct ScenarioOptions {
 
   /// The overrides in the order they apply: the method flags, the seed, then every --set.
   std::vector<Override> overrides() const {
-    std::vector<Override> out;
-    if (method == "normal") {
-      out.push_back({"control.flocking", "normal"});
-      out.push_back({"control.avoidance", "apf"});
-    } else if (method == "proposed") {
-      out.push_back({"control.flocking", "altitude-consensus"});
-      out.push_back({"control.avoidance", "lm-apf"});
-    }
+    std::vector<Override> out = method.empty() ? std::vector<Override>{} : method_overrides(method);
     if (!flocking.empty()) out.push_back({"control.flocking", flocking});
     if (!avoidance.empty()) out.push_back({"control.avoidance", avoidance});
     if (seed) out.push_back({"simulation.seed", *seed, "--seed " + *seed});

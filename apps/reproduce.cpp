@@ -39,12 +39,11 @@ int run_reproduce(const ReproduceOptions& options) {
     if (entry.path().extension() == ".yaml") files.push_back(entry.path());
   }
   if (list_error) {
-    throw ScenarioFileError(fmt::format("{}: cannot list the scenario folder: {}", folder.string(),
-                                    list_error.message()));
+    throw ScenarioFileError(folder.string(), 0, 0, "",
+                            "cannot list the scenario folder: " + list_error.message());
   }
   if (files.empty()) {
-    throw ScenarioError(fmt::format("{}: no scenario files (*.yaml) in the folder",
-                                    folder.string()));
+    throw ScenarioError(folder.string(), 0, 0, "", "no scenario files (*.yaml) in the folder");
   }
   std::sort(files.begin(), files.end());
   std::vector<Variant> variants;

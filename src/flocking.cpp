@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <stdexcept>
 
 namespace wingflock {
 
@@ -177,6 +178,16 @@ template <FlockingMethod method>
   }
 }
 
+/// A law given in code has answered for the whole swarm before the blocks (the step's
+/// Commander asks it): its block is a copy.
+void accelerate_given(const FlockingInputs& in, std::size_t from, std::size_t to, Vec3* u) {
+  if (in.given.size() < to) {
+    throw std::invalid_argument("an external flocking law is asked for the whole swarm at once");
+  }
+  std::copy(in.given.begin() + static_cast<std::ptrdiff_t>(from),
+            in.given.begin() + static_cast<std::ptrdiff_t>(to), u);
+}
+
 }  // namespace
 
 const FlockingLaw& flocking_law(FlockingMethod method) {
@@ -189,6 +200,10 @@ const FlockingLaw& flocking_law(FlockingMethod method) {
     case FlockingMethod::altitude_consensus: return altitude;
     case FlockingMethod::reynolds: return detail::reynolds_law();
     case FlockingMethod::olfati_saber: return detail::olfati_saber_law();
+    case FlockingMethod::external: {
+      static constexpr FlockingLaw given{nullptr, accelerate_given};
+      return given;
+    }
   }
   return normal;
 }
@@ -202,6 +217,7 @@ NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
       return sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
     case FlockingMethod::reynolds:
     case FlockingMethod::olfati_saber:
+    case FlockingMethod::external:
       break;  // no sums
   }
   return {};
@@ -221,6 +237,7 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
       return altitude_consensus(params, kin, sums, leader, i);
     case FlockingMethod::reynolds:
     case FlockingMethod::olfati_saber:
+    case FlockingMethod::external:
       break;  // no sums
   }
   return Vec3::Zero();
@@ -230,7 +247,7 @@ Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighborGraph& graph, const LeaderSample& leader,
                            std::size_t i) {
   Vec3 u;
-  flocking_law(params.flocking).accelerate(FlockingInputs{params, kin, graph, {}, leader}, i, i + 1, &u);
+  flocking_law(params.flocking).accelerate(FlockingInputs{params, kin, graph, {}, leader, {}}, i, i + 1, &u);
   return u;
 }
 

@@ -17,6 +17,23 @@
 
 namespace wingflock {
 
+bool records_snapshot(const Scenario& scenario, std::int64_t step) {
+  const OutputParams& out = scenario.output;
+  return out.states_every > 0 && scenario.swarm.n_uav <= out.states_max_uav &&
+         (step % out.states_every == 0 || step == scenario.simulation.steps());
+}
+
+void state_rows(const Scenario& scenario, const SwarmState& state, Workspace& ws,
+                std::vector<StateRow>& rows) {
+  compute_commands(scenario, state, ws);
+  const std::vector<std::int32_t> slots = uav_slots(state);
+  rows.resize(slots.size());
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    const auto k = static_cast<std::size_t>(slots[i]);
+    rows[i] = {state.uav[k], ws.command[k], state.nu[k]};
+  }
+}
+
 std::uint64_t hash_state(const SwarmState& state) {
   std::uint64_t h = 0xcbf29ce484222325ull;
   const auto mix = [&h](const void* data, std::size_t size) {

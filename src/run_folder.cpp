@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -172,14 +173,39 @@ std::string resources_json(const Scenario& scenario, const RunResult& result) {
   return j.dump(2) + "\n";
 }
 
+std::span<const SeriesColumn> timeseries_columns() {
+  using M = StepMetrics;
+  // The rows are formatted in this order by FolderRun's on_step; the Python package's test
+  // compares its series with the file's, column by column.
+  static constexpr std::array<SeriesColumn, 18> columns{{
+      {"t", [](const M& m, double) { return m.t; }},
+      {"e_q", [](const M& m, double) { return m.e_q; }},
+      {"e_h", [](const M& m, double) { return m.e_h; }},
+      {"kappa", [](const M& m, double) { return m.kappa; }},
+      {"lambda2", [](const M& m, double) { return m.lambda2; }},
+      {"connected", [](const M& m, double) { return m.connected ? 1.0 : 0.0; }},
+      {"components", [](const M& m, double) { return static_cast<double>(m.components); }},
+      {"min_separation", [](const M& m, double) { return m.min_separation; }},
+      {"min_obstacle_clearance", [](const M& m, double) { return m.min_clearance; }},
+      {"inside_obstacles", [](const M& m, double) { return static_cast<double>(m.inside); }},
+      {"mean_neighbors", [](const M& m, double n) { return static_cast<double>(m.degree_sum) / n; }},
+      {"x_L", [](const M& m, double) { return m.leader.x(); }},
+      {"y_L", [](const M& m, double) { return m.leader.y(); }},
+      {"h_L", [](const M& m, double) { return m.leader.z(); }},
+      {"xdot_L", [](const M& m, double) { return m.leader_velocity.x(); }},
+      {"ydot_L", [](const M& m, double) { return m.leader_velocity.y(); }},
+      {"hdot_L", [](const M& m, double) { return m.leader_velocity.z(); }},
+      {"lambda2_largest", [](const M& m, double) { return m.lambda2_largest; }},
+  }};
+  return columns;
+}
+
 namespace {
 
 constexpr const char* checkpoint_name = "checkpoint.bin";
 
 /// Whether the run records states.csv.
-bool records_states(const Scenario& scenario) {
-  return scenario.output.states_every > 0 && scenario.swarm.n_uav <= scenario.output.states_max_uav;
-}
+bool records_states(const Scenario& scenario) { return records_snapshot(scenario, 0); }
 
 std::string read_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -215,31 +241,31 @@ class FolderRun {
       }
     }
     if (!from) {
-      fmt::format_to(std::back_inserter(series_.buffer()),
-                     "t,e_q,e_h,kappa,lambda2,connected,components,min_separation,"
-                     "min_obstacle_clearance,inside_obstacles,mean_neighbors,x_L,y_L,h_L,"
-                     "xdot_L,ydot_L,hdot_L,lambda2_largest\n");
+      std::string header;
+      for (const SeriesColumn& c : timeseries_columns()) {
+        if (!header.empty()) header += ',';
+        header += c.name;
+      }
+      series_.buffer().append(header.data(), header.data() + header.size());
+      series_.buffer().push_back('\n');
     }
   }
 
   RunResult run(const FolderRunOptions& options, const RunCheckpoint* from) {
-    const OutputParams& out = scenario_.output;
-    const std::int64_t last = scenario_.simulation.steps();
     RunHooks hooks;
     hooks.on_progress = options.on_progress;
     hooks.keep_series = false;
     if (record_) {
-      hooks.on_snapshot = [&, ws = make_workspace(scenario_)](const SwarmState& s) mutable {
-        if (s.step % out.states_every != 0 && s.step != last) return;
-        compute_commands(scenario_, s, ws);
+      hooks.on_snapshot = [&, ws = make_workspace(scenario_),
+                           rows = std::vector<StateRow>()](const SwarmState& s) mutable {
+        if (!records_snapshot(scenario_, s.step)) return;
+        state_rows(scenario_, s, ws, rows);
         auto& buf = states_->buffer();
-        const std::vector<std::int32_t> slots = uav_slots(s);  // rows in UAV order
-        for (std::size_t i = 0; i < slots.size(); ++i) {
-          const auto k = static_cast<std::size_t>(slots[i]);
-          const VehicleState& v = s.uav[k];
-          const Command& c = ws.command[k];
+        for (std::size_t i = 0; i < rows.size(); ++i) {
+          const VehicleState& v = rows[i].uav;
+          const Command& c = rows[i].command;
           fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, i,
-                         v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, s.nu[k]);
+                         v.x, v.y, v.h, v.V, v.psi, v.hdot, c.V_c, c.psi_c, c.h_c, rows[i].nu);
         }
         states_->flush_if_large();
       };

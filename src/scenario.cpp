@@ -50,6 +50,7 @@ const char* to_string(FlockingMethod m) {
     case FlockingMethod::altitude_consensus: return "altitude-consensus";
     case FlockingMethod::reynolds: return "reynolds";
     case FlockingMethod::olfati_saber: return "olfati-saber";
+    case FlockingMethod::external: return "external";
   }
   return "?";
 }
@@ -79,6 +80,9 @@ std::string variant_name(FlockingMethod flocking, AvoidanceMethod avoidance) {
 }
 
 std::string variant_name(const ControlParams& control) {
+  if (control.flocking == FlockingMethod::external && control.external) {
+    return control.external->name() + "+" + to_string(control.avoidance);
+  }
   return variant_name(control.flocking, control.avoidance);
 }
 

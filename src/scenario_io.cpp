@@ -57,11 +57,15 @@ template <class E>
 struct EnumNames;
 template <>
 struct EnumNames<FlockingMethod> {
-  static constexpr std::array<std::pair<const char*, FlockingMethod>, 4> values{
+  static constexpr std::array<std::pair<const char*, FlockingMethod>, 5> values{
       {{"normal", FlockingMethod::normal},
        {"altitude-consensus", FlockingMethod::altitude_consensus},
        {"reynolds", FlockingMethod::reynolds},
-       {"olfati-saber", FlockingMethod::olfati_saber}}};
+       {"olfati-saber", FlockingMethod::olfati_saber},
+       {"external", FlockingMethod::external}}};
+  /// The names a file chooses from: `external` is read (and refused by validate, with why),
+  /// never offered.
+  static constexpr std::size_t offered = 4;
 };
 template <>
 struct EnumNames<AvoidanceMethod> {
@@ -93,6 +97,16 @@ struct VariantNames<Obstacle> {
   static constexpr std::array<const char*, 2> names{"sphere", "cylinder"};
 };
 
+/// How many of an enumeration's names (the first ones) messages offer.
+template <class E>
+constexpr std::size_t offered() {
+  if constexpr (requires { EnumNames<E>::offered; }) {
+    return EnumNames<E>::offered;
+  } else {
+    return EnumNames<E>::values.size();
+  }
+}
+
 template <class E>
 const char* enum_name(E value) {
   for (const auto& [name, v] : EnumNames<E>::values) {
@@ -114,6 +128,11 @@ std::string child_path(const std::string& parent, std::string_view key) {
 // ---------------------------------------------------------------------------------------------
 // Where a value came from, for messages: file:line:column, or the --set that gave it.
 
+/// What gave an override, as messages name it.
+std::string override_source(const Override& o) {
+  return o.flag.empty() ? fmt::format("--set {}={}", o.path, o.value) : o.flag;
+}
+
 class Context {
  public:
   Context(std::string origin, std::vector<Override> overrides)
@@ -125,15 +144,22 @@ class Context {
   }
 
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-    throw ScenarioError(fmt::format("{}{}: {}", where(path), path, what));
+    const Place at = where(path);
+    throw ScenarioError(at.source, at.line, at.column, path, what);
   }
   [[noreturn]] void fail_at(const YAML::Mark& mark, const std::string& path,
                             const std::string& what) const {
-    throw ScenarioError(fmt::format("{}{}: {}", where(path, &mark), path, what));
+    const Place at = where(path, &mark);
+    throw ScenarioError(at.source, at.line, at.column, path, what);
   }
 
  private:
-  std::string where(const std::string& path, const YAML::Mark* mark = nullptr) const {
+  struct Place {
+    std::string source;
+    std::int64_t line = 0, column = 0;
+  };
+
+  Place where(const std::string& path, const YAML::Mark* mark = nullptr) const {
     // A value at or under an override's path came from the command line. The last override
     // of a path wins, as when they are applied.
     for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it) {
@@ -152,15 +178,11 @@ class Context {
       const std::size_t dot = p.rfind('.');
       p = dot == std::string::npos ? "" : p.substr(0, dot);
     }
-    if (mark && !mark->is_null()) {
-      return fmt::format("{}:{}:{}: ", origin_, mark->line + 1, mark->column + 1);
-    }
-    return origin_.empty() ? "" : origin_ + ": ";
+    if (mark && !mark->is_null()) return {origin_, mark->line + 1, mark->column + 1};
+    return {origin_};
   }
 
-  static std::string flag(const Override& o) {
-    return o.flag.empty() ? fmt::format("--set {}={}: ", o.path, o.value) : o.flag + ": ";
-  }
+  static Place flag(const Override& o) { return {override_source(o)}; }
 
   std::string origin_;
   std::vector<Override> overrides_;
@@ -345,7 +367,7 @@ class Reader {
     if (!n) return;
     std::vector<std::string> names;
     for (const auto& [name, v] : EnumNames<E>::values) {
-      names.emplace_back(name);
+      if (names.size() < offered<E>()) names.emplace_back(name);
       if (n.IsScalar() && n.Scalar() == name) {
         value = v;
         return;
@@ -994,6 +1016,13 @@ void validate(const Scenario& s, const Context& ctx) {
   Checker checker(ctx, "");
   checker.write(copy);
 
+  // A law given in code has no parameters in the file; a file can name it, not give it.
+  require((s.control.flocking == FlockingMethod::external) == (s.control.external != nullptr),
+          "control.flocking",
+          s.control.external ? "a law is given in code, so the flocking law must be `external`"
+                             : "`external` is a law given in code (from Python: "
+                               "wingflock.run(..., flocking=a_function)), and none is given");
+
   // The name becomes the name of a folder (runs/<name>-<variant>-seed<N>, reproduce's case
   // folders): a scenario from elsewhere must not choose where files go.
   require(is_safe_name(s.name), "name",
@@ -1121,8 +1150,7 @@ std::vector<std::string> split_path(const std::string& path) {
 
 void apply_override(YAML::Node root, const Override& o) {
   const auto fail = [&o](const std::string& path, const std::string& what) {
-    const std::string from = o.flag.empty() ? fmt::format("--set {}={}", o.path, o.value) : o.flag;
-    throw ScenarioError(fmt::format("{}: {}: {}", from, path, what));
+    throw ScenarioError(override_source(o), 0, 0, path, what);
   };
   YAML::Node value;
   if (o.value.find('\0') != std::string::npos) fail(o.path, "the value holds a NUL byte");
@@ -1196,13 +1224,15 @@ constexpr std::size_t max_scenario_bytes = 16u << 20;
 /// Rejects what is not a YAML text before the parser sees it: too large, or binary.
 void check_text(std::string_view text, const std::string& origin) {
   if (text.size() > max_scenario_bytes) {
-    throw ScenarioError(fmt::format("{}: {} bytes is too large for a scenario (expected at most "
-                                    "{} MiB)", origin, text.size(), max_scenario_bytes >> 20));
+    throw ScenarioError(origin, 0, 0, "",
+                        fmt::format("{} bytes is too large for a scenario (expected at most {} MiB)",
+                                    text.size(), max_scenario_bytes >> 20));
   }
   const std::size_t nul = text.find('\0');
   if (nul != std::string_view::npos) {
-    throw ScenarioError(fmt::format("{}: a NUL byte at offset {}: this is not a text file "
-                                    "(expected a YAML scenario)", origin, nul));
+    throw ScenarioError(origin, 0, 0, "",
+                        fmt::format("a NUL byte at offset {}: this is not a text file (expected "
+                                    "a YAML scenario)", nul));
   }
 }
 
@@ -1215,12 +1245,11 @@ Scenario load_with_overrides(const std::string& text, const std::string& origin,
   try {
     root = YAML::Load(text);
   } catch (const YAML::DeepRecursion& e) {
-    throw ScenarioError(fmt::format("{}:{}:{}: syntax error: nested {} levels deep, past the "
-                                    "parser's limit (expected a scenario, a few levels deep)",
-                                    origin, e.mark.line + 1, e.mark.column + 1, e.depth()));
+    throw ScenarioError(origin, e.mark.line + 1, e.mark.column + 1, "",
+                        fmt::format("syntax error: nested {} levels deep, past the parser's "
+                                    "limit (expected a scenario, a few levels deep)", e.depth()));
   } catch (const YAML::ParserException& e) {
-    throw ScenarioError(fmt::format("{}:{}:{}: syntax error: {}", origin, e.mark.line + 1,
-                                    e.mark.column + 1, e.msg));
+    throw ScenarioError(origin, e.mark.line + 1, e.mark.column + 1, "", "syntax error: " + e.msg);
   }
   if (!overrides.empty()) {
     if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
@@ -1231,10 +1260,30 @@ Scenario load_with_overrides(const std::string& text, const std::string& origin,
 
 }  // namespace
 
+ScenarioError::ScenarioError(std::string source_, std::int64_t line_, std::int64_t column_,
+                             std::string key_, std::string problem_)
+    : std::runtime_error(fmt::format("{}{}{}{}{}",
+                                     source_,
+                                     line_ > 0 ? fmt::format(":{}:{}", line_, column_) : "",
+                                     source_.empty() ? "" : ": ",
+                                     key_.empty() ? "" : key_ + ": ", problem_)),
+      source(std::move(source_)), line(line_), column(column_), key(std::move(key_)),
+      problem(std::move(problem_)) {}
+
+std::vector<Override> method_overrides(std::string_view method) {
+  if (method == "normal") return {{"control.flocking", "normal"}, {"control.avoidance", "apf"}};
+  if (method == "proposed") {
+    return {{"control.flocking", "altitude-consensus"}, {"control.avoidance", "lm-apf"}};
+  }
+  throw ScenarioError("method", 0, 0, "",
+                      fmt::format("`{}` is not one of normal, proposed{}", method,
+                                  did_you_mean(method, {"normal", "proposed"})));
+}
+
 Override parse_override(std::string_view text) {
   const std::size_t eq = text.find('=');
   if (eq == std::string_view::npos || eq == 0) {
-    throw ScenarioError(fmt::format("--set {}: expected key.path=value", text));
+    throw ScenarioError(fmt::format("--set {}", text), 0, 0, "", "expected key.path=value");
   }
   return {std::string(text.substr(0, eq)), std::string(text.substr(eq + 1))};
 }
@@ -1248,22 +1297,24 @@ Scenario load_scenario_file(const std::filesystem::path& path,
                             const std::vector<Override>& overrides) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
-    throw ScenarioFileError(fmt::format("{}: is a folder (expected a scenario file)", path.string()));
+    throw ScenarioFileError(path.string(), 0, 0, "", "is a folder (expected a scenario file)");
   }
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > max_scenario_bytes) {
-    throw ScenarioError(fmt::format("{}: {} bytes is too large for a scenario (expected at most "
-                                    "{} MiB)", path.string(), size, max_scenario_bytes >> 20));
+    throw ScenarioError(path.string(), 0, 0, "",
+                        fmt::format("{} bytes is too large for a scenario (expected at most {} MiB)",
+                                    size, max_scenario_bytes >> 20));
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    throw ScenarioFileError(fmt::format("{}: cannot read the file: {}", path.string(),
+    throw ScenarioFileError(path.string(), 0, 0, "",
+                            fmt::format("cannot read the file: {}",
                                         std::filesystem::exists(path, ec) ? "permission denied"
                                                                           : "no such file"));
   }
   std::stringstream buffer;
   buffer << in.rdbuf();
-  if (in.bad()) throw ScenarioFileError(fmt::format("{}: cannot read the file", path.string()));
+  if (in.bad()) throw ScenarioFileError(path.string(), 0, 0, "", "cannot read the file");
   return load_with_overrides(buffer.str(), path.string(), overrides, safe_name_of(path.stem().string()));
 }
 

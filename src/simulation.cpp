@@ -282,7 +282,16 @@ class Commander {
   Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
       : scenario_(scenario), state_(state), ws_(ws),
         law_(flocking_law(scenario.control.flocking)),
-        inputs_{scenario.control, Kinematics{ws.q, ws.p}, ws.graph, ws.sums, ws.leader} {}
+        inputs_{scenario.control, Kinematics{ws.q, ws.p}, ws.graph, ws.sums, ws.leader, {}} {
+    if (const SwarmLaw* external = scenario.control.external.get()) {
+      // A law given in code answers once for the swarm, before the blocks, on this thread.
+      ws.given.assign(state.uav.size(), Vec3::Zero());  // what it leaves unwritten is zero
+      external->accelerate(SwarmInputs{state.t, state.step, state.id, inputs_.kin, ws.graph,
+                                       ws.leader, scenario.obstacles},
+                           ws.given);
+      inputs_.given = ws.given;
+    }
+  }
 
   /// UAVs [from, to), at most a block; UAV i's command and clamp bits to command[i - from]
   /// and clamp_bits[i - from]. The flocking law takes the block in one call; the rest it
@@ -333,6 +342,10 @@ void sort_by_id(SwarmState& state) {
   std::iota(state.id.begin(), state.id.end(), 0);
   state.anchor.clear();  // the next step sorts again
   state.anchor_key = 0;
+}
+
+void sense_snapshot(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
+  sense_in_place(scenario, state, ws);
 }
 
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {

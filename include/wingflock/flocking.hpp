@@ -7,7 +7,9 @@
 #include "wingflock/neighbors.hpp"
 
 #include <cstdint>
+#include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace wingflock {
@@ -18,6 +20,7 @@ enum class FlockingMethod {
   altitude_consensus,  ///< horizontal flocking + altitude consensus, eq. 18-21 (the paper's)
   reynolds,            ///< Reynolds' boids (1987) with leader feedback
   olfati_saber,        ///< Olfati-Saber (2006), Algorithm 2: alpha-lattice + gamma navigation
+  external,            ///< a law given in code, ControlParams::external (a Python function)
 };
 
 /// Which obstacle-avoidance term is added.
@@ -76,6 +79,8 @@ struct OlfatiSaberParams {
   double gamma_length = 10.0; ///< the navigation's sigma_1 saturates at this distance [m]
 };
 
+class SwarmLaw;
+
 /// Everything the controller of one UAV needs besides the snapshot. Both flocking gain sets
 /// and both avoidance parameter sets are kept, so a scenario holds all of Table 2 and a method
 /// switch needs no other edit; `flocking` and `avoidance` pick the active ones.
@@ -97,6 +102,9 @@ struct ControlParams {
   ApfParams apf;                                ///< basic APF gain (eq. 12)
   LmApfParams lm_apf;                           ///< improved APF (eq. 22, Algorithm 1)
   BetaAgentParams beta;                         ///< Olfati-Saber's beta-agents
+  /// The law of FlockingMethod::external (null otherwise): given by the program that runs
+  /// the scenario, never by a file.
+  std::shared_ptr<const SwarmLaw> external;
 };
 
 /// Read-only kinematic snapshot of the swarm at time t in double-integrator form (docs/model.md §2).
@@ -151,6 +159,7 @@ struct FlockingInputs {
   const NeighborGraph& graph;            ///< the step's graph as rows (unused where sums are given)
   std::span<const NeighbourSums> sums;   ///< (empty, or one a UAV) the pass over pairs' sums
   LeaderSample leader;
+  std::span<const Vec3> given;           ///< (n_uav) an external law's accelerations; else empty
 };
 
 /// How the step computes a flocking law, a block of UAVs at a time.
@@ -164,6 +173,30 @@ struct FlockingLaw {
 
 /// The law `method` names.
 [[nodiscard]] const FlockingLaw& flocking_law(FlockingMethod method);
+
+/// What a law given in code reads at a step: the snapshot by slot, as the built-in laws see it.
+struct SwarmInputs {
+  double t = 0.0;                        ///< t_k [s]
+  std::int64_t step = 0;                 ///< k
+  std::span<const std::int32_t> id;      ///< (n_uav; empty: slot k holds UAV k) the UAV in each slot
+  Kinematics kin;                        ///< positions and velocities, by slot
+  const NeighborGraph& graph;            ///< the graph of t_k as rows, by slot
+  LeaderSample leader;                   ///< the leader at t_k
+  std::span<const Obstacle> obstacles;   ///< the scenario's obstacles
+};
+
+/// A flocking law given in code (FlockingMethod::external): asked once a step for every UAV's
+/// flocking acceleration, to which the step adds the avoidance law's term, then commands the
+/// autopilot under the vehicle's limits as for any law. The Python package's controllers are
+/// such laws. An exception it throws ends the step, and the run, unchanged.
+class SwarmLaw {
+ public:
+  virtual ~SwarmLaw() = default;
+  /// How runs of it are named (variant_name): `<name>+<avoidance>`.
+  [[nodiscard]] virtual std::string name() const = 0;
+  /// Every UAV's flocking acceleration [m/s^2] into u (n_uav, by slot).
+  virtual void accelerate(const SwarmInputs& in, std::span<Vec3> u) const = 0;
+};
 
 /// Obstacle-avoidance part f_o of the acceleration of a UAV at q with velocity p [m/s^2], by
 /// the active avoidance law. nu is the UAV's Levenberg-Marquardt damping (controller memory),

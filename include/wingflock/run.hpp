@@ -109,6 +109,22 @@ inline constexpr double settle_time_s = 10.0;
 /// rate) active in more than half of the UAV-steps.
 [[nodiscard]] std::vector<RunWarning> run_warnings(const Scenario& scenario, const RunResult& result);
 
+/// One UAV of a recorded snapshot: what a row of states.csv holds.
+struct StateRow {
+  VehicleState uav;  ///< its state at t_k
+  Command command;   ///< the command the step holds from t_k (compute_commands)
+  double nu = 0.0;   ///< its damping at t_k [1/s^2]
+};
+
+/// Whether a run records the snapshot of `step`: every output.states_every-th and the last,
+/// for a swarm of at most output.states_max_uav UAVs (states.csv, the Python package's states).
+[[nodiscard]] bool records_snapshot(const Scenario& scenario, std::int64_t step);
+
+/// The snapshot's UAVs in UAV order into rows (resized), each with the command the step
+/// applies from it; ws is scratch for compute_commands.
+void state_rows(const Scenario& scenario, const SwarmState& state, Workspace& ws,
+                std::vector<StateRow>& rows);
+
 /// FNV-1a 64-bit hash of the state's time, vehicle states and damping, byte by byte, in UAV
 /// order (the same for any arrangement of the slots).
 [[nodiscard]] std::uint64_t hash_state(const SwarmState& state);

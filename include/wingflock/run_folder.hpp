@@ -6,10 +6,21 @@
 #include "wingflock/scenario.hpp"
 
 #include <filesystem>
+#include <span>
 #include <stdexcept>
 #include <string>
 
 namespace wingflock {
+
+/// A column of timeseries.csv: its header and its value at a step of a swarm of n_uav UAVs.
+struct SeriesColumn {
+  const char* name;
+  double (*value)(const StepMetrics& m, double n_uav);
+};
+
+/// timeseries.csv's columns in file order (docs/cli.md), which the Python package's series
+/// take too.
+[[nodiscard]] std::span<const SeriesColumn> timeseries_columns();
 
 /// A run folder could not be written.
 class OutputError : public std::runtime_error {

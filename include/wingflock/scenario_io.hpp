@@ -4,6 +4,7 @@
 
 #include "wingflock/scenario.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -15,9 +16,16 @@ namespace wingflock {
 /// A rejected scenario. what() is one line:
 /// `file:line:column: key.path: what is wrong (expected ...)`, or for an override
 /// `--set key.path=value: key.path: what is wrong (expected ...)`.
+/// Its parts are kept apart as well, for programs that point at the place (the Python package).
 class ScenarioError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  ScenarioError(std::string source, std::int64_t line, std::int64_t column, std::string key,
+                std::string problem);
+  std::string source;       ///< the file, or the `--set key.path=value` or flag that gave the value; empty: a scenario built in code
+  std::int64_t line = 0;    ///< 1-based line in the file; 0: not known (a default, an override)
+  std::int64_t column = 0;  ///< 1-based column; 0: not known
+  std::string key;          ///< dotted key path; empty: the file as a whole
+  std::string problem;      ///< what is wrong, with what was expected
 };
 
 /// The scenario file is missing, a folder, or cannot be read (a ScenarioError too).
@@ -64,6 +72,11 @@ struct LawInfo {
 
 /// Every law, the flocking laws first.
 [[nodiscard]] const std::vector<LawInfo>& laws();
+
+/// The overrides that pick one of the paper's pairings, `normal` (normal flocking + basic
+/// APF) or `proposed` (altitude consensus + improved APF). Throws ScenarioError for another
+/// name.
+[[nodiscard]] std::vector<Override> method_overrides(std::string_view method);
 
 /// Parses `key.path=value` (throws ScenarioError when there is no `=` or the path is empty).
 [[nodiscard]] Override parse_override(std::string_view text);

@@ -65,6 +65,7 @@ struct Workspace {
   /// found it (find_neighbors_grid), for measure_step
   std::vector<double> nearest2;
   std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, those of t_k
+  std::vector<Vec3> given;          ///< (n_uav) an external law's accelerations at t_k; else empty
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
 };
 
@@ -113,6 +114,11 @@ void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
 /// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...), and drops the anchors.
 void sort_by_id(SwarmState& state);
+
+/// Sense on the snapshot `state` as its slots lie: fills ws.q, ws.p, ws.heading, ws.leader and
+/// ws.graph (or, below 128 UAVs under a law with a pass over the pairs, ws.graph_bits and
+/// ws.sums), as the step senses it. Reads `state` only; calls no law.
+void sense_snapshot(const Scenario& scenario, const SwarmState& state, Workspace& ws);
 
 /// Sense, decide and command on the snapshot `state` as its slots lie, for a snapshot sink:
 /// fills ws.q, ws.p, ws.graph (or, below 128 UAVs, ws.graph_bits), ws.leader, ws.command,
