@@ -228,6 +228,12 @@ struct RunOutput {
 
 RunOutput run_one(const Scenario& sc, bool measure_beside) {
   RunOutput out;
+  const OutputParams& o = sc.output;
+  if (records_snapshot(sc, 0)) {  // room for every snapshot: no copy while the run goes
+    const auto snapshots = static_cast<std::size_t>(sc.simulation.steps() / o.states_every + 2);
+    out.snapshot_t.reserve(snapshots);
+    out.rows.reserve(snapshots * static_cast<std::size_t>(sc.swarm.n_uav));
+  }
   RunHooks hooks;
   hooks.measure_beside = measure_beside;
   hooks.on_snapshot = [&, ws = make_workspace(sc), rows = std::vector<StateRow>()](const SwarmState& s) mutable {

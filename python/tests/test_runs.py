@@ -126,3 +126,17 @@ def test_results_convert_to_pandas():
     assert isinstance(frame, pd.DataFrame) and len(frame) == 40 and "e_q" in frame
     states = r.states_to_pandas()
     assert len(states) == 11 * 20 and list(states.columns[:3]) == ["t", "uav", "x"]
+
+
+def test_the_type_stub_names_everything_the_package_exports():
+    import ast
+    from pathlib import Path
+
+    stub = Path(wingflock.__file__).with_name("__init__.pyi")
+    tree = ast.parse(stub.read_text())
+    named = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    assert set(wingflock.__all__) <= named, set(wingflock.__all__) - named
+    simulation = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Simulation")
+    members = {n.name for n in simulation.body if isinstance(n, ast.FunctionDef)}
+    public = {m for m in dir(wingflock.Simulation) if not m.startswith("_")}
+    assert public <= members, public - members
