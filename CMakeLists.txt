@@ -33,6 +33,13 @@ find_package(CLI11 REQUIRED)
 find_package(Spectra 1.0 REQUIRED) # sparse eigen-solver: lambda2 of large swarms
 find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math: Student t for the statistics
 find_package(Threads REQUIRED)
+# A sweep's results.h5. Debian's pkg-config file gives the serial library alone (FindHDF5
+# adds static system libraries that a shared object, the Python package, cannot take).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
+# Open MPI for `mpirun ... wingflock sweep`: a plugin the program loads under mpirun only
+# (apps/mpi_transport.hpp says why); without it everything else builds as before.
+find_package(MPI COMPONENTS CXX)
 if(WINGFLOCK_OPENMP)
   find_package(OpenMP REQUIRED)     # GCC's libgomp: the per-UAV loops of the step
 else()
@@ -97,6 +104,8 @@ add_library(wingflock
   src/scenario_io.cpp
   src/simulation.cpp
   src/stats.cpp
+  src/sweep.cpp
+  src/sweep_hdf5.cpp
   src/vehicle.cpp
   src/warnings.cpp
 )
@@ -113,7 +122,7 @@ endif()
 target_link_libraries(wingflock
   PUBLIC Eigen3::Eigen $<$<BOOL:${WINGFLOCK_OPENMP}>:OpenMP::OpenMP_CXX>
   PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Spectra::Spectra
-          Threads::Threads)
+          Threads::Threads PkgConfig::HDF5)
 
 # The installed library carries machine code beside its link-time IR, so that programs built
 # without link-time optimisation link it too.
@@ -122,12 +131,22 @@ if(CMAKE_INTERPROCEDURAL_OPTIMIZATION)
 endif()
 
 add_executable(wingflock_cli apps/main.cpp apps/laws.cpp apps/progress.cpp apps/reproduce.cpp
-                             apps/view.cpp)
+                             apps/sweep.cpp apps/view.cpp)
 set_target_properties(wingflock_cli PROPERTIES OUTPUT_NAME wingflock)
 target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
 target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                 WINGFLOCK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt)
+target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt ${CMAKE_DL_LIBS})
+if(MPI_CXX_FOUND)
+  add_library(wingflock_mpi MODULE apps/mpi_transport.cpp)
+  target_link_libraries(wingflock_mpi PRIVATE MPI::MPI_CXX)
+  # Beside the program, where `wingflock sweep` looks for it.
+  set_target_properties(wingflock_mpi PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  add_dependencies(wingflock_cli wingflock_mpi)
+else()
+  message(STATUS "MPI not found: `wingflock sweep` runs on this machine's cores only "
+                 "(libopenmpi-dev adds mpirun support)")
+endif()
 
 # The programs' allocator: jemalloc on transparent huge pages (apps/allocator.cpp says why).
 # The library leaves the choice to its users; the sanitizers bring their own malloc.
@@ -174,6 +193,9 @@ install(TARGETS wingflock EXPORT wingflockTargets
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/wingflock DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS wingflock_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TARGET wingflock_mpi)
+  install(TARGETS wingflock_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 set(WINGFLOCK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/wingflock)
 install(EXPORT wingflockTargets NAMESPACE wingflock:: DESTINATION ${WINGFLOCK_CMAKE_DIR})
 configure_package_config_file(cmake/wingflockConfig.cmake.in

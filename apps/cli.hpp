@@ -55,6 +55,18 @@ struct ReproduceOptions {
   std::vector<std::string> laws;              ///< the variants to run (law_variants); empty: the ablation
 };
 
+struct SweepOptions {
+  std::string file;      ///< the sweep file
+  std::string out;       ///< results folder; default runs/sweep-<name>
+  unsigned jobs = 0;     ///< worker threads of this process; 0: all cores (1 a rank under mpirun)
+  bool resume = false;   ///< finish a killed sweep's folder
+  bool dry_run = false;  ///< say how many runs and about how long, run nothing
+};
+
+/// `wingflock sweep` (apps/sweep.cpp). Under mpirun it loads the MPI plugin and shares the
+/// runs among the ranks; argc and argv go to MPI_Init.
+int run_sweep(const SweepOptions& options, int argc, char** argv);
+
 /// `wingflock laws`: the laws and their parameters, as text or as docs/scenario-format.md's
 /// Markdown table.
 int run_laws(bool as_markdown);

@@ -332,6 +332,24 @@ int main(int argc, char** argv) {
   reproduce->add_option("--plot-script", repro.plot_script,
                         "Figure script to call (default: scripts/plot of this source tree)");
 
+  cli::SweepOptions sweep_opts;
+  CLI::App* sweep = app.add_subcommand(
+      "sweep",
+      "Run a sweep file's runs (scenarios x laws x factor values x seeds) on every core, or "
+      "across ranks under mpirun; write one row a run (results.csv, results.h5) and a summary "
+      "a cell (cells.csv, cells.md) into its results folder (docs/sweeps.md)");
+  sweep->add_option("SWEEP", sweep_opts.file, "Sweep file (YAML), e.g. scenarios/sweeps/c_o.yaml")
+      ->required();
+  sweep->add_option("-o,--out", sweep_opts.out,
+                    "Results folder (default: runs/sweep-NAME, NAME the sweep's name)");
+  sweep->add_option("--jobs,-j", sweep_opts.jobs,
+                    "Worker threads (0: all cores; under mpirun each rank runs one at a time)")
+      ->capture_default_str();
+  sweep->add_flag("--resume", sweep_opts.resume,
+                  "Finish a killed sweep: run only what its results folder lacks");
+  sweep->add_flag("--dry-run", sweep_opts.dry_run,
+                  "Print the number of runs and an estimate of their time, run nothing");
+
   cli::ViewOptions view_opts;
   CLI::App* view = app.add_subcommand(
       "view",
@@ -379,6 +397,7 @@ int main(int argc, char** argv) {
     if (*check) return cmd_check(check_opts);
     if (*laws) return cli::run_laws(laws_markdown);
     if (*reproduce) return cli::run_reproduce(repro);
+    if (*sweep) return cli::run_sweep(sweep_opts, argc, argv);
     if (*view) return cli::run_view(view_opts);
   } catch (const ScenarioFileError& e) {
     fmt::print(stderr, "error: {}\n", e.what());

@@ -40,37 +40,40 @@ std::vector<Variant> ablation_variants() {
   return v;
 }
 
-std::vector<Variant> law_variants(const std::vector<std::string>& names) {
-  const std::vector<Variant> presets = ablation_variants();
-  const auto law_named = [](const std::string& name, LawKind kind) -> const LawInfo& {
+Variant law_variant(const std::string& name) {
+  const auto law_named = [](const std::string& law_name, LawKind kind) -> const LawInfo& {
     std::vector<std::string> known;
     for (const LawInfo& law : laws()) {
       if (law.kind != kind) continue;
-      if (law.name == name) return law;
+      if (law.name == law_name) return law;
       known.push_back(law.name);
     }
     throw std::invalid_argument(fmt::format(
-        "`{}` is not {} law (expected one of {}){}", name,
+        "`{}` is not {} law (expected one of {}){}", law_name,
         kind == LawKind::flocking ? "a flocking" : "an avoidance", fmt::join(known, ", "),
-        did_you_mean(name, known)));
+        did_you_mean(law_name, known)));
   };
+  if (name == "normal" || name == "proposed") {
+    const std::vector<Variant> presets = ablation_variants();
+    return *std::find_if(presets.begin(), presets.end(), [&](const Variant& p) { return p.name == name; });
+  }
+  if (const std::size_t plus = name.find('+'); plus != std::string::npos) {
+    const LawInfo& flocking = law_named(name.substr(0, plus), LawKind::flocking);
+    const LawInfo& avoidance = law_named(name.substr(plus + 1), LawKind::avoidance);
+    return {name, fmt::format("{} + {}", flocking.summary, avoidance.name),
+            {{"control.flocking", flocking.name}, {"control.avoidance", avoidance.name}}};
+  }
+  // Alone, with the paper's avoidance law, and named as the pairing is everywhere.
+  const LawInfo& flocking = law_named(name, LawKind::flocking);
+  const char* avoidance = to_string(AvoidanceMethod::lm_apf);
+  return {fmt::format("{}+{}", flocking.name, avoidance), fmt::format("{} + {}", flocking.summary, avoidance),
+          {{"control.flocking", flocking.name}, {"control.avoidance", avoidance}}};
+}
+
+std::vector<Variant> law_variants(const std::vector<std::string>& names) {
   std::vector<Variant> out;
   for (const std::string& name : names) {
-    Variant v;
-    if (name == "normal" || name == "proposed") {
-      v = *std::find_if(presets.begin(), presets.end(), [&](const Variant& p) { return p.name == name; });
-    } else if (const std::size_t plus = name.find('+'); plus != std::string::npos) {
-      const LawInfo& flocking = law_named(name.substr(0, plus), LawKind::flocking);
-      const LawInfo& avoidance = law_named(name.substr(plus + 1), LawKind::avoidance);
-      v = {name, fmt::format("{} + {}", flocking.summary, avoidance.name),
-           {{"control.flocking", flocking.name}, {"control.avoidance", avoidance.name}}};
-    } else {
-      // Alone, with the paper's avoidance law, and named as the pairing is everywhere.
-      const LawInfo& flocking = law_named(name, LawKind::flocking);
-      const char* avoidance = to_string(AvoidanceMethod::lm_apf);
-      v = {fmt::format("{}+{}", flocking.name, avoidance), fmt::format("{} + {}", flocking.summary, avoidance),
-           {{"control.flocking", flocking.name}, {"control.avoidance", avoidance}}};
-    }
+    Variant v = law_variant(name);
     if (std::any_of(out.begin(), out.end(), [&](const Variant& o) { return o.name == v.name; })) {
       throw std::invalid_argument(fmt::format("`{}` is named twice", name));
     }

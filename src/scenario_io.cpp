@@ -993,7 +993,7 @@ bool name_char(char c) {
 
 /// Whether a scenario's name can name a folder as it is: 1 to 64 name_chars, the first not a
 /// '.' (so no "..", no hidden folder, no path separator).
-bool is_safe_name(std::string_view name) {
+bool is_folder_name(std::string_view name) {
   return !name.empty() && name.size() <= 64 && name.front() != '.' &&
          std::all_of(name.begin(), name.end(), name_char);
 }
@@ -1025,7 +1025,7 @@ void validate(const Scenario& s, const Context& ctx) {
 
   // The name becomes the name of a folder (runs/<name>-<variant>-seed<N>, reproduce's case
   // folders): a scenario from elsewhere must not choose where files go.
-  require(is_safe_name(s.name), "name",
+  require(is_folder_name(s.name), "name",
           fmt::format("`{}` is not a name for a folder (expected 1 to 64 letters, digits, '.', "
                       "'_' or '-', not starting with '.'; no '/' or spaces)", s.name));
 
@@ -1319,6 +1319,8 @@ Scenario load_scenario_file(const std::filesystem::path& path,
 }
 
 void validate_scenario(const Scenario& scenario) { validate(scenario, Context("", {})); }
+
+bool is_safe_name(std::string_view name) { return is_folder_name(name); }
 
 std::string to_yaml(const Scenario& scenario) {
   Writer writer;

@@ -30,6 +30,12 @@ struct Variant {
 /// are the paper's two methods.
 [[nodiscard]] std::vector<Variant> ablation_variants();
 
+/// The variant a name gives: a preset (`normal`, `proposed`), a pairing
+/// `<flocking>+<avoidance>`, or a flocking law alone, which takes the paper's improved APF
+/// (`<flocking>+lm-apf`). Throws std::invalid_argument naming an unknown law (with the
+/// likeliest one meant).
+[[nodiscard]] Variant law_variant(const std::string& name);
+
 /// The variants `reproduce --laws` names, in its order: a preset (`normal`, `proposed`), a
 /// pairing `<flocking>+<avoidance>`, or a flocking law alone, which takes the paper's
 /// improved APF (`<flocking>+lm-apf`); named as variant_name names the pairing. Table 3 compares the paper's two methods, so both must

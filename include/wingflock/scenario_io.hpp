@@ -95,6 +95,10 @@ struct LawInfo {
 /// only). Throws ScenarioError.
 void validate_scenario(const Scenario& scenario);
 
+/// Whether a name can name a folder as it is (a scenario's, a sweep's): 1 to 64 letters,
+/// digits, '.', '_' or '-', the first not a '.'.
+[[nodiscard]] bool is_safe_name(std::string_view name);
+
 /// The resolved scenario as YAML: every key, defaults filled in. Loading it gives back the
 /// same Scenario, bit for bit (numbers in shortest round-trip form).
 [[nodiscard]] std::string to_yaml(const Scenario& scenario);

@@ -65,13 +65,14 @@ def test_errors_carry_the_place_as_the_command_line_reports_it(tmp_path):
     with pytest.raises(wingflock.ScenarioError) as e:
         wingflock.load_scenario(bad)
     assert (e.value.source, e.value.line, e.value.key) == (str(bad), line, "control.r")
+    assert e.value.file == str(bad)
     assert str(e.value) == f"{bad}:{line}:{e.value.column}: control.r: {e.value.problem}"
     assert "expected a number > 0" in e.value.problem
 
     with pytest.raises(wingflock.ScenarioError) as e:
         wingflock.load_scenario(PAPER / "case1.yaml", overrides=["control.flockin=normal"])
     assert e.value.source == "--set control.flockin=normal"
-    assert e.value.line is None
+    assert e.value.line is None and e.value.file is None
     assert "did you mean `flocking`" in str(e.value)
 
     with pytest.raises(wingflock.ScenarioError) as e:

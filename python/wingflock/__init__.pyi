@@ -14,6 +14,7 @@ Controller = Callable[[Swarm], npt.ArrayLike]
 
 class ScenarioError(ValueError):
     source: str
+    file: str | None
     line: int | None
     column: int | None
     key: str

@@ -12,6 +12,7 @@ class ScenarioError(ValueError):
     def __init__(self, message, source="", line=0, column=0, key="", problem=""):
         super().__init__(message)
         self.source = source  #: the file, or the override that gave the value
+        self.file = source if line else None  #: the file, where a line in it is known
         self.line = line or None
         self.column = column or None
         self.key = key  #: dotted key path; "" for the file as a whole
