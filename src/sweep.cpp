@@ -154,6 +154,10 @@ void check_factor(const Reader& r, const YAML::Node& at, const std::string& wher
       } catch (const ScenarioFileError&) {
         throw;
       } catch (const ScenarioError& e) {
+        // A value the key itself refuses (or a key the scenario lacks) is the file's error; one
+        // that only breaks a relation to another key (d < r) may hold at other points, and
+        // is judged run by run (the run's row says `rejected`).
+        if (!e.key.empty() && e.key != key && !e.key.starts_with(key + ".")) continue;
         r.fail(at, where, fmt::format("`{}` = {} in {}: {}{}", key, value, file.string(),
                                       e.key.empty() ? "" : e.key + ": ", e.problem));
       }
@@ -433,10 +437,16 @@ std::string csv_field(const std::string& s) {
 SweepPlan::Row SweepPlan::compute(std::int64_t index, const fs::path& folders_root) const {
   const auto start = std::chrono::steady_clock::now();
   const Run r = run(index);
-  const Scenario sc = scenario(index);
+  Scenario sc;
   RunResult result;
   std::string status = "ok";
   try {
+    sc = scenario(index);
+  } catch (const ScenarioError& e) {
+    // A point whose values break a relation between keys (docs/sweeps.md): no run, its row says why.
+    status = fmt::format("rejected: {}: {}", e.key, e.problem);
+  }
+  if (status == "ok") try {
     if (!folders_root.empty() &&
         std::find(spec_.folders.begin(), spec_.folders.end(), index) != spec_.folders.end()) {
       result = run_to_folder(sc, folders_root / fmt::format("run{}-{}-{}-seed{}", index, sc.name,

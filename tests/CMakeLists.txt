@@ -22,6 +22,7 @@ add_executable(wingflock_tests
   scenario_io_test.cpp
   simulation_test.cpp
   stats_test.cpp
+  sweep_test.cpp
   text_file_test.cpp
   vehicle_test.cpp
 )

@@ -4,6 +4,7 @@
 
 #include "test_support.hpp"
 
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
@@ -582,6 +583,122 @@ TEST_F(Cli, ViewNamesWhatIsMissing) {
   ASSERT_EQ(run("run " + case1() + " --set simulation.duration=1 --out a").code, 0);
   EXPECT_EQ(run("view a --viewer " + broken).code, 3);
   EXPECT_EQ(run("view a --viewer " + viewer + " --max-mb 0.5").code, 2);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sweeps
+
+/// A sweep of 24 short paper runs (2 laws x 2 points x 6 seeds).
+std::string sweep_file(const fs::path& dir) {
+  const fs::path path = dir / "s.yaml";
+  std::ofstream(path) << "name: t\nscenarios: [" << test::paper_scenario("case1").string()
+                      << "]\nseeds: 6\nset: {simulation.duration: 3}\n"
+                         "grid:\n  control.lm_apf.c_o: [1, 4]\n";
+  return path.string();
+}
+
+/// The tables a finished sweep folder holds, by name.
+std::map<std::string, std::string> sweep_tables_in(const fs::path& folder) {
+  std::map<std::string, std::string> out;
+  for (const char* f : {"results.csv", "results.h5", "cells.csv", "cells.md"}) out[f] = slurp(folder / f);
+  return out;
+}
+
+/// `mpirun` with what it needs as root (CI runs as root), or "" where Open MPI is absent.
+std::string mpirun() {
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) return "";
+  return "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe ";
+}
+
+TEST_F(Cli, ASweepWritesTheSameTablesOnAnyNumberOfThreadsAndRanks) {
+  const std::string sweep = sweep_file(dir_);
+  const Outcome local = run("sweep " + sweep + " -o local -j 2");
+  ASSERT_EQ(local.code, 0) << local.err;
+  const auto expected = sweep_tables_in(dir_ / "local");
+  EXPECT_EQ(std::count(expected.at("results.csv").begin(), expected.at("results.csv").end(), '\n'), 25);
+  ASSERT_EQ(run("sweep " + sweep + " -o one -j 1").code, 0);
+  EXPECT_EQ(sweep_tables_in(dir_ / "one"), expected);
+  const std::string mpi = mpirun();
+  if (mpi.empty()) GTEST_SKIP() << "no mpirun here (openmpi-bin)";
+  for (const int ranks : {1, 2, 3}) {
+    const std::string folder = "mpi" + std::to_string(ranks);
+    const std::string cmd = "cd '" + dir_.string() + "' && " + mpi + "-n " + std::to_string(ranks) + " '" +
+                            WINGFLOCK_CLI + "' sweep " + sweep + " -o " + folder + " > mpi.txt 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir_ / "mpi.txt");
+    EXPECT_EQ(sweep_tables_in(dir_ / folder), expected) << ranks << " ranks";
+  }
+}
+
+/// Starts `cmd` (a shell line) in its own process group and waits until the sweep's log in
+/// `folder` has `rows` lines (the sweep stops itself there: its pause hook), then kills the
+/// group by SIGKILL. Returns whether the rows came.
+bool kill_sweep_after(const fs::path& dir, const std::string& cmd, const std::string& folder, int rows) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setpgid(0, 0);
+    setenv("WINGFLOCK_SWEEP_PAUSE_AFTER", std::to_string(rows).c_str(), 1);
+    execl("/bin/sh", "sh", "-c", ("cd '" + dir.string() + "' && exec " + cmd + " > /dev/null 2>&1").c_str(),
+          static_cast<char*>(nullptr));
+    _exit(98);
+  }
+  const fs::path log = dir / folder / "rows.log";
+  bool came = false;
+  for (int wait = 0; wait < 6000 && !came; ++wait) {
+    const std::string text = fs::exists(log) ? slurp(log) : "";
+    came = std::count(text.begin(), text.end(), '\n') >= rows;
+    if (!came) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the other ranks' rows in flight
+  kill(-pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return came;
+}
+
+TEST_F(Cli, AKilledSweepResumesToTheTablesOfAnUninterruptedOne) {
+  const std::string sweep = sweep_file(dir_);
+  ASSERT_EQ(run("sweep " + sweep + " -o whole").code, 0);
+  const auto expected = sweep_tables_in(dir_ / "whole");
+  ASSERT_TRUE(kill_sweep_after(dir_, std::string("'") + WINGFLOCK_CLI + "' sweep " + sweep + " -o cut -j 2", "cut", 9));
+  EXPECT_FALSE(fs::exists(dir_ / "cut" / "results.csv"));
+  const Outcome again = run("sweep " + sweep + " -o cut");
+  EXPECT_EQ(again.code, 5);
+  EXPECT_NE(again.err.find("holds this sweep's partial results; add --resume"), std::string::npos) << again.err;
+  const Outcome resumed = run("sweep " + sweep + " -o cut --resume");
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(sweep_tables_in(dir_ / "cut"), expected);
+  EXPECT_EQ(run("sweep " + sweep + " -o cut --resume").code, 7);  // complete: nothing to run
+
+  const std::string mpi = mpirun();
+  if (mpi.empty()) GTEST_SKIP() << "no mpirun here (openmpi-bin)";
+  ASSERT_TRUE(kill_sweep_after(dir_, mpi + "-n 2 '" + WINGFLOCK_CLI + "' sweep " + sweep + " -o mpicut", "mpicut", 7));
+  const std::string log = slurp(dir_ / "mpicut" / "rows.log");
+  EXPECT_LT(std::count(log.begin(), log.end(), '\n'), 24);  // killed before the end
+  EXPECT_FALSE(fs::exists(dir_ / "mpicut" / "results.csv"));
+  const std::string cmd = "cd '" + dir_.string() + "' && " + mpi + "-n 3 '" + WINGFLOCK_CLI + "' sweep " +
+                          sweep + " -o mpicut --resume > mpi.txt 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir_ / "mpi.txt");
+  EXPECT_EQ(sweep_tables_in(dir_ / "mpicut"), expected);
+}
+
+TEST_F(Cli, ASweepRefusesToMixItsResultsWithAnothersAndSaysWhatItWouldRun) {
+  const std::string sweep = sweep_file(dir_);
+  const Outcome dry = run("sweep " + sweep + " --dry-run -j 2");
+  EXPECT_EQ(dry.code, 0) << dry.err;
+  EXPECT_NE(dry.out.find("24 runs (1 scenario(s) x 2 law(s) x 2 point(s) x 6 seed(s)); 24 to run"),
+            std::string::npos) << dry.out;
+  EXPECT_NE(dry.out.find(" s on 2 thread(s)"), std::string::npos) << dry.out;
+  EXPECT_FALSE(fs::exists(dir_ / "runs"));
+  ASSERT_EQ(run("sweep " + sweep).code, 0);  // runs/sweep-t
+  ASSERT_TRUE(fs::exists(dir_ / "runs" / "sweep-t" / "results.h5"));
+  const std::string other = write("o.yaml", slurp(sweep) + "laws: [normal]\n");
+  const Outcome mixed = run("sweep " + other + " -o runs/sweep-t --resume");
+  EXPECT_EQ(mixed.code, 5);
+  EXPECT_NE(mixed.err.find("holds the results of another sweep"), std::string::npos) << mixed.err;
+  const Outcome bad = run("sweep " + write("b.yaml", "scenarios: [" + case1() + "]\nseeds: 2\ngrid: {control.rr: [1]}\n"));
+  EXPECT_EQ(bad.code, 3);
+  EXPECT_NE(bad.err.find("b.yaml:3:8: grid.control.rr: "), std::string::npos) << bad.err;
+  EXPECT_EQ(run("sweep missing.yaml").code, 4);
 }
 
 }  // namespace
