@@ -312,15 +312,22 @@ void coordinate(const WingflockMpi& mpi, const SweepPlan& plan, std::vector<std:
   }
 }
 
-/// Ranks above 0: ask, run, send the rows, until told to stop.
+/// Ranks above 0: ask, run, send the rows, until told to stop. The next batch is asked for
+/// as soon as one arrives, so that rank 0 (which answers between its own runs) answers while
+/// this rank works: no rank waits for work. Every request gets one answer.
 void work_for_rank0(const WingflockMpi& mpi, const SweepPlan& plan, const fs::path& out) {
-  for (;;) {
-    mpi.send(0, tag_request, nullptr, 0);
+  const auto next_batch = [&] {
     int source = 0, tag = 0;
     std::size_t size = 0;
     mpi.probe(1, &source, &tag, &size);
     const std::string data = receive(mpi, source, tag, size);
+    return std::pair{tag, data};
+  };
+  mpi.send(0, tag_request, nullptr, 0);
+  for (;;) {
+    const auto [tag, data] = next_batch();
     if (tag == tag_stop) return;
+    mpi.send(0, tag_request, nullptr, 0);
     std::istringstream batch(data);
     for (std::int64_t i; batch >> i;) {
       const std::string row = encode_row(plan.compute(i, out / "runs"));

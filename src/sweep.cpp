@@ -390,12 +390,26 @@ SweepPlan::Run SweepPlan::run(std::int64_t index) const {
 
 Scenario SweepPlan::scenario(std::int64_t index) const {
   const Run r = run(index);
-  std::vector<Override> o = spec_.overrides;
-  const Variant& v = variants_[r.variant];
-  o.insert(o.end(), v.overrides.begin(), v.overrides.end());
-  for (std::size_t k = 0; k < keys_.size(); ++k) o.push_back({keys_[k], points_[r.point][k]});
-  o.push_back({"simulation.seed", std::to_string(r.seed)});
-  return load_scenario_file(spec_.scenarios[r.scenario], o);
+  // A cell's runs differ by their seed alone and come one after another (seeds fastest): each
+  // thread keeps the last cell's scenario rather than read its file again for every seed.
+  struct Cached {
+    const SweepPlan* plan = nullptr;
+    std::int64_t cell = -1;
+    Scenario scenario;
+  };
+  thread_local Cached cached;
+  if (cached.plan != this || cached.cell != r.cell) {
+    std::vector<Override> o = spec_.overrides;
+    const Variant& v = variants_[r.variant];
+    o.insert(o.end(), v.overrides.begin(), v.overrides.end());
+    for (std::size_t k = 0; k < keys_.size(); ++k) o.push_back({keys_[k], points_[r.point][k]});
+    cached = {nullptr, -1, load_scenario_file(spec_.scenarios[r.scenario], o)};  // may throw: no cache
+    cached.plan = this;
+    cached.cell = r.cell;
+  }
+  Scenario sc = cached.scenario;
+  sc.simulation.seed = r.seed;  // any seed is valid
+  return sc;
 }
 
 const std::vector<std::string>& sweep_metric_names() {
