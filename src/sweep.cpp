@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -321,7 +322,11 @@ SweepSpec load_sweep_file(const fs::path& path) {
   return spec;
 }
 
-SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)) {
+namespace {
+std::atomic<std::uint64_t> plans_made{0};
+}  // namespace
+
+SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)), id_(++plans_made) {
   for (const std::string& v : spec_.variants) variants_.push_back(law_variant(v));
   for (const fs::path& file : spec_.scenarios) names_.push_back(load_scenario_file(file, spec_.overrides).name);
   if (spec_.sampling == SweepSampling::grid) {
@@ -393,18 +398,18 @@ Scenario SweepPlan::scenario(std::int64_t index) const {
   // A cell's runs differ by their seed alone and come one after another (seeds fastest): each
   // thread keeps the last cell's scenario rather than read its file again for every seed.
   struct Cached {
-    const SweepPlan* plan = nullptr;
+    std::uint64_t plan = 0;
     std::int64_t cell = -1;
     Scenario scenario;
   };
   thread_local Cached cached;
-  if (cached.plan != this || cached.cell != r.cell) {
+  if (cached.plan != id_ || cached.cell != r.cell) {
     std::vector<Override> o = spec_.overrides;
     const Variant& v = variants_[r.variant];
     o.insert(o.end(), v.overrides.begin(), v.overrides.end());
     for (std::size_t k = 0; k < keys_.size(); ++k) o.push_back({keys_[k], points_[r.point][k]});
-    cached = {nullptr, -1, load_scenario_file(spec_.scenarios[r.scenario], o)};  // may throw: no cache
-    cached.plan = this;
+    cached = {0, -1, load_scenario_file(spec_.scenarios[r.scenario], o)};  // may throw: no cache
+    cached.plan = id_;
     cached.cell = r.cell;
   }
   Scenario sc = cached.scenario;

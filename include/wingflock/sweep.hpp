@@ -91,6 +91,7 @@ class SweepPlan {
 
  private:
   SweepSpec spec_;
+  std::uint64_t id_;  ///< this plan among all made (a thread's cache of the last cell's scenario)
   std::vector<Variant> variants_;
   std::vector<std::string> names_;                 ///< the base scenarios' names
   std::vector<std::string> keys_;
