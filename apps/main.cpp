@@ -338,7 +338,7 @@ int main(int argc, char** argv) {
       "Run a sweep file's runs (scenarios x laws x factor values x seeds) on every core, or "
       "across ranks under mpirun; write one row a run (results.csv, results.h5) and a summary "
       "a cell (cells.csv, cells.md) into its results folder (docs/sweeps.md)");
-  sweep->add_option("SWEEP", sweep_opts.file, "Sweep file (YAML), e.g. scenarios/sweeps/c_o.yaml")
+  sweep->add_option("SWEEP", sweep_opts.file, "Sweep file (YAML), e.g. sweeps/c_o.yaml")
       ->required();
   sweep->add_option("-o,--out", sweep_opts.out,
                     "Results folder (default: runs/sweep-NAME, NAME the sweep's name)");

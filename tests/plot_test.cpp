@@ -2,6 +2,7 @@
 
 #include "wingflock/run_folder.hpp"
 #include "wingflock/scenario_io.hpp"
+#include "wingflock/sweep.hpp"
 
 #include "test_support.hpp"
 
@@ -121,6 +122,32 @@ TEST_F(Plot, MalformedRunFileIsNamed) {
   std::string err;
   EXPECT_EQ(plot(q(dir_ / "run"), &err), 3);
   EXPECT_NE(err.find("timeseries.csv"), std::string::npos) << err;
+}
+
+TEST_F(Plot, ASweepsMetricAgainstAFactorOneLineALevel) {
+  // A sweep's results folder from the library (as `wingflock sweep` writes it), then the plot.
+  const fs::path sweep = dir_ / "s.yaml";
+  std::ofstream(sweep) << "scenarios: [" << test::paper_scenario("case1").string() << ", "
+                       << test::paper_scenario("case2").string()
+                       << "]\nseeds: 3\nset: {simulation.duration: 2}\ngrid:\n  control.lm_apf.c_o: [1, 4]\n";
+  const SweepPlan plan(load_sweep_file(sweep));
+  std::vector<SweepPlan::Row> rows;
+  for (std::int64_t i = 0; i < plan.runs(); ++i) rows.push_back(plan.compute(i));
+  fs::create_directories(dir_ / "sweep");
+  std::ofstream(dir_ / "sweep" / "cells.csv") << sweep_tables(plan, rows).cells_csv;
+  const std::string script = q(test::source_dir() / "scripts" / "plot-sweep");
+  const auto plot_sweep = [&](const std::string& args) {
+    const int status = std::system(words({script, q(dir_ / "sweep"), args, "> /dev/null 2>", q(dir_ / "err.txt")}).c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(plot_sweep("--metric e_q_bar --x control.lm_apf.c_o --where scenario=case1 --out " + q(dir_ / "f.png")), 0)
+      << test::slurp(dir_ / "err.txt");
+  EXPECT_GT(fs::exists(dir_ / "f.png") ? fs::file_size(dir_ / "f.png") : 0, 10000u);
+  // Two cases at one x on one line: it says which column tells them apart.
+  EXPECT_EQ(plot_sweep("--metric e_q_bar --x control.lm_apf.c_o"), 2);
+  EXPECT_NE(test::slurp(dir_ / "err.txt").find("differ in scenario"), std::string::npos);
+  EXPECT_EQ(plot_sweep("--metric e_q_bar --x control.r"), 3);
+  EXPECT_EQ(plot_sweep("--metric nothing --x control.lm_apf.c_o --where scenario=case1"), 3);
 }
 
 }  // namespace

@@ -149,5 +149,16 @@ TEST_F(Sweep, EveryBadInputIsNamedWhereItIs) {
   EXPECT_THROW((void)load_sweep_file(tmp_.path() / "none.yaml"), ScenarioFileError);
 }
 
+TEST_F(Sweep, EveryShippedSweepFileLoads) {
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(test::source_dir() / "sweeps")) {
+    if (entry.path().extension() != ".yaml") continue;
+    const SweepPlan plan(load_sweep_file(entry.path()));
+    EXPECT_GT(plan.runs(), 0) << entry.path();
+    ++files;
+  }
+  EXPECT_GE(files, 2);
+}
+
 }  // namespace
 }  // namespace wingflock
