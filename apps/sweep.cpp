@@ -66,6 +66,20 @@ class SweepProgress {
   Clock::time_point start_ = Clock::now();
 };
 
+/// A row as the log and the ranks' messages carry it: `index wall_s row`.
+std::string encode_row(const SweepPlan::Row& r) { return fmt::format("{} {:.6f} {}", r.index, r.wall_s, r.text); }
+
+/// The row of encode_row's text; false where the text is not one (a line a kill cut short).
+bool decode_row(const std::string& s, SweepPlan::Row& r) {
+  const std::size_t a = s.find(' ');
+  const std::size_t b = a == std::string::npos ? a : s.find(' ', a + 1);
+  if (b == std::string::npos) return false;
+  r.index = std::stoll(s.substr(0, a));
+  r.wall_s = std::stod(s.substr(a + 1, b - a - 1));
+  r.text = s.substr(b + 1);
+  return true;
+}
+
 /// The results folder's log of finished runs, one line a run (`index wall_s row`), appended as
 /// they finish: a kill loses none written, and the disk has them within a second.
 class RowLog {
@@ -80,10 +94,8 @@ class RowLog {
     std::set<std::int64_t> seen;
     std::size_t begin = 0;
     for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
-      const std::string line = text.substr(begin, end - begin);
-      const std::size_t a = line.find(' '), b = line.find(' ', a + 1);
-      if (a == std::string::npos || b == std::string::npos) continue;
-      SweepPlan::Row r{std::stoll(line.substr(0, a)), line.substr(b + 1), std::stod(line.substr(a + 1, b - a - 1))};
+      SweepPlan::Row r;
+      if (!decode_row(text.substr(begin, end - begin), r)) continue;
       if (seen.insert(r.index).second) rows.push_back(std::move(r));
     }
     return rows;
@@ -101,7 +113,7 @@ class RowLog {
   }
 
   void append(const SweepPlan::Row& r) {
-    const std::string line = fmt::format("{} {:.6f} {}\n", r.index, r.wall_s, r.text);
+    const std::string line = encode_row(r) + "\n";
     std::lock_guard lock(mutex_);
     if (::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
       throw OutputError(fmt::format("{}: cannot append: {}", path_.string(), std::strerror(errno)));
@@ -190,34 +202,15 @@ std::vector<std::int64_t> missing_runs(const SweepPlan& plan, const std::vector<
 /// The runs on `jobs` threads of this process.
 void run_locally(const SweepPlan& plan, const std::vector<std::int64_t>& todo, unsigned jobs,
                  const fs::path& out, RowLog& log, std::vector<SweepPlan::Row>& rows) {
-  if (jobs == 0) jobs = std::max(1u, std::thread::hardware_concurrency());
-  jobs = static_cast<unsigned>(std::min<std::size_t>(jobs, std::max<std::size_t>(1, todo.size())));
   SweepProgress progress(plan.runs(), static_cast<std::int64_t>(rows.size()));
-  std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
   const std::int64_t pause_at = pause_after_rows();
-  const auto work = [&] {
-    for (std::size_t k; (k = next.fetch_add(1)) < todo.size();) {
-      try {
-        SweepPlan::Row row = plan.compute(todo[k], out / "runs");
-        log.append(row);
-        std::lock_guard lock(mutex);
-        rows.push_back(std::move(row));
-        progress(static_cast<std::int64_t>(rows.size()));
-        if (static_cast<std::int64_t>(rows.size()) == pause_at) std::raise(SIGSTOP);
-      } catch (...) {
-        std::lock_guard lock(mutex);
-        if (!error) error = std::current_exception();
-        next = todo.size();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < jobs; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  auto done = static_cast<std::int64_t>(rows.size());
+  std::vector<SweepPlan::Row> fresh = run_sweep_rows(plan, todo, jobs, [&](const SweepPlan::Row& row) {
+    log.append(row);
+    progress(++done);
+    if (done == pause_at) std::raise(SIGSTOP);
+  }, out / "runs");
+  rows.insert(rows.end(), std::make_move_iterator(fresh.begin()), std::make_move_iterator(fresh.end()));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -250,11 +243,6 @@ const WingflockMpi* load_mpi() {
   return get();
 }
 
-std::string encode_row(const SweepPlan::Row& r) { return fmt::format("{} {:.6f} {}", r.index, r.wall_s, r.text); }
-SweepPlan::Row decode_row(const std::string& s) {
-  const std::size_t a = s.find(' '), b = s.find(' ', a + 1);
-  return {std::stoll(s.substr(0, a)), s.substr(b + 1), std::stod(s.substr(a + 1, b - a - 1))};
-}
 
 std::string receive(const WingflockMpi& mpi, int source, int tag, std::size_t size) {
   std::string data(size, '\0');
@@ -292,7 +280,9 @@ void coordinate(const WingflockMpi& mpi, const SweepPlan& plan, std::vector<std:
     if (mpi.probe(idle ? 1 : 0, &source, &tag, &size)) {
       const std::string data = receive(mpi, source, tag, size);
       if (tag == tag_row) {
-        add(decode_row(data));
+        SweepPlan::Row row;
+        if (!decode_row(data, row)) throw std::runtime_error(fmt::format("rank {} sent a malformed row", source));
+        add(std::move(row));
       } else if (tag == tag_request) {
         // Batches shrink as the sweep ends, so that the ranks finish together.
         const std::size_t count = std::clamp<std::size_t>(todo.size() / (4 * static_cast<std::size_t>(ranks)), 1, 16);

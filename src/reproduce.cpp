@@ -1,5 +1,7 @@
 #include "wingflock/reproduce.hpp"
 
+#include "wingflock/sweep.hpp"
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -8,6 +10,7 @@
 #include <vector>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 
 namespace wingflock {
@@ -114,21 +117,35 @@ Reproduction run_reproduction(const std::vector<std::filesystem::path>& scenario
   Reproduction r;
   r.variants = variants;
   for (int k = 0; k < seeds; ++k) r.seeds.push_back(first_seed + static_cast<std::uint64_t>(k));
-  std::vector<Scenario> runs;
+  // A sweep without factors: its runs are cases x variants x seeds in this order, which is the
+  // order of Reproduction::runs.
+  SweepSpec spec;
+  spec.name = "reproduce";
+  spec.scenarios = scenario_files;
+  spec.variants = variants;
+  spec.seeds = r.seeds;
+  spec.overrides = common;
   for (const auto& file : scenario_files) {
-    for (const Variant& v : variants) {
+    for (const Variant& v : variants) {  // every file under every variant, before any run
       std::vector<Override> overrides = common;
       overrides.insert(overrides.end(), v.overrides.begin(), v.overrides.end());
       const Scenario base = load_scenario_file(file, overrides);
       if (&v == &variants.front()) r.cases.push_back(base.name);
-      for (const std::uint64_t seed : r.seeds) {
-        Scenario s = base;
-        s.simulation.seed = seed;
-        runs.push_back(std::move(s));
-      }
     }
   }
-  r.runs = run_batch(runs, jobs, on_progress);
+  const SweepPlan plan(std::move(spec));
+  std::vector<std::int64_t> all(static_cast<std::size_t>(plan.runs()));
+  std::iota(all.begin(), all.end(), 0);
+  std::int64_t done = 0;
+  std::vector<SweepPlan::Row> rows = run_sweep_rows(plan, all, jobs, [&](const SweepPlan::Row&) {
+    if (on_progress) on_progress(++done, plan.runs());
+  });
+  std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.index < b.index; });
+  r.runs.resize(rows.size());
+  for (auto& row : rows) {
+    if (row.diverged) throw *row.diverged;  // the first by run, whatever the threads
+    r.runs[static_cast<std::size_t>(row.index)] = row.metrics;
+  }
   return r;
 }
 

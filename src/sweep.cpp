@@ -18,7 +18,9 @@
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 namespace wingflock {
 
@@ -214,16 +216,16 @@ SweepSpec load_sweep_file(const fs::path& path) {
       const std::string name = r.word(n, "laws");
       try {
         const Variant v = law_variant(name);
-        if (std::find(spec.variants.begin(), spec.variants.end(), v.name) != spec.variants.end()) {
+        if (std::any_of(spec.variants.begin(), spec.variants.end(), [&](const Variant& o) { return o.name == v.name; })) {
           r.fail(n, "laws", fmt::format("`{}` is named twice", name));
         }
-        spec.variants.push_back(v.name);
+        spec.variants.push_back(v);
       } catch (const std::invalid_argument& e) {
         r.fail(n, "laws", e.what());
       }
     }
   } else {
-    spec.variants = {"normal", "proposed"};
+    spec.variants = {law_variant("normal"), law_variant("proposed")};
   }
 
   if (!root["seeds"]) r.fail(root, "seeds", "missing key (expected a count, or a list of seeds)");
@@ -327,7 +329,6 @@ std::atomic<std::uint64_t> plans_made{0};
 }  // namespace
 
 SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)), id_(++plans_made) {
-  for (const std::string& v : spec_.variants) variants_.push_back(law_variant(v));
   for (const fs::path& file : spec_.scenarios) names_.push_back(load_scenario_file(file, spec_.overrides).name);
   if (spec_.sampling == SweepSampling::grid) {
     for (const SweepFactor& f : spec_.grid) keys_.push_back(f.key);
@@ -375,7 +376,7 @@ SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)), id_(++plans_made)
 }
 
 std::int64_t SweepPlan::runs() const {
-  return static_cast<std::int64_t>(spec_.scenarios.size() * variants_.size() * points_.size() *
+  return static_cast<std::int64_t>(spec_.scenarios.size() * spec_.variants.size() * points_.size() *
                                    spec_.seeds.size());
 }
 
@@ -384,7 +385,7 @@ SweepPlan::Run SweepPlan::run(std::int64_t index) const {
   const auto i = static_cast<std::size_t>(index);
   Run r;
   r.index = index;
-  const std::size_t seeds = spec_.seeds.size(), points = points_.size(), variants = variants_.size();
+  const std::size_t seeds = spec_.seeds.size(), points = points_.size(), variants = spec_.variants.size();
   r.seed = spec_.seeds[i % seeds];
   r.point = i / seeds % points;
   r.variant = i / seeds / points % variants;
@@ -405,7 +406,7 @@ Scenario SweepPlan::scenario(std::int64_t index) const {
   thread_local Cached cached;
   if (cached.plan != id_ || cached.cell != r.cell) {
     std::vector<Override> o = spec_.overrides;
-    const Variant& v = variants_[r.variant];
+    const Variant& v = spec_.variants[r.variant];
     o.insert(o.end(), v.overrides.begin(), v.overrides.end());
     for (std::size_t k = 0; k < keys_.size(); ++k) o.push_back({keys_[k], points_[r.point][k]});
     cached = {0, -1, load_scenario_file(spec_.scenarios[r.scenario], o)};  // may throw: no cache
@@ -459,6 +460,7 @@ SweepPlan::Row SweepPlan::compute(std::int64_t index, const fs::path& folders_ro
   Scenario sc;
   RunResult result;
   std::string status = "ok";
+  std::optional<NumericalError> diverged;
   try {
     sc = scenario(index);
   } catch (const ScenarioError& e) {
@@ -479,11 +481,12 @@ SweepPlan::Row SweepPlan::compute(std::int64_t index, const fs::path& folders_ro
   } catch (const NumericalError& e) {
     // A point of a gain study may diverge: its row says where, with no metrics.
     status = fmt::format("diverged at step {} (UAV {}, {})", e.step, e.uav, e.quantity);
+    diverged = e;
   }
   const nlohmann::json metrics = status == "ok" ? nlohmann::json::parse(summary_json(sc, result)).at("metrics")
                                                 : nlohmann::json::object();
   std::string row = fmt::format("{},{},{},{}", index, r.cell, csv_field(names_[r.scenario]),
-                                csv_field(variants_[r.variant].name));
+                                csv_field(spec_.variants[r.variant].name));
   for (const std::string& v : points_[r.point]) row.append(",").append(csv_field(v));
   row += fmt::format(",{},{}", r.seed, csv_field(status));
   for (const std::string& m : sweep_metric_names()) {
@@ -492,7 +495,39 @@ SweepPlan::Row SweepPlan::compute(std::int64_t index, const fs::path& folders_ro
     if (it != metrics.end() && !it->is_null()) row += it->dump();
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return {index, std::move(row), wall};
+  return {index, std::move(row), wall, result.metrics, std::move(diverged)};
+}
+
+std::vector<SweepPlan::Row> run_sweep_rows(const SweepPlan& plan, std::span<const std::int64_t> todo,
+                                           unsigned jobs, const std::function<void(const SweepPlan::Row&)>& on_row,
+                                           const fs::path& folders_root) {
+  if (jobs == 0) jobs = std::max(1u, std::thread::hardware_concurrency());
+  jobs = static_cast<unsigned>(std::min<std::size_t>(jobs, std::max<std::size_t>(1, todo.size())));
+  std::vector<SweepPlan::Row> rows;
+  rows.reserve(todo.size());
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  const auto work = [&] {
+    for (std::size_t k; (k = next.fetch_add(1)) < todo.size();) {
+      try {
+        SweepPlan::Row row = plan.compute(todo[k], folders_root);
+        std::lock_guard lock(mutex);
+        if (on_row) on_row(row);
+        rows.push_back(std::move(row));
+      } catch (...) {
+        std::lock_guard lock(mutex);
+        if (!error) error = std::current_exception();
+        next = todo.size();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < jobs; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  return rows;
 }
 
 namespace {

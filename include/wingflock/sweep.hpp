@@ -5,11 +5,15 @@
 /// same bytes.
 
 #include "wingflock/reproduce.hpp"
+#include "wingflock/simulation.hpp"
 #include "wingflock/scenario.hpp"
 #include "wingflock/scenario_io.hpp"
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -35,7 +39,7 @@ struct SweepSpec {
   std::filesystem::path file;                   ///< where it was read from
   std::string name;                             ///< names the default results folder
   std::vector<std::filesystem::path> scenarios; ///< the base scenario files
-  std::vector<std::string> variants;            ///< law_variants' names (presets, pairings, laws)
+  std::vector<Variant> variants;                ///< the laws (law_variant of each name; reproduce's ablation)
   std::vector<std::uint64_t> seeds;             ///< every point runs every seed
   SweepSampling sampling = SweepSampling::grid;
   std::vector<SweepFactor> grid;                ///< the grid's factors (all combinations)
@@ -75,7 +79,7 @@ class SweepPlan {
   [[nodiscard]] Scenario scenario(std::int64_t index) const;
   /// The values of a point, as the rows write them.
   [[nodiscard]] const std::vector<std::string>& point(std::size_t p) const { return points_[p]; }
-  [[nodiscard]] const std::vector<Variant>& variants() const { return variants_; }
+  [[nodiscard]] const std::vector<Variant>& variants() const { return spec_.variants; }
   [[nodiscard]] const std::string& scenario_name(std::size_t s) const { return names_[s]; }
 
   /// results.csv's header: run, cell, scenario, variant, the factors, seed, the metrics.
@@ -85,6 +89,8 @@ class SweepPlan {
     std::int64_t index = 0;
     std::string text;
     double wall_s = 0.0;
+    RunMetrics metrics = {};                  ///< the run's metrics (default where it did not run)
+    std::optional<NumericalError> diverged;   ///< where the run diverged (its status says so too)
   };
   /// Runs it (writing its run folder under `folders_root` where the sweep asks for one).
   [[nodiscard]] Row compute(std::int64_t index, const std::filesystem::path& folders_root = {}) const;
@@ -92,11 +98,19 @@ class SweepPlan {
  private:
   SweepSpec spec_;
   std::uint64_t id_;  ///< this plan among all made (a thread's cache of the last cell's scenario)
-  std::vector<Variant> variants_;
   std::vector<std::string> names_;                 ///< the base scenarios' names
   std::vector<std::string> keys_;
   std::vector<std::vector<std::string>> points_;  ///< (points x factors) values as YAML text
 };
+
+/// Runs `todo` (run indices) on `jobs` threads (0: every core), each run on one thread, and
+/// calls on_row with each row as it finishes (one call at a time, from the worker threads).
+/// Returns the rows in the order they finished. The first exception a run or on_row throws
+/// is rethrown once every thread has stopped; no run starts after it.
+std::vector<SweepPlan::Row> run_sweep_rows(const SweepPlan& plan, std::span<const std::int64_t> todo,
+                                           unsigned jobs,
+                                           const std::function<void(const SweepPlan::Row&)>& on_row = {},
+                                           const std::filesystem::path& folders_root = {});
 
 /// The metric names of a row, in column order (summary.json's metrics).
 [[nodiscard]] const std::vector<std::string>& sweep_metric_names();
