@@ -126,6 +126,8 @@ TEST_F(Sweep, EveryBadInputIsNamedWhereItIs) {
       {"seeds: 2\ngrid: {control.r: []}\n", "s.yaml:3:19: grid.control.r: the list is empty (expected at least one value)"},
       {"seeds: 2\ngrid: {control.r: [30, abc]}\n", "s.yaml:3:8: grid.control.r: `control.r` = abc in "},
       {"seeds: 2\ngrid: {control.r: [30, 30]}\n", "grid.control.r: `30` is listed twice"},
+      {"seeds: 2\ngrid: {control.r: {form: 1, to: 2, step: 1}}\n", "grid.control.r.form: unknown key (expected one of from, to, step); did you mean `from`?"},
+      {"seeds: 2\ngrid: {control.r: [[1, 2], {a: 1}]}\n", "grid.control.r: expected a value (a number, a word or a list)"},
       {"seeds: 2\ngrid: {}\n", "s.yaml:3:7: grid: expected a map of key.path: values (at least one)"},
       {"seeds: 0\n", "s.yaml:2:8: seeds: 0 is out of range (expected 1 to 1000000)"},
       {"seeds: [1, 1]\n", "seeds: seed 1 is listed twice"},
@@ -147,6 +149,17 @@ TEST_F(Sweep, EveryBadInputIsNamedWhereItIs) {
     EXPECT_NE(e.find(c.message), std::string::npos) << c.body << "\n -> " << e;
   }
   EXPECT_THROW((void)load_sweep_file(tmp_.path() / "none.yaml"), ScenarioFileError);
+}
+
+TEST_F(Sweep, TheRunsItNamesWriteTheirRunFolders) {
+  const SweepPlan plan(load_sweep_file(write("seeds: 2\nlaws: [normal]\nset: {simulation.duration: 1}\nfolders: [1]\n")));
+  const fs::path root = tmp_.path() / "runs";
+  (void)plan.compute(0, root);
+  const SweepPlan::Row row = plan.compute(1, root);
+  ASSERT_TRUE(fs::exists(root / "run1-case1-normal-seed2" / "summary.json"));
+  EXPECT_FALSE(fs::exists(root / "run0-case1-normal-seed1"));
+  EXPECT_EQ(row.text, plan.compute(1).text);  // the same row with its folder or without
+  EXPECT_NE(test::slurp(root / "run1-case1-normal-seed2" / "summary.json").find("\"seed\": 2"), std::string::npos);
 }
 
 TEST_F(Sweep, EveryShippedSweepFileLoads) {
