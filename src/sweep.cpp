@@ -46,13 +46,19 @@ class Reader {
   void only(const YAML::Node& map, const std::string& where, const std::vector<std::string>& known) const {
     if (!map.IsMap()) fail(map, where, "expected a map");
     for (const auto& item : map) {
-      const std::string key = item.first.as<std::string>();
+      const std::string key = this->key(item.first, where);
       if (std::find(known.begin(), known.end(), key) == known.end()) {
         fail(item.first, where.empty() ? key : where + "." + key,
              fmt::format("unknown key (expected one of {}){}", fmt::format("{}", fmt::join(known, ", ")),
                          did_you_mean(key, known)));
       }
     }
+  }
+
+  /// A map's key, which must be a word.
+  std::string key(const YAML::Node& k, const std::string& where) const {
+    if (!k.IsScalar()) fail(k, where, "expected a key (a word), not " + shown(k));
+    return k.Scalar();
   }
 
   std::string word(const YAML::Node& n, const std::string& key) const {
@@ -179,9 +185,16 @@ SweepSpec load_sweep_file(const fs::path& path) {
   }
   std::stringstream buffer;
   buffer << in.rdbuf();
+  return load_sweep_text(buffer.str(), path);
+}
+
+SweepSpec load_sweep_text(std::string_view text, const fs::path& path) {
+  if (text.find('\0') != std::string_view::npos) {
+    throw ScenarioError(path.string(), 0, 0, "", "a NUL byte: this is not a text file (expected a YAML sweep)");
+  }
   SweepSpec spec;
   spec.file = path;
-  spec.text = buffer.str();
+  spec.text = std::string(text);
   const Reader r(path.string());
   YAML::Node root;
   try {
@@ -244,7 +257,7 @@ SweepSpec load_sweep_file(const fs::path& path) {
 
   if (const YAML::Node set = root["set"]) {
     if (!set.IsMap()) r.fail(set, "set", "expected a map of key.path: value");
-    for (const auto& item : set) spec.overrides.push_back({item.first.as<std::string>(), yaml_text(item.second)});
+    for (const auto& item : set) spec.overrides.push_back({r.key(item.first, "set"), yaml_text(item.second)});
     for (const fs::path& file : spec.scenarios) {
       try {
         (void)load_scenario_file(file, spec.overrides);
@@ -259,13 +272,16 @@ SweepSpec load_sweep_file(const fs::path& path) {
   if (root["grid"] && root["sample"]) {
     r.fail(root["sample"], "sample", "a sweep has a grid or a sample, not both");
   }
+  std::vector<std::pair<YAML::Node, std::vector<std::string>>> to_check;  // each factor's values to try
   if (const YAML::Node grid = root["grid"]) {
     if (!grid.IsMap() || grid.size() == 0) r.fail(grid, "grid", "expected a map of key.path: values (at least one)");
     for (const auto& item : grid) {
-      SweepFactor f{item.first.as<std::string>(), {}};
-      const std::string where = "grid." + f.key;
-      f.values = grid_values(r, item.second, where);
-      check_factor(r, item.first, where, spec, f.key, f.values);
+      SweepFactor f{r.key(item.first, "grid"), {}};
+      f.values = grid_values(r, item.second, "grid." + f.key);
+      // A range's ends stand for it (a key's own checks are ranges); a list's every value.
+      to_check.emplace_back(item.first, item.second.IsMap()
+                                            ? std::vector<std::string>{f.values.front(), f.values.back()}
+                                            : f.values);
       spec.grid.push_back(std::move(f));
     }
   }
@@ -292,7 +308,7 @@ SweepSpec load_sweep_file(const fs::path& path) {
       r.fail(box ? box : sample, "sample.box", "expected a map of key.path: [low, high] (at least one)");
     }
     for (const auto& item : box) {
-      const std::string key = item.first.as<std::string>(), where = "sample.box." + key;
+      const std::string key = r.key(item.first, "sample.box"), where = "sample.box." + key;
       const YAML::Node range = item.second;
       if (!range.IsSequence() || range.size() != 2) r.fail(range, where, "expected [low, high]");
       SweepRange b{key, r.number(range[0], where), r.number(range[1], where), false};
@@ -300,7 +316,7 @@ SweepSpec load_sweep_file(const fs::path& path) {
       b.whole = b.low == std::round(b.low) && b.high == std::round(b.high) &&
                 range[0].Scalar().find_first_of(".eE") == std::string::npos &&
                 range[1].Scalar().find_first_of(".eE") == std::string::npos;
-      check_factor(r, item.first, where, spec, key, {range[0].Scalar(), range[1].Scalar()});
+      to_check.emplace_back(item.first, std::vector<std::string>{range[0].Scalar(), range[1].Scalar()});
       spec.box.push_back(b);
     }
   }
@@ -310,11 +326,29 @@ SweepSpec load_sweep_file(const fs::path& path) {
     }
   }
 
-  const SweepPlan plan(spec);
-  if (plan.runs() > max_runs) {
-    throw ScenarioError(path.string(), 0, 0, "", fmt::format("{} runs is more than a sweep takes (expected "
-                                                             "at most {})", plan.runs(), max_runs));
+  // The number of runs before the plan is built: a grid's points multiply.
+  double runs = static_cast<double>(spec.scenarios.size() * spec.variants.size() * spec.seeds.size());
+  if (spec.sampling == SweepSampling::grid) {
+    for (const SweepFactor& f : spec.grid) runs *= static_cast<double>(f.values.size());
+  } else {
+    runs *= static_cast<double>(spec.samples);
   }
+  if (runs > static_cast<double>(max_runs)) {
+    throw ScenarioError(path.string(), 0, 0, "", fmt::format("{:.0f} runs is more than a sweep takes (expected "
+                                                             "at most {})", runs, max_runs));
+  }
+  // Only now that the sweep's size is known to be sane: each factor tried on each scenario.
+  const auto factor_keys = [&] {
+    std::vector<std::string> keys;
+    for (const SweepFactor& f : spec.grid) keys.push_back(f.key);
+    for (const SweepRange& b : spec.box) keys.push_back(b.key);
+    return keys;
+  }();
+  for (std::size_t k = 0; k < to_check.size(); ++k) {
+    const std::string where = (spec.sampling == SweepSampling::grid ? "grid." : "sample.box.") + factor_keys[k];
+    check_factor(r, to_check[k].first, where, spec, factor_keys[k], to_check[k].second);
+  }
+  const SweepPlan plan(spec);
   for (std::size_t k = 0; k < spec.folders.size(); ++k) {
     if (spec.folders[k] >= plan.runs()) {
       r.fail(root["folders"], "folders", fmt::format("run {} is past the sweep's {} runs (expected 0 to {})",

@@ -15,6 +15,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace wingflock {
@@ -55,6 +56,9 @@ struct SweepSpec {
 /// sample counts out of range, factors that name no key of the scenario (tried on each base
 /// scenario). Throws ScenarioError with the file, line and column, as for scenarios.
 [[nodiscard]] SweepSpec load_sweep_file(const std::filesystem::path& path);
+/// The same from the file's text; `path` names it in messages, and relative scenario paths
+/// are taken from its folder.
+[[nodiscard]] SweepSpec load_sweep_text(std::string_view text, const std::filesystem::path& path);
 
 /// The sweep's runs, in their order: scenario, then variant, then point, then seed (fastest).
 class SweepPlan {
