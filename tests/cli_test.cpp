@@ -605,9 +605,13 @@ std::map<std::string, std::string> sweep_tables_in(const fs::path& folder) {
 }
 
 /// `mpirun` with what it needs as root (CI runs as root), or "" where Open MPI is absent.
+/// Open MPI never frees what MPI_Init allocates, in plugins it has unloaded by the time
+/// LeakSanitizer looks (no suppression can name them): leak checks are off for the ranks, and
+/// on for every other run of the sanitizer build.
 std::string mpirun() {
   if (std::system("command -v mpirun > /dev/null 2>&1") != 0) return "";
-  return "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe ";
+  return "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ASAN_OPTIONS=detect_leaks=0 "
+         "mpirun --oversubscribe ";
 }
 
 TEST_F(Cli, ASweepWritesTheSameTablesOnAnyNumberOfThreadsAndRanks) {
