@@ -80,6 +80,11 @@ struct EnumNames<Integrator> {
       {{"rk4", Integrator::rk4}, {"euler", Integrator::euler}}};
 };
 template <>
+struct EnumNames<RateTermReading> {
+  static constexpr std::array<std::pair<const char*, RateTermReading>, 3> values{
+      {{"exact", RateTermReading::exact}, {"one", RateTermReading::one}, {"none", RateTermReading::none}}};
+};
+template <>
 struct EnumNames<HarmonicTerm::Fn> {
   static constexpr std::array<std::pair<const char*, HarmonicTerm::Fn>, 2> values{
       {{"sin", HarmonicTerm::Fn::sin}, {"cos", HarmonicTerm::Fn::cos}}};
@@ -764,6 +769,7 @@ void io_fields(IO& io, VehicleParams& v) {
   io.field("climb_max", v.climb_max, positive);
   io.field("glide_max", v.glide_max, negative);
   io.field("g", v.g, positive);
+  io.field("eq16_rate_term", v.eq16_rate_term);
 }
 
 // The laws' parameter blocks. Each field's unit and meaning (io.doc) are what `wingflock laws`

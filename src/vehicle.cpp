@@ -41,9 +41,9 @@ Command command_from_acceleration(const VehicleParams& vp, const VehicleState& s
   // psidot itself in state_rate, not here.
   cmd.psi_c = s.psi + (vp.tau_psi / s.V) * (u.y() * c - u.x() * sn);
 
-  // Altitude (eq. 16, with tau_h / tau_hdot for the paper's tau_h / tau_i): cancels the rate damping of eq. 1 and
-  // leaves hddot = u_h.
-  cmd.h_c = s.h + (vp.tau_h / vp.tau_hd) * s.hdot + vp.tau_h * u.z();
+  // Altitude (eq. 16; by default with tau_h / tau_hdot for the paper's tau_h / tau_i, which
+  // cancels the rate damping of eq. 1 and leaves hddot = u_h).
+  cmd.h_c = s.h + vp.altitude_rate_gain() * s.hdot + vp.tau_h * u.z();
   return cmd;
 }
 

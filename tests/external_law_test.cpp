@@ -98,12 +98,12 @@ TEST(ExternalLaw, AFileCanNameItButNotGiveIt) {
     FAIL() << "accepted";
   } catch (const ScenarioError& e) {
     EXPECT_EQ(e.source, "t.yaml");
-    EXPECT_EQ(e.line, 37);
+    EXPECT_EQ(e.line, 38);
     EXPECT_EQ(e.column, 13);
     EXPECT_EQ(e.key, "control.flocking");
     EXPECT_EQ(e.problem, "`external` is a law given in code (from Python: "
                          "wingflock.run(..., flocking=a_function)), and none is given");
-    EXPECT_EQ(std::string(e.what()), "t.yaml:37:13: control.flocking: " + e.problem);
+    EXPECT_EQ(std::string(e.what()), "t.yaml:38:13: control.flocking: " + e.problem);
   }
   // A law given in code with another law named is refused too.
   Scenario sc;

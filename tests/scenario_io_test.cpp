@@ -46,7 +46,7 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
   const std::vector<BadInput> cases{
       {"unknown key", doc("vehicle:\n  tau_vv: 3\n"),
        "t.yaml:4:3: vehicle.tau_vv: unknown key (expected one of tau_v, tau_psi, tau_hd, tau_h, "
-       "v_min, v_max, n_max, climb_max, glide_max, g; did you mean `tau_v`?)"},
+       "v_min, v_max, n_max, climb_max, glide_max, g, eq16_rate_term; did you mean `tau_v`?)"},
       {"duplicate key", doc("vehicle:\n  tau_v: 3\n  tau_v: 4\n"),
        "t.yaml:5:3: vehicle.tau_v: duplicate key (first given on line 4)"},
       {"wrong type", doc("swarm:\n  n_uav: abc\n"),
@@ -184,7 +184,7 @@ TEST(ScenarioIo, OverridesApplyAndTheirErrorsNameTheFlag) {
 
   EXPECT_EQ(error_of(doc(""), {{"vehicle.tau_vv", "3"}}),
             "--set vehicle.tau_vv=3: vehicle.tau_vv: unknown key (expected one of tau_v, tau_psi, "
-            "tau_hd, tau_h, v_min, v_max, n_max, climb_max, glide_max, g; did you mean `tau_v`?)");
+            "tau_hd, tau_h, v_min, v_max, n_max, climb_max, glide_max, g, eq16_rate_term; did you mean `tau_v`?)");
   EXPECT_EQ(error_of(doc(""), {{"swarm.n_uav", "abc"}}),
             "--set swarm.n_uav=abc: swarm.n_uav: `abc` is not a number (expected an integer in "
             "[1, 10000000])");

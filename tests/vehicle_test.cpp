@@ -41,6 +41,27 @@ TEST(Vehicle, CommandsInvertTheModelWhenNoClampBites) {
   }
 }
 
+TEST(Vehicle, Eq16sOtherReadingsDampTheClimbByTheirRateTerm) {
+  // With tau_h / tau_i = 1 or no rate term, hddot = u_h - (1 / tau_hd - k / tau_h) hdot for the
+  // reading's coefficient k: u_h flown only where hdot = 0.
+  std::mt19937_64 gen(8);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (const auto& [reading, k] : {std::pair{RateTermReading::one, 1.0}, {RateTermReading::none, 0.0}}) {
+    VehicleParams vp;
+    vp.eq16_rate_term = reading;
+    EXPECT_EQ(vp.altitude_rate_gain(), k);
+    for (int n = 0; n < 200; ++n) {
+      const VehicleState s{0.0, 0.0, 100 + 10 * uni(gen), 10 + 3 * uni(gen), 3 * uni(gen), 2 * uni(gen)};
+      const Vec3 u(0.0, 0.0, 2 * uni(gen));
+      unsigned clamps = 0;
+      const VehicleState rate = state_rate(vp, s, command_from_acceleration(vp, s, u, clamps), clamps);
+      const double expected = u.z() - (1.0 / vp.tau_hd - k / vp.tau_h) * s.hdot;
+      EXPECT_NEAR(rate.hdot, expected, 1e-12 * (1.0 + std::abs(expected))) << n;
+    }
+  }
+  EXPECT_EQ(VehicleParams{}.altitude_rate_gain(), VehicleParams{}.tau_h / VehicleParams{}.tau_hd);
+}
+
 TEST(Vehicle, SpeedCommandIsClampedAndCounted) {
   const VehicleParams vp;
   const VehicleState s{0, 0, 100, 14, 0, 0};

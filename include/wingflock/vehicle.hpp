@@ -9,6 +9,14 @@
 namespace wingflock {
 
 /// Model parameters of one UAV type. Defaults are Table 1 of the paper.
+/// How eq. 16's rate term is read: the paper prints h_c = h + (tau_h / tau_i) hdot + tau_h u_h
+/// with a tau_i it never defines (docs/model.md §2).
+enum class RateTermReading {
+  exact,  ///< tau_i = tau_hdot: the exact inversion of eq. 1, hddot = u_h (the default)
+  one,    ///< tau_h / tau_i = 1
+  none,   ///< no rate term: h_c = h + tau_h u_h
+};
+
 struct VehicleParams {
   double tau_v = 5.0;       ///< airspeed-hold time constant tau_v [s] (eq. 1)
   double tau_psi = 0.75;    ///< heading-hold time constant tau_psi [s] (eq. 1)
@@ -20,6 +28,17 @@ struct VehicleParams {
   double climb_max = 5.0;   ///< maximum climb rate lambda_climb [m/s], > 0 (eq. 4)
   double glide_max = -5.0;  ///< maximum glide rate lambda_glide [m/s], < 0 (eq. 4)
   double g = 9.81;          ///< gravitational acceleration g [m/s^2]
+  RateTermReading eq16_rate_term = RateTermReading::exact;  ///< eq. 16's hdot coefficient
+
+  /// The coefficient of hdot in eq. 16's h_c under eq16_rate_term [s].
+  [[nodiscard]] double altitude_rate_gain() const {
+    switch (eq16_rate_term) {
+      case RateTermReading::one: return 1.0;
+      case RateTermReading::none: return 0.0;
+      case RateTermReading::exact: break;
+    }
+    return tau_h / tau_hd;
+  }
 
   /// Largest admissible heading rate at airspeed V: n_max g / V [rad/s] (eq. 3).
   [[nodiscard]] double max_turn_rate(double V) const { return n_max * g / V; }

@@ -31,6 +31,7 @@ vehicle:             # Table 1
   n_max: 5           # maximum lateral overload n_max [g] (eq. 3)
   climb_max: 5       # maximum climb rate lambda_climb [m/s] (eq. 4)
   glide_max: -5      # maximum glide rate lambda_glide [m/s] (eq. 4; Table 1 prints the pair swapped)
+  eq16_rate_term: exact   # eq. 16's undefined tau_i read as tau_hd (docs/model.md §2): exact | one | none
   g: 9.81            # gravitational acceleration g [m/s^2]
 
 control:             # Table 2
