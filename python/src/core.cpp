@@ -3,6 +3,7 @@
 // nothing here simulates anything the library does not.
 #include "wingflock/batch.hpp"
 #include "wingflock/metrics.hpp"
+#include "wingflock/reproduce.hpp"
 #include "wingflock/run.hpp"
 #include "wingflock/run_folder.hpp"
 #include "wingflock/scenario_io.hpp"
@@ -522,6 +523,15 @@ PYBIND11_MODULE(_core, m) {
       out.append(py::dict(py::arg("name") = law.name,
                           py::arg("kind") = law.kind == LawKind::flocking ? "flocking" : "avoidance",
                           py::arg("summary") = law.summary, py::arg("parameters") = parameters));
+    }
+    return out;
+  });
+  m.def("paper_table3", [] {
+    py::list out;
+    for (const PaperCell& c : paper_table3()) {
+      out.append(py::dict(py::arg("case") = c.scenario, py::arg("method") = c.method,
+                          py::arg("kappa_bar") = c.kappa_bar, py::arg("e_q_bar") = c.e_q_bar,
+                          py::arg("e_h_bar") = c.e_h_bar, py::arg("Lambda") = c.Lambda));
     }
     return out;
   });

@@ -26,6 +26,7 @@ __all__ = [
     "laws",
     "load_run",
     "load_scenario",
+    "paper_table3",
     "run",
     "run_many",
 ]
@@ -138,6 +139,12 @@ def load_scenario(path, overrides=None):
     """Loads a scenario file strictly (unknown keys, ranges, did-you-mean), with overrides
     applied before validation (see Scenario.with_overrides). Raises ScenarioError."""
     return Scenario(_core.load_scenario_file(os.fspath(path), _overrides(overrides)))
+
+
+def paper_table3():
+    """The paper's Table 3: a dict per case and method (case, method, kappa_bar, e_q_bar [m],
+    e_h_bar [m], Lambda as a fraction)."""
+    return _core.paper_table3()
 
 
 def laws():
