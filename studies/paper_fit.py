@@ -16,7 +16,10 @@ the paper reports is how often the network breaks. The factors:
   symbol list suggests (c_ql = 1, c_pl = 2);
 - step_height: case 1's altitude steps (+h, 0, -h about 100 m at t = 25, 40, 65 s), 10-50 m;
 - c_o: the improved APF's gain, 0.25-16 (log scale);
-- tower_radius: the two towers' radius, 4-16 m.
+- tower_radius: the two towers' radius, 4-16 m;
+- table1: Table 1's altitude time constants [tau_hdot, tau_h] as printed, [0.3, 1] s, or swapped;
+- case1_towers: case 1's towers where the project puts them (x = 200 m, met at t = 18 s) or at
+  the first corner (x = 260 m), where the paper's figure captions place the encounter (t = 25 s).
 
 The sampler (TPE) has a fixed seed, so the search is reproducible. Writes into --out:
 trials.csv (every trial: factors, distance, claims held, the 16 means), best.md (the best
@@ -42,13 +45,18 @@ METRICS = ["kappa_bar", "e_q_bar", "e_h_bar", "Lambda"]
 CASES = ["case1", "case2"]
 METHODS = ["normal", "proposed"]
 TABLE2 = {"as-read": (2.0, 1.0), "symbol-list": (1.0, 2.0)}
+TABLE1 = {"as-printed": (0.3, 1.0), "swapped": (1.0, 0.3)}  # (tau_hd, tau_h) [s]
+TOWERS_X = {"project": 200.0, "corner": 260.0}  # case 1's towers at y = +-30 m
 
 
 def overrides_of(params, case):
     """The scenario keys a candidate sets in one case."""
     c_ql, c_pl = TABLE2[params["table2"]]
+    tau_hd, tau_h = TABLE1[params["table1"]]
     o = {
         "vehicle.eq16_rate_term": params["eq16_rate_term"],
+        "vehicle.tau_hd": tau_hd,
+        "vehicle.tau_h": tau_h,
         "control.altitude_consensus.c_ql": c_ql,
         "control.altitude_consensus.c_pl": c_pl,
         "control.lm_apf.c_o": params["c_o"],
@@ -56,8 +64,9 @@ def overrides_of(params, case):
     if case == "case1":
         h = params["step_height"]
         o["leader.altitude_steps"] = [{"t": 25, "h": 100 + h}, {"t": 40, "h": 100}, {"t": 65, "h": 100 - h}]
-        for k in (0, 1):
+        for k, y in ((0, 30.0), (1, -30.0)):
             o[f"obstacles.{k}.radius"] = params["tower_radius"]
+            o[f"obstacles.{k}.axis"] = [TOWERS_X[params["case1_towers"]], y]
     return o
 
 
@@ -125,6 +134,8 @@ def main():
             "step_height": trial.suggest_float("step_height", 10.0, 50.0),
             "c_o": trial.suggest_float("c_o", 0.25, 16.0, log=True),
             "tower_radius": trial.suggest_float("tower_radius", 4.0, 16.0),
+            "table1": trial.suggest_categorical("table1", list(TABLE1)),
+            "case1_towers": trial.suggest_categorical("case1_towers", list(TOWERS_X)),
         }
         means, distance, held = evaluate(params, seeds, args.duration)
         rows.append({"trial": trial.number, **params, "distance": distance, "claims_held": sum(held.values()),
@@ -136,7 +147,7 @@ def main():
     # The paper's reading (the defaults) is the first trial, so the search starts from it.
     study = optuna.create_study(sampler=optuna.samplers.TPESampler(seed=args.sampler_seed))
     study.enqueue_trial({"eq16_rate_term": "exact", "table2": "as-read", "step_height": 20.0, "c_o": 1.0,
-                         "tower_radius": 8.0})
+                         "tower_radius": 8.0, "table1": "as-printed", "case1_towers": "project"})
     study.optimize(objective, n_trials=args.trials)
 
     with open(out / "trials.csv", "w", newline="") as f:
@@ -144,7 +155,7 @@ def main():
         writer.writeheader()
         writer.writerows(rows)
 
-    factors = ["eq16_rate_term", "table2", "step_height", "c_o", "tower_radius"]
+    factors = ["eq16_rate_term", "table2", "step_height", "c_o", "tower_radius", "table1", "case1_towers"]
     cells = [f"{c}.{m}.{x}" for c in CASES for m in METHODS for x in METRICS]
     with open(out / "sensitivity.csv", "w", newline="") as f:
         writer = csv.writer(f)
@@ -170,13 +181,13 @@ def main():
     with open(out / "best.md", "w") as f:
         f.write(f"# The paper's Table 3 against candidate setups ({len(rows)} trials, {args.seeds} seeds each)\n\n")
         f.write("distance: mean squared log-ratio over the 16 cells (docs/reproduction.md)\n\n")
-        f.write("| | distance | claims held | eq16 | table2 | step h [m] | c_o | tower r [m] | "
+        f.write("| | distance | claims held | eq16 | table2 | step h [m] | c_o | tower r [m] | table1 | towers | "
                 + " | ".join(f"{c} {m} {x}" for c in CASES for m in METHODS for x in METRICS) + " |\n")
-        f.write("|---" * (8 + len(cells)) + "|\n")
-        f.write("| paper | 0 | 8 | | | | | | " + " | ".join(f"{PAPER[(c, m)][x]:.3g}" for c in CASES for m in METHODS for x in METRICS) + " |\n")
+        f.write("|---" * (10 + len(cells)) + "|\n")
+        f.write("| paper | 0 | 8 | | | | | | | | " + " | ".join(f"{PAPER[(c, m)][x]:.3g}" for c in CASES for m in METHODS for x in METRICS) + " |\n")
         for label, r in [("default", default)] + [(f"best {k + 1}", r) for k, r in enumerate(ranked[:5])]:
             f.write(f"| {label} | {r['distance']:.3f} | {r['claims_held']} | {r['eq16_rate_term']} | {r['table2']} | "
-                    f"{r['step_height']:.1f} | {r['c_o']:.2f} | {r['tower_radius']:.1f} | "
+                    f"{r['step_height']:.1f} | {r['c_o']:.2f} | {r['tower_radius']:.1f} | {r['table1']} | {r['case1_towers']} | "
                     + " | ".join(f"{r[c]:.3g}" for c in cells) + " |\n")
         most = max(rows, key=lambda r: (r["claims_held"], -r["distance"]))
         f.write(f"\nMost claims held together: {most['claims_held']} of 8 (trial {most['trial']}, distance "
@@ -190,7 +201,8 @@ def main():
         (out / f"{case}.yaml").write_text(
             f"# The best fit of studies/paper_fit.py (trial {best['trial']}, distance {best['distance']:.4f}):\n"
             f"# eq16_rate_term {best['eq16_rate_term']}, Table 2 read {best['table2']}, case-1 steps "
-            f"{best['step_height']:.1f} m, c_o {best['c_o']:.3f}, towers r = {best['tower_radius']:.2f} m\n"
+            f"{best['step_height']:.1f} m, c_o {best['c_o']:.3f}, towers r = {best['tower_radius']:.2f} m, "
+            f"Table 1 {best['table1']}, case-1 towers {best['case1_towers']}\n"
             + scenario.to_yaml())
         assert text  # the canonical file stays as it is
     print(f"best: trial {best['trial']}, distance {best['distance']:.4f}, claims {best['claims_held']}/8 -> {out}")

@@ -1,8 +1,8 @@
-# Paper case 1 with the unstated details that fit Table 3 best (studies/paper_fit.py, 80 Optuna
+# Paper case 1 with the unstated details that fit Table 3 best (studies/paper_fit.py, 120 Optuna
 # trials of 20 seeds; docs/reproduction.md, "What the paper's setup would have to be"). Every
 # other key is the canonical scenarios/paper/case1.yaml's; the fitted ones say where they come from.
 name: case1
-description: "Case 1 fitted to Table 3: altitude steps 100/136/100/64 m, eq. 16 without its rate term"
+description: "Case 1 fitted to Table 3: steps 100/133/100/67 m, towers at the first corner, eq. 16 without its rate term"
 
 simulation:
   dt: 0.025          # step Delta t [s] (paper: 0.025 s)
@@ -61,7 +61,7 @@ control:             # Table 2
   apf:               # basic APF, eq. 12
     c3: 1            # gain c_3 [-]
   lm_apf:            # improved APF, eq. 22 and Algorithm 1
-    c_o: 4           # fitted: the paper gives no value (docs/model.md §4) [1/s^2]
+    c_o: 12          # fitted: the paper gives no value (docs/model.md §4) [1/s^2]
     nu_init: 1       # damping nu at t = 0 [1/s^2]
     nu_min: 1.0e-6   # lower bound of nu [1/s^2]
     nu_max: 1.0e+6   # upper bound of nu [1/s^2]
@@ -74,13 +74,14 @@ leader:              # virtual leader, q_L(0) = [20, 0, 100]
   speed: 10          # ground speed [m/s]
   altitude: 100      # h_L before the first step [m]
   altitude_steps:    # h_L from time t on [s, m]; hdot_L = 0
-    - {t: 25, h: 136}   # fitted: the paper draws the steps without their size (36 m, not 20)
+    - {t: 25, h: 133}   # fitted: the paper draws the steps without their size (33 m, not 20)
     - {t: 40, h: 100}
-    - {t: 65, h: 64}
+    - {t: 65, h: 67}
 
 obstacles:           # two towers, unbounded in height
-  - {type: cylinder, axis: [200, 30], radius: 8}    # axis [x, y] [m], radius [m]
-  - {type: cylinder, axis: [200, -30], radius: 8}
+  # fitted: at the first corner, where the paper's captions place the encounter (t = 25 s); radius not given
+  - {type: cylinder, axis: [260, 30], radius: 11.5}    # axis [x, y] [m], radius [m]
+  - {type: cylinder, axis: [260, -30], radius: 11.5}
 
 metrics:
   collision_radius: 1   # two UAVs closer than this collide [m]

@@ -1,4 +1,4 @@
-# Paper case 2 with the unstated details that fit Table 3 best (studies/paper_fit.py, 80 Optuna
+# Paper case 2 with the unstated details that fit Table 3 best (studies/paper_fit.py, 120 Optuna
 # trials of 20 seeds; docs/reproduction.md, "What the paper's setup would have to be"). Every
 # other key is the canonical scenarios/paper/case2.yaml's; the fitted ones say where they come from.
 name: case2
@@ -61,7 +61,7 @@ control:             # Table 2
   apf:               # basic APF, eq. 12
     c3: 1            # gain c_3 [-]
   lm_apf:            # improved APF, eq. 22 and Algorithm 1
-    c_o: 4           # fitted: the paper gives no value (docs/model.md §4) [1/s^2]
+    c_o: 12          # fitted: the paper gives no value (docs/model.md §4) [1/s^2]
     nu_init: 1       # damping nu at t = 0 [1/s^2]
     nu_min: 1.0e-6   # lower bound of nu [1/s^2]
     nu_max: 1.0e+6   # upper bound of nu [1/s^2]
