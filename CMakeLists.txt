@@ -105,7 +105,6 @@ add_library(wingflock
   src/simulation.cpp
   src/stats.cpp
   src/sweep.cpp
-  src/sweep_hdf5.cpp
   src/vehicle.cpp
   src/warnings.cpp
 )
@@ -122,7 +121,7 @@ endif()
 target_link_libraries(wingflock
   PUBLIC Eigen3::Eigen $<$<BOOL:${WINGFLOCK_OPENMP}>:OpenMP::OpenMP_CXX>
   PRIVATE yaml-cpp fmt::fmt nlohmann_json::nlohmann_json Boost::headers Spectra::Spectra
-          Threads::Threads PkgConfig::HDF5)
+          Threads::Threads)
 
 # The installed library carries machine code beside its link-time IR, so that programs built
 # without link-time optimisation link it too.
@@ -137,6 +136,17 @@ target_compile_options(wingflock_cli PRIVATE ${WINGFLOCK_WARNINGS})
 target_compile_definitions(wingflock_cli PRIVATE WINGFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                 WINGFLOCK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(wingflock_cli PRIVATE wingflock::wingflock CLI11::CLI11 fmt::fmt ${CMAKE_DL_LIBS})
+# results.h5 of a sweep: write_sweep_hdf5 in a library of its own, and a plugin over it that
+# `wingflock sweep` loads to write the file (apps/hdf5_writer.cpp says why).
+add_library(wingflock_hdf5 STATIC src/sweep_hdf5.cpp)
+target_compile_options(wingflock_hdf5 PRIVATE ${WINGFLOCK_WARNINGS})
+target_link_libraries(wingflock_hdf5 PUBLIC wingflock::wingflock PRIVATE PkgConfig::HDF5)
+set_target_properties(wingflock wingflock_hdf5 PROPERTIES POSITION_INDEPENDENT_CODE ON)
+add_library(wingflock_h5writer MODULE apps/hdf5_writer.cpp)
+target_link_libraries(wingflock_h5writer PRIVATE wingflock_hdf5)
+set_target_properties(wingflock_h5writer PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_dependencies(wingflock_cli wingflock_h5writer)
+
 if(MPI_CXX_FOUND)
   add_library(wingflock_mpi MODULE apps/mpi_transport.cpp)
   target_link_libraries(wingflock_mpi PRIVATE MPI::MPI_CXX)
@@ -193,6 +203,7 @@ install(TARGETS wingflock EXPORT wingflockTargets
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/wingflock DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS wingflock_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS wingflock_h5writer LIBRARY DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(TARGET wingflock_mpi)
   install(TARGETS wingflock_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

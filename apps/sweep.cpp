@@ -2,6 +2,7 @@
 // into one results folder that a killed sweep resumes (docs/sweeps.md).
 
 #include "cli.hpp"
+#include "hdf5_writer.hpp"
 #include "mpi_transport.hpp"
 
 #include "wingflock/reproduce.hpp"
@@ -168,6 +169,22 @@ FolderState prepare_folder(const fs::path& out, const SweepSpec& spec, bool resu
   return FolderState::partial;
 }
 
+/// A plugin beside the program (libwingflock_mpi.so, libwingflock_h5writer.so), loaded now,
+/// and its entry point; `what` says what it is for, in the message where it is missing.
+void* plugin_symbol(const char* file, const char* symbol, const char* what) {
+  std::error_code ec;
+  const fs::path plugin = fs::read_symlink("/proc/self/exe", ec).parent_path() / file;
+  // Global: Open MPI's own components, which it loads in turn, need libmpi's symbols.
+  void* handle = dlopen(plugin.c_str(), RTLD_NOW | RTLD_GLOBAL);
+  if (!handle) {
+    throw std::runtime_error(fmt::format("{}: {} needs it ({}); build wingflock again after "
+                                         "scripts/install-deps", plugin.string(), what, dlerror()));
+  }
+  void* entry = dlsym(handle, symbol);
+  if (!entry) throw std::runtime_error(fmt::format("{}: not wingflock's plugin (no {})", plugin.string(), symbol));
+  return entry;
+}
+
 /// The tables, each file complete or absent.
 void write_tables(const fs::path& out, const SweepPlan& plan, const std::vector<SweepPlan::Row>& rows) {
   const SweepTables t = sweep_tables(plan, rows);
@@ -175,8 +192,17 @@ void write_tables(const fs::path& out, const SweepPlan& plan, const std::vector<
   write_text_file(out / "cells.md", t.cells_markdown);
   write_text_file(out / "timings.csv", t.timings_csv);
   const fs::path h5 = out / "results.h5";
-  write_sweep_hdf5(fs::path(h5.string() + ".partial"), plan, rows);
-  fs::rename(fs::path(h5.string() + ".partial"), h5);
+  const fs::path partial = h5.string() + ".partial";
+  decltype(&wingflock_write_sweep_hdf5) write_h5 = nullptr;
+  try {
+    write_h5 = reinterpret_cast<decltype(write_h5)>(
+        plugin_symbol("libwingflock_h5writer.so", "wingflock_write_sweep_hdf5", "writing results.h5"));
+  } catch (const std::runtime_error& e) {
+    throw OutputError(fmt::format("{}: cannot write results.h5: {} (the runs are in rows.log: "
+                                  "--resume writes the tables)", out.string(), e.what()));
+  }
+  if (std::string error; write_h5(partial.c_str(), &plan, &rows, &error) != 0) throw OutputError(error);
+  fs::rename(partial, h5);
   write_text_file(out / "results.csv", t.results_csv);  // last: it marks the sweep complete
 }
 
@@ -228,18 +254,11 @@ bool under_mpi() {
   return false;
 }
 
-/// The plugin beside the program, loaded now.
+/// The MPI plugin's table (without it, a sweep under mpirun says what to install).
 const WingflockMpi* load_mpi() {
-  std::error_code ec;
-  const fs::path plugin = fs::read_symlink("/proc/self/exe", ec).parent_path() / "libwingflock_mpi.so";
-  void* handle = dlopen(plugin.c_str(), RTLD_NOW | RTLD_GLOBAL);
-  if (!handle) {
-    throw std::runtime_error(fmt::format(
-        "started by mpirun, but this wingflock has no MPI support ({}: {}); install "
-        "libopenmpi-dev (scripts/install-deps) and build again", plugin.string(), dlerror()));
-  }
-  const auto get = reinterpret_cast<const WingflockMpi* (*)()>(dlsym(handle, "wingflock_mpi"));
-  if (!get) throw std::runtime_error(fmt::format("{}: not wingflock's MPI plugin", plugin.string()));
+  const auto get = reinterpret_cast<const WingflockMpi* (*)()>(plugin_symbol(
+      "libwingflock_mpi.so", "wingflock_mpi",
+      "a sweep started by mpirun (MPI support comes with libopenmpi-dev)"));
   return get();
 }
 

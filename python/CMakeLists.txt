@@ -29,8 +29,7 @@ set_target_properties(wingflock_python PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_compile_options(wingflock_python PRIVATE ${WINGFLOCK_WARNINGS})
 target_link_libraries(wingflock_python PRIVATE wingflock::wingflock)
-# The static library goes into a shared object.
-set_target_properties(wingflock PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The static library goes into a shared object (it is position-independent: CMakeLists.txt).
 
 file(GLOB package_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/wingflock/*)
 set(copied)

@@ -703,6 +703,18 @@ TEST_F(Cli, ASweepRefusesToMixItsResultsWithAnothersAndSaysWhatItWouldRun) {
   EXPECT_EQ(bad.code, 3);
   EXPECT_NE(bad.err.find("b.yaml:3:8: grid.control.rr: "), std::string::npos) << bad.err;
   EXPECT_EQ(run("sweep missing.yaml").code, 4);
+
+  // A program without its HDF5 plugin beside it keeps the rows and says so; the program with
+  // it then finishes the tables.
+  fs::copy_file(WINGFLOCK_CLI, dir_ / "alone");
+  const std::string cmd = "cd '" + dir_.string() + "' && ./alone sweep " + sweep + " -o lone > out.txt 2> err.txt";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 5);
+  EXPECT_NE(slurp(dir_ / "err.txt").find("libwingflock_h5writer.so"), std::string::npos) << slurp(dir_ / "err.txt");
+  EXPECT_FALSE(fs::exists(dir_ / "lone" / "results.csv"));
+  const Outcome finished = run("sweep " + sweep + " -o lone --resume");
+  EXPECT_EQ(finished.code, 0) << finished.err;
+  EXPECT_EQ(sweep_tables_in(dir_ / "lone"), sweep_tables_in(dir_ / "runs" / "sweep-t"));
 }
 
 }  // namespace
