@@ -85,7 +85,7 @@ class Reader {
     return v;
   }
 
-  /// A non-empty list (a scalar is a list of one where `one_ok`).
+  /// A non-empty list; a scalar is a list of one.
   std::vector<YAML::Node> list(const YAML::Node& n, const std::string& key) const {
     if (n.IsScalar()) return {n};
     if (!n.IsSequence()) fail(n, key, "expected a list");
@@ -564,10 +564,7 @@ std::vector<SweepPlan::Row> run_sweep_rows(const SweepPlan& plan, std::span<cons
   return rows;
 }
 
-namespace {
-
-/// The value of column `column` in a CSV row of ours (fields without quotes past the factors).
-std::vector<std::string> split_row(const std::string& row) {
+std::vector<std::string> split_sweep_row(const std::string& row) {
   std::vector<std::string> fields;
   std::string field;
   bool quoted = false;
@@ -595,6 +592,8 @@ std::vector<std::string> split_row(const std::string& row) {
   return fields;
 }
 
+namespace {
+
 /// The interval a metric's values over seeds take: bootstrap for counts and shares (within
 /// what they can be), Student t otherwise, as reproduce's tables.
 SampleSummary summary_of(const std::string& metric, std::span<const double> x) {
@@ -621,7 +620,7 @@ SweepTables sweep_tables(const SweepPlan& plan, std::vector<SweepPlan::Row> rows
   const std::vector<std::string>& metrics = sweep_metric_names();
   const std::size_t first_metric = 4 + plan.factor_keys().size() + 2;  // after seed and status
   std::map<std::int64_t, std::vector<std::vector<std::string>>> cells;
-  for (const auto& r : rows) cells[plan.run(r.index).cell].push_back(split_row(r.text));
+  for (const auto& r : rows) cells[plan.run(r.index).cell].push_back(split_sweep_row(r.text));
   std::string factors_header;
   for (const std::string& k : plan.factor_keys()) factors_header.append(",").append(k);
   t.cells_csv = "cell,scenario,variant" + factors_header + ",metric,n,mean,sd,ci95_low,ci95_high\n";

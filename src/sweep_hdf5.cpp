@@ -45,71 +45,41 @@ hid_t no_times(hid_t cls) {
   return p;
 }
 
+/// The variable-length UTF-8 string type, for datasets and attributes of text.
+hid_t utf8_type() {
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  if (type >= 0 && (H5Tset_size(type, H5T_VARIABLE) < 0 || H5Tset_cset(type, H5T_CSET_UTF8) < 0)) {
+    H5Tclose(type);
+    return -1;
+  }
+  return type;
+}
+
+/// A one-dimensional dataset `name` of `values`, stored as `file_type`, given as `memory_type`.
+template <class T>
+void write_column(hid_t parent, const char* name, const std::vector<T>& values, hid_t file_type,
+                  hid_t memory_type, const std::string& where) {
+  const hsize_t n = values.size();
+  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose, where);
+  const Handle dcpl(no_times(H5P_DATASET_CREATE), H5Pclose, where);
+  Handle set(H5Dcreate2(parent, name, file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), H5Dclose, where);
+  if (n > 0) check(H5Dwrite(set, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), where);
+}
+
 void write_strings(hid_t parent, const char* name, const std::vector<std::string>& values,
                    const std::string& where) {
-  Handle type(H5Tcopy(H5T_C_S1), H5Tclose, where);
-  check(H5Tset_size(type, H5T_VARIABLE), where);
-  check(H5Tset_cset(type, H5T_CSET_UTF8), where);
-  const hsize_t n = values.size();
-  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose, where);
-  const Handle dcpl(no_times(H5P_DATASET_CREATE), H5Pclose, where);
-  Handle set(H5Dcreate2(parent, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), H5Dclose, where);
+  const Handle type(utf8_type(), H5Tclose, where);
   std::vector<const char*> pointers;
   for (const std::string& v : values) pointers.push_back(v.c_str());
-  if (n > 0) check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), where);
-}
-
-void write_numbers(hid_t parent, const char* name, const std::vector<double>& values,
-                   const std::string& where) {
-  const hsize_t n = values.size();
-  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose, where);
-  const Handle dcpl(no_times(H5P_DATASET_CREATE), H5Pclose, where);
-  Handle set(H5Dcreate2(parent, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), H5Dclose, where);
-  if (n > 0) check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), where);
-}
-
-void write_integers(hid_t parent, const char* name, const std::vector<std::int64_t>& values,
-                    const std::string& where) {
-  const hsize_t n = values.size();
-  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose, where);
-  const Handle dcpl(no_times(H5P_DATASET_CREATE), H5Pclose, where);
-  Handle set(H5Dcreate2(parent, name, H5T_STD_I64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), H5Dclose, where);
-  if (n > 0) check(H5Dwrite(set, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), where);
+  write_column(parent, name, pointers, type, type, where);
 }
 
 void write_string_attribute(hid_t parent, const char* name, const std::string& value, const std::string& where) {
-  Handle type(H5Tcopy(H5T_C_S1), H5Tclose, where);
-  check(H5Tset_size(type, H5T_VARIABLE), where);
-  check(H5Tset_cset(type, H5T_CSET_UTF8), where);
+  const Handle type(utf8_type(), H5Tclose, where);
   Handle space(H5Screate(H5S_SCALAR), H5Sclose, where);
   Handle attr(H5Acreate2(parent, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose, where);
   const char* text = value.c_str();
   check(H5Awrite(attr, type, &text), where);
-}
-
-std::vector<std::string> split(const std::string& row) {
-  // Our rows quote only fields with commas; the scenario and variant names never have them.
-  std::vector<std::string> out;
-  std::string field;
-  bool quoted = false;
-  for (std::size_t i = 0; i < row.size(); ++i) {
-    const char c = row[i];
-    if (c == '"') {
-      if (quoted && i + 1 < row.size() && row[i + 1] == '"') {
-        field += '"';
-        ++i;
-      } else {
-        quoted = !quoted;
-      }
-    } else if (c == ',' && !quoted) {
-      out.push_back(std::move(field));
-      field.clear();
-    } else {
-      field += c;
-    }
-  }
-  out.push_back(std::move(field));
-  return out;
 }
 
 /// A field as a number, or false where it is not one; empty is NaN.
@@ -131,9 +101,9 @@ void write_sweep_hdf5(const std::filesystem::path& path, const SweepPlan& plan,
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become OutputError, not printouts
   std::vector<SweepPlan::Row> rows = rows_in;
   std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.index < b.index; });
-  const std::vector<std::string> columns = split(plan.header());
+  const std::vector<std::string> columns = split_sweep_row(plan.header());
   std::vector<std::vector<std::string>> fields;
-  for (const auto& r : rows) fields.push_back(split(r.text));
+  for (const auto& r : rows) fields.push_back(split_sweep_row(r.text));
 
   Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, where);
   write_string_attribute(file, "sweep", plan.spec().text, where);
@@ -158,9 +128,9 @@ void write_sweep_hdf5(const std::filesystem::path& path, const SweepPlan& plan,
         integers.push_back(integral ? std::strtoll(f[c].c_str(), nullptr, 10) : 0);
       }
       if (integral && !fields.empty()) {
-        write_integers(results, columns[c].c_str(), integers, where);
+        write_column(results, columns[c].c_str(), integers, H5T_STD_I64LE, H5T_NATIVE_INT64, where);
       } else if (numeric) {
-        write_numbers(results, columns[c].c_str(), numbers, where);
+        write_column(results, columns[c].c_str(), numbers, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, where);
       } else {
         std::vector<std::string> text;
         for (const auto& f : fields) text.push_back(c < f.size() ? f[c] : "");

@@ -196,7 +196,6 @@ def main():
 
     best = ranked[0]
     for case in CASES:
-        text = (ROOT / "scenarios" / "paper" / f"{case}.yaml").read_text()
         scenario = wingflock.load_scenario(ROOT / "scenarios" / "paper" / f"{case}.yaml", overrides_of(best, case))
         (out / f"{case}.yaml").write_text(
             f"# The best fit of studies/paper_fit.py (trial {best['trial']}, distance {best['distance']:.4f}):\n"
@@ -204,7 +203,6 @@ def main():
             f"{best['step_height']:.1f} m, c_o {best['c_o']:.3f}, towers r = {best['tower_radius']:.2f} m, "
             f"Table 1 {best['table1']}, case-1 towers {best['case1_towers']}\n"
             + scenario.to_yaml())
-        assert text  # the canonical file stays as it is
     print(f"best: trial {best['trial']}, distance {best['distance']:.4f}, claims {best['claims_held']}/8 -> {out}")
 
 

@@ -96,7 +96,7 @@ TEST_F(Sweep, ARowIsAFunctionOfItsRunAndTheTablesOfTheRows) {
   EXPECT_EQ(shuffled.cells_csv, tables.cells_csv);
   EXPECT_EQ(shuffled.cells_markdown, tables.cells_markdown);
   EXPECT_EQ(std::count(tables.results_csv.begin(), tables.results_csv.end(), '\n'), 13);
-  // A cell's mean is the mean of its rows.
+  // Each cell summarises its three seeds.
   const std::string kappa_row = "0,case1,normal,1,kappa_bar,3,";
   ASSERT_NE(tables.cells_csv.find(kappa_row), std::string::npos) << tables.cells_csv;
 }

@@ -116,6 +116,9 @@ std::vector<SweepPlan::Row> run_sweep_rows(const SweepPlan& plan, std::span<cons
                                            const std::function<void(const SweepPlan::Row&)>& on_row = {},
                                            const std::filesystem::path& folders_root = {});
 
+/// The fields of a row (or of the header) as SweepPlan writes them, quotes undone.
+[[nodiscard]] std::vector<std::string> split_sweep_row(const std::string& row);
+
 /// The metric names of a row, in column order (summary.json's metrics).
 [[nodiscard]] const std::vector<std::string>& sweep_metric_names();
 

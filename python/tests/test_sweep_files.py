@@ -23,7 +23,7 @@ def test_results_h5_holds_results_csv(wingflock_program, tmp_path):
         table = pd.DataFrame({c: g[c].asstr()[()] if g[c].dtype.kind == "O" else g[c][()] for c in columns})
         assert f.attrs["sweep"] == sweep.read_text()
         scenarios = f["cells"]["scenario"].asstr()[()]
-    assert len(table) == 12 and g is not None
+    assert len(table) == 12
     assert table["run"].dtype == np.int64 and table["control.r"].dtype == np.float64
     for c in columns:
         if table[c].dtype.kind in "if":
