@@ -17,7 +17,6 @@
 #include <cmath>
 #include <exception>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -158,7 +157,7 @@ class PythonLaw final : public SwarmLaw {
       const py::object returned = fn_(swarm);
       const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(returned);
       if (!a || a.ndim() != 2 || a.shape(0) != static_cast<py::ssize_t>(n) || a.shape(1) != 3) {
-        throw py::value_error(fmt_shape(returned, n));
+        throw py::value_error(shape_message(returned, n));
       }
       const double* data = a.data();
       for (std::size_t i = 0; i < n; ++i) {
@@ -182,7 +181,7 @@ class PythonLaw final : public SwarmLaw {
   }
 
  private:
-  static std::string fmt_shape(const py::object& returned, std::size_t n) {
+  static std::string shape_message(const py::object& returned, std::size_t n) {
     std::string shape = "not an array of numbers";
     if (py::isinstance<py::array>(returned)) shape = py::str(returned.attr("shape"));
     return "the controller returned " + shape + " (expected an array of shape (" + std::to_string(n) +
