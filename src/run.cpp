@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <optional>
+#include <semaphore>
 #include <thread>
 #include <tuple>
 #include <utility>
@@ -92,10 +93,14 @@ class alignas(cache_line) StepMeasurer {
   StepMeasurer& operator=(const StepMeasurer&) = delete;
   /// Waits for a sample still being solved (after a failed step: its result is dropped).
   ~StepMeasurer() {
-    if (solver_.joinable()) {
-      solver_.join();
+    if (!solver_.joinable()) return;
+    if (in_flight_) {
+      solved_flag_.wait(false, std::memory_order_acquire);
       detail::set_threads(threads_before_);
     }
+    closing_ = true;
+    go_.release();
+    solver_.join();
   }
 
   /// From now on, solves each sparse lambda2 sample on a thread of its own while the next
@@ -103,7 +108,27 @@ class alignas(cache_line) StepMeasurer {
   /// through it). The steps measured meanwhile are held, then folded and reported in step
   /// order once the sample's value is in: the metrics, the series and the on_step calls are
   /// those of samples solved in line. A sample waits for the one before.
-  void sample_beside() { sample_beside_ = true; }
+  ///
+  /// One solver thread serves the whole run: a thread started per sample costs its stack's,
+  /// its allocator cache's and the sample's pages anew each time, more than the sample saves
+  /// at a few hundred UAVs.
+  void sample_beside() {
+    sample_beside_ = true;
+    solver_ = std::thread([this] {
+      detail::set_threads(1);
+      for (;;) {
+        go_.acquire();
+        if (closing_) return;
+        try {
+          solve_sample(solving_, solved_);
+        } catch (...) {
+          solver_error_ = std::current_exception();
+        }
+        solved_flag_.store(true, std::memory_order_release);
+        solved_flag_.notify_one();
+      }
+    });
+  }
 
   /// Measures the step, whose slots hold the UAVs `slots` names, with its clamp counts.
   template <class Slots>
@@ -148,8 +173,9 @@ class alignas(cache_line) StepMeasurer {
   /// Waits for the sample being solved, if any, and reports the steps held for it; rethrows
   /// what its solver threw.
   void finish_sample() {
-    if (!solver_.joinable()) return;
-    solver_.join();
+    if (!in_flight_) return;
+    solved_flag_.wait(false, std::memory_order_acquire);
+    in_flight_ = false;
     detail::set_threads(threads_before_);
     solving_ = {};  // its graph's memory back before the next sample
     window_end_ = std::chrono::steady_clock::now();
@@ -194,7 +220,7 @@ class alignas(cache_line) StepMeasurer {
     if (hooks_.keep_series) result_.series.push_back(m);
   }
 
-  /// Solves the sample just taken on a thread of its own; the steps meanwhile run on one
+  /// Hands the sample just taken to the solver thread; the steps meanwhile run on one
   /// OpenMP thread fewer, the solver on one.
   void start_sample() {
     // From the sample's extraction, in the step just measured; but that ran before the sample
@@ -207,15 +233,8 @@ class alignas(cache_line) StepMeasurer {
     solved_flag_.store(false, std::memory_order_relaxed);
     threads_before_ = detail::max_threads();
     detail::set_threads(std::max(1, threads_before_ - 1));
-    solver_ = std::thread([this] {
-      detail::set_threads(1);
-      try {
-        solve_sample(solving_, solved_);
-      } catch (...) {
-        solver_error_ = std::current_exception();
-      }
-      solved_flag_.store(true, std::memory_order_release);
-    });
+    in_flight_ = true;
+    go_.release();
   }
 
   const Scenario& scenario_;
@@ -233,12 +252,15 @@ class alignas(cache_line) StepMeasurer {
   StepMetrics solved_;
   std::exception_ptr solver_error_;
   std::atomic<bool> solved_flag_{false};
+  bool in_flight_ = false;  ///< a sample handed to the solver and not yet finished
+  bool closing_ = false;    ///< the solver's to return (written before go_ is released)
+  std::binary_semaphore go_{0};  ///< a sample to solve, or closing_
   std::deque<Held> held_;
   std::int64_t steps_beside_ = 0;
   int threads_before_ = 1;
   std::chrono::steady_clock::time_point window_start_;
   std::chrono::steady_clock::time_point window_end_;  ///< the last sample's, if any
-  std::thread solver_;  ///< last: joined before the rest is destroyed
+  std::thread solver_;  ///< last: joined before the rest is destroyed; serves every sample
 };
 
 /// Waits, briefly spinning, then yielding the core, until ready() holds. A step of a small
