@@ -33,6 +33,8 @@ find_package(CLI11 REQUIRED)
 find_package(Spectra 1.0 REQUIRED) # sparse eigen-solver: lambda2 of large swarms
 find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math: Student t for the statistics
 find_package(Threads REQUIRED)
+# Random123 (header-only, no CMake package): the counter-based random streams of src/streams.hpp.
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 # A sweep's results.h5. Debian's pkg-config file gives the serial library alone (FindHDF5
 # adds static system libraries that a shared object, the Python package, cannot take).
 find_package(PkgConfig REQUIRED)
@@ -87,6 +89,7 @@ endif()
 add_library(wingflock
   src/avoidance.cpp
   src/batch.cpp
+  src/comms.cpp
   src/flocking.cpp
   src/leader.cpp
   src/metrics.cpp
@@ -112,6 +115,7 @@ add_library(wingflock::wingflock ALIAS wingflock)
 target_include_directories(wingflock PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
+target_include_directories(wingflock SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
 target_compile_options(wingflock PRIVATE ${WINGFLOCK_WARNINGS})
 # RK4's helpers take AVX2 vectors by value and are always inlined (src/vehicle.cpp): GCC's note
 # on their ABI, which a diagnostic pragma does not silence, is off for that file.

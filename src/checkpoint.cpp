@@ -1,5 +1,6 @@
 #include "checkpoint.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <type_traits>
 
@@ -92,6 +93,17 @@ std::string encode_checkpoint(const CheckpointFile& file) {
   for (const Eigen::Vector3f& a : s.anchor) anchor.insert(anchor.end(), {a.x(), a.y(), a.z()});
   w.put_all(anchor);
   w.put(s.anchor_key);
+  w.put(s.seed);
+  w.put_all(s.comms.gps_bias);
+  w.put(static_cast<std::uint64_t>(s.comms.sent.size()));
+  for (const Broadcast& b : s.comms.sent) {
+    w.put(b.step);
+    w.put_all(b.q);
+    w.put_all(b.p);
+    w.put_all(b.from.offsets);
+    w.put_all(b.from.indices);
+    w.put_all(b.arrives);
+  }
   w.put(m.sum);
   w.put(m.degree_sum);
   w.put(m.lambda2_steps);
@@ -148,6 +160,32 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   if (anchor.size() % 3 != 0) throw CheckpointFormatError("a third of an anchor");
   for (std::size_t k = 0; k < anchor.size(); k += 3) s.anchor.emplace_back(anchor[k], anchor[k + 1], anchor[k + 2]);
   s.anchor_key = r.get<std::uint64_t>();
+  s.seed = r.get<std::uint64_t>();
+  s.comms.gps_bias = r.get_all<double>(3 * most);
+  const auto broadcasts = r.get<std::uint64_t>();
+  if (broadcasts > r.left()) throw CheckpointFormatError("a count of " + std::to_string(broadcasts) + " broadcasts");
+  for (std::uint64_t k = 0; k < broadcasts; ++k) {
+    Broadcast b;
+    b.step = r.get<std::int64_t>();
+    b.q = r.get_all<double>(3 * most);
+    b.p = r.get_all<double>(3 * most);
+    b.from.offsets = r.get_all<std::int64_t>(most + 1);
+    b.from.indices = r.get_all<std::int32_t>(r.left() / sizeof(std::int32_t));
+    b.arrives = r.get_all<std::int32_t>(r.left() / sizeof(std::int32_t));
+    const bool rows_fit = b.from.offsets.size() == most + 1 && b.from.offsets.front() == 0 &&
+                          std::is_sorted(b.from.offsets.begin(), b.from.offsets.end()) &&
+                          static_cast<std::uint64_t>(b.from.offsets.back()) == b.from.indices.size();
+    const bool ids_fit = std::all_of(b.from.indices.begin(), b.from.indices.end(),
+                                     [&](std::int32_t j) { return j >= 0 && static_cast<std::uint64_t>(j) < most; });
+    if (b.q.size() != 3 * most || b.p.size() != 3 * most || !rows_fit || !ids_fit ||
+        b.arrives.size() != b.from.indices.size()) {
+      throw CheckpointFormatError("a broadcast of another swarm");
+    }
+    s.comms.sent.push_back(std::move(b));
+  }
+  if (!s.comms.gps_bias.empty() && s.comms.gps_bias.size() != 3 * most) {
+    throw CheckpointFormatError("GPS biases for another swarm size");
+  }
   if (s.uav.size() != most || s.nu.size() != most || (!s.id.empty() && s.id.size() != most) ||
       (!s.anchor.empty() && s.anchor.size() != most)) {
     throw CheckpointFormatError("states for another swarm size");

@@ -1,10 +1,12 @@
 #pragma once
 // Internal: the run folder's checkpoint.bin, a run's state between two steps in binary.
 //
-// Layout (version 2, the machine's byte order): the magic "WFCHECK\n", the version (u32), the
+// Layout (version 3, the machine's byte order): the magic "WFCHECK\n", the version (u32), the
 // key of the folder's scenario.yaml (u64: FNV-1a of its bytes), the checkpoint interval in
 // steps (i64), the UAVs n (i64), then the SwarmState (step, t, n vehicle states of six
-// doubles, n dampings, the ids and the anchors each with their count, the anchors' key), the
+// doubles, n dampings, the ids and the anchors each with their count, the anchors' key, the
+// seed, the GPS biases with their count, and the broadcasts kept with their count, each its
+// step, positions, velocities, row offsets, senders and arrival steps, each with its count), the
 // metrics' sums (RunMetrics as its bytes, the degree sum, the counts of lambda2 and of
 // connected steps, the colliding pairs with their count, then the count of obstacles entered
 // and for each its index, UAV-steps inside, deepest penetration, first time and its UAVs with
@@ -28,7 +30,7 @@ class CheckpointFormatError : public std::runtime_error {
 };
 
 struct CheckpointFile {
-  static constexpr std::uint32_t version = 2;
+  static constexpr std::uint32_t version = 3;
   std::uint64_t scenario_key = 0;      ///< fnv1a of the folder's scenario.yaml
   std::int64_t every = 0;              ///< steps between checkpoints
   RunCheckpoint run;                   ///< the state and the metrics so far

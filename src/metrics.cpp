@@ -1038,7 +1038,7 @@ RunMetricsAccumulator::Sums RunMetricsAccumulator::sums() const {
 }
 
 void RunMetricsAccumulator::add(const StepMetrics& m, const StepEvents& events,
-                                const ClampCounts& clamps) {
+                                const ClampCounts& clamps, const LinkCounts& links) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   if (sum_.steps == 0) {
     sum_.lambda2_min = inf;
@@ -1078,6 +1078,7 @@ void RunMetricsAccumulator::add(const StepMetrics& m, const StepEvents& events,
     if (uav == at->uavs.end() || *uav != in.uav) at->uavs.insert(uav, in.uav);
   }
   sum_.clamps += clamps;
+  sum_.links += links;
 }
 
 RunMetrics RunMetricsAccumulator::result() const {

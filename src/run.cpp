@@ -72,6 +72,7 @@ struct alignas(cache_line) StepRecord {
   NeighborGraph graph;      ///< the graph's rows, when not given as bits
   LeaderSample leader;      ///< leader at t_k
   ClampCounts clamps;       ///< clamps of the step
+  LinkCounts links;         ///< links of the step
 
   [[nodiscard]] static std::size_t uav_id(std::size_t k) { return k; }
 };
@@ -132,7 +133,8 @@ class alignas(cache_line) StepMeasurer {
 
   /// Measures the step, whose slots hold the UAVs `slots` names, with its clamp counts.
   template <class Slots>
-  void measure(const StepView& step, const Slots& slots, const ClampCounts& clamps) {
+  void measure(const StepView& step, const Slots& slots, const ClampCounts& clamps,
+               const LinkCounts& links) {
     taken_.taken = false;
     scratch_.defer = sample_beside_ ? &taken_ : nullptr;
     StepMetrics m = measure_step(scenario_, step, scratch_);
@@ -144,15 +146,15 @@ class alignas(cache_line) StepMeasurer {
     for (Incursion& in : events.incursions) in.uav = uav(in.uav);
     if (taken_.taken) {
       finish_sample();
-      held_.push_back({m, events, clamps});
+      held_.push_back({m, events, clamps, links});
       start_sample();
     } else if (!held_.empty()) {
-      held_.push_back({m, events, clamps});
+      held_.push_back({m, events, clamps, links});
       ++steps_beside_;
       if (solved_flag_.load(std::memory_order_acquire)) finish_sample();
     } else {
       lambda2_window_wall_s_ += m.lambda2_sample_wall_s;  // a sample solved in line, if any
-      report(m, events, clamps);
+      report(m, events, clamps, links);
     }
   }
   /// Measures the step of r, from the states `now` at t_k.
@@ -167,7 +169,7 @@ class alignas(cache_line) StepMeasurer {
       step.graph = &r.bits;
     }
     step.leader = r.leader;
-    measure(step, r, r.clamps);
+    measure(step, r, r.clamps, r.links);
   }
 
   /// Waits for the sample being solved, if any, and reports the steps held for it; rethrows
@@ -188,7 +190,7 @@ class alignas(cache_line) StepMeasurer {
     sampled.lambda2 = solved_.lambda2;
     sampled.lambda2_largest = solved_.lambda2_largest;
     sampled.lambda2_sample_wall_s = solved_.lambda2_sample_wall_s;
-    for (const Held& h : held_) report(h.m, h.events, h.clamps);
+    for (const Held& h : held_) report(h.m, h.events, h.clamps, h.links);
     held_.clear();
   }
 
@@ -210,11 +212,13 @@ class alignas(cache_line) StepMeasurer {
     StepMetrics m;
     StepEvents events;
     ClampCounts clamps;
+    LinkCounts links;
   };
 
   /// Folds and reports one step's metrics.
-  void report(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps) {
-    accumulator_.add(m, events, clamps);
+  void report(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps,
+              const LinkCounts& links) {
+    accumulator_.add(m, events, clamps, links);
     lambda2_sample_wall_s_ += m.lambda2_sample_wall_s;
     if (hooks_.on_step) hooks_.on_step(m);
     if (hooks_.keep_series) result_.series.push_back(m);
@@ -460,9 +464,10 @@ RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks&
         }
         r.leader = ws.leader;
         r.clamps = ws.clamps;
+        r.links = ws.links;
         beside->hand_over();
       } else {
-        measurer.measure(view_of_step(ws, t_k, state.uav), state, ws.clamps);
+        measurer.measure(view_of_step(ws, t_k, state.uav), state, ws.clamps, ws.links);
       }
       if (on_progress && (k + 1) % progress_every == 0) on_progress(k + 1, steps);
     }

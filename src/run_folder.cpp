@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <optional>
 #include <system_error>
 
@@ -142,6 +143,25 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
                        {"uavs", o.uavs}});
   }
   j["metrics"]["obstacles_entered"] = std::move(entered);
+  if (scenario.comms) {
+    // Flat keys, so that a sweep's table has a column for each.
+    const LinkCounts& l = m.links;
+    const auto share = [](double part, double whole) {
+      return whole > 0.0 ? part / whole : std::numeric_limits<double>::quiet_NaN();
+    };
+    const auto lambda2 = [&](double v) {
+      return json_number(l.lambda2_steps > 0 ? v : std::numeric_limits<double>::quiet_NaN());
+    };
+    nlohmann::ordered_json& out = j["metrics"];
+    out["links_sent"] = l.sent;
+    out["links_lost"] = l.lost;
+    out["links_lost_share"] = json_number(share(static_cast<double>(l.lost), static_cast<double>(l.sent)));
+    out["links_heard_share"] = json_number(share(static_cast<double>(l.heard), static_cast<double>(l.linked)));
+    out["links_mean_age_s"] = json_number(share(l.age_sum, static_cast<double>(l.heard)));
+    out["links_Lambda"] = json_number(share(static_cast<double>(l.connected_steps), static_cast<double>(m.steps)));
+    out["links_lambda2_mean"] = lambda2(share(l.lambda2_sum, static_cast<double>(l.lambda2_steps)));
+    out["links_lambda2_min"] = lambda2(l.lambda2_min);
+  }
   nlohmann::ordered_json warnings = nlohmann::ordered_json::array();
   for (const RunWarning& w : run_warnings(scenario, result)) {
     warnings.push_back({{"kind", w.kind}, {"message", w.message}});

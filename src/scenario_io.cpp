@@ -48,6 +48,7 @@ constexpr Check grid_skin_range{[](double x) { return x >= 0.0 && x <= 10.0; },
                                 "a number in [0, 10]"};
 constexpr Check negative{[](double x) { return x < 0.0; }, "a number < 0"};
 constexpr Check open_unit{[](double x) { return x > 0.0 && x < 1.0; }, "a number in (0, 1)"};
+constexpr Check probability_below_one{[](double x) { return x >= 0.0 && x < 1.0; }, "a number in [0, 1)"};
 constexpr Check at_least_one{[](double x) { return x >= 1.0; }, "an integer >= 1"};
 constexpr Check swarm_size{[](double x) { return x >= 1.0 && x <= 1e7; },
                            "an integer in [1, 10000000]"};
@@ -83,6 +84,11 @@ template <>
 struct EnumNames<RateTermReading> {
   static constexpr std::array<std::pair<const char*, RateTermReading>, 3> values{
       {{"exact", RateTermReading::exact}, {"one", RateTermReading::one}, {"none", RateTermReading::none}}};
+};
+template <>
+struct EnumNames<LossModel> {
+  static constexpr std::array<std::pair<const char*, LossModel>, 2> values{
+      {{"independent", LossModel::independent}, {"range-power", LossModel::range_power}}};
 };
 template <>
 struct EnumNames<HarmonicTerm::Fn> {
@@ -392,6 +398,21 @@ class Reader {
     io_fields(child, value);
     child.finish();
   }
+  /// A nested map that is there or not: given (even as `{}`), it holds its defaults and what
+  /// the map sets.
+  template <class T>
+  void section(const char* key, std::optional<T>& value) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    if (n.IsNull()) {
+      value.reset();
+      return;
+    }
+    value.emplace();
+    Reader child(ctx_, n, child_path(path_, key));
+    io_fields(child, *value);
+    child.finish();
+  }
 
   /// A list of maps (or of variants with a `type` key).
   template <class T>
@@ -548,6 +569,10 @@ class Writer {
     io_fields(*this, value);
     indent_ -= 2;
   }
+  template <class T>
+  void section(const char* key, std::optional<T>& value) {
+    if (value) section(key, *value);
+  }
   template <class... Alts>
   void section(const char* key, std::variant<Alts...>& value, bool) {
     open(key);
@@ -658,6 +683,10 @@ class Checker {
   void section(const char* key, T& value) {
     Checker child(ctx_, child_path(path_, key));
     child.write(value);
+  }
+  template <class T>
+  void section(const char* key, std::optional<T>& value) {
+    if (value) section(key, *value);
   }
   template <class... Alts>
   void section(const char* key, std::variant<Alts...>& value, bool) {
@@ -973,6 +1002,28 @@ void io_fields(IO& io, OutputParams& o) {
 }
 
 template <class IO>
+void io_fields(IO& io, GpsParams& g) {
+  io.field("noise", g.noise, nonnegative);
+  io.field("bias", g.bias, nonnegative);
+  io.field("bias_time", g.bias_time, positive);
+}
+
+template <class IO>
+void io_fields(IO& io, CommsParams& c) {
+  io.field("period", c.period, nonnegative);
+  io.field("delay", c.delay, nonnegative);
+  io.field("jitter", c.jitter, nonnegative);
+  io.field("timeout", c.timeout, positive);
+  io.field("extrapolate", c.extrapolate);
+  io.field("loss", c.loss, probability_below_one);
+  io.field("loss_model", c.loss_model);
+  io.field("loss_exponent", c.loss_exponent, positive);
+  io.field("position_noise", c.position_noise, nonnegative);
+  io.field("velocity_noise", c.velocity_noise, nonnegative);
+  io.section("gps", c.gps);
+}
+
+template <class IO>
 void io_fields(IO& io, Scenario& s) {
   io.field("name", s.name);
   io.field("description", s.description);
@@ -983,6 +1034,7 @@ void io_fields(IO& io, Scenario& s) {
   io.section("leader", s.leader, true);
   io.list("obstacles", s.obstacles, true);
   io.section("metrics", s.metrics);
+  io.section("comms", s.comms);
   io.section("output", s.output);
 }
 
@@ -1028,6 +1080,22 @@ void validate(const Scenario& s, const Context& ctx) {
           s.control.external ? "a law is given in code, so the flocking law must be `external`"
                              : "`external` is a law given in code (from Python: "
                                "wingflock.run(..., flocking=a_function)), and none is given");
+
+  if (s.comms) {
+    const CommsParams& cp = *s.comms;
+    const double every = cp.period / s.simulation.dt;
+    require(std::abs(every - std::round(every)) <= 1e-9 * std::max(1.0, every), "comms.period",
+            fmt::format("{} s is not a whole number of steps of simulation.dt = {} s", num(cp.period),
+                        num(s.simulation.dt)));
+    const double period = std::max(cp.period, s.simulation.dt);
+    require(!cp.timeout || *cp.timeout + 1e-9 >= period, "comms.timeout",
+            fmt::format("{} s is shorter than the broadcast period, {} s (expected timeout >= period: "
+                        "else every neighbour is dropped between two broadcasts)",
+                        num(cp.timeout.value_or(0.0)), num(period)));
+    require(s.control.flocking != FlockingMethod::external, "comms",
+            "a law given in code sees the true states; it cannot yet act on what the links deliver "
+            "(remove the comms block, or use a built-in law)");
+  }
 
   // The name becomes the name of a folder (runs/<name>-<variant>-seed<N>, reproduce's case
   // folders): a scenario from elsewhere must not choose where files go.

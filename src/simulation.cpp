@@ -2,6 +2,8 @@
 
 #include "wingflock/rng.hpp"
 
+#include "perceive.hpp"
+
 #include "parallel.hpp"
 #include "simd.hpp"
 
@@ -74,6 +76,8 @@ SwarmState initial_state(const Scenario& scenario, std::uint64_t seed) {
   s.nu.assign(n, scenario.control.lm_apf.nu_init);
   s.id.resize(n);
   std::iota(s.id.begin(), s.id.end(), 0);
+  s.seed = seed;
+  s.comms.gps_bias = detail::initial_gps_bias(scenario, seed, n);
   return s;
 }
 
@@ -159,7 +163,8 @@ void sense_in_place(const Scenario& scenario, const SwarmState& state, Workspace
     sense_uavs(state.uav, ws, c * detail::reduction_chunk, std::min(n, (c + 1) * detail::reduction_chunk));
   }, detail::parallel_min_chunks);
   const FlockingLaw& law = flocking_law(scenario.control.flocking);
-  if (n < grid_min_uav && law.pairs) {
+  // Under comms the law reads what each UAV heard, row by row (perceive), not the pairs' sums.
+  if (n < grid_min_uav && law.pairs && !scenario.comms) {
     ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
     ws.sums.resize(n);
     law.pairs(scenario.control, Kinematics{ws.q, ws.p}, ws.sums, ws.graph_bits);
@@ -282,7 +287,10 @@ class Commander {
   Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
       : scenario_(scenario), state_(state), ws_(ws),
         law_(flocking_law(scenario.control.flocking)),
-        inputs_{scenario.control, Kinematics{ws.q, ws.p}, ws.graph, ws.sums, ws.leader, {}} {
+        inputs_(scenario.comms ? FlockingInputs{scenario.control, Kinematics{ws.heard_q, ws.heard_p}, ws.heard,
+                                                ws.sums, ws.leader, {}}
+                               : FlockingInputs{scenario.control, Kinematics{ws.q, ws.p}, ws.graph, ws.sums,
+                                                ws.leader, {}}) {
     if (const SwarmLaw* external = scenario.control.external.get()) {
       // A law given in code answers once for the swarm, before the blocks, on this thread.
       ws.given.assign(state.uav.size(), Vec3::Zero());  // what it leaves unwritten is zero
@@ -304,7 +312,7 @@ class Commander {
     law_.accelerate(inputs_, from, to, u.data());
     for (std::size_t i = from; i < to; ++i) {
       ws_.nu_next[i] = state_.nu[i];
-      u[i - from] += avoidance_acceleration(cp, scenario_.obstacles, ws_.q[i], ws_.p[i], ws_.nu_next[i]);
+      u[i - from] += avoidance_acceleration(cp, scenario_.obstacles, inputs_.kin.q[i], ws_.p[i], ws_.nu_next[i]);
     }
     for (std::size_t i = from; i < to; ++i) {
       unsigned& bits = clamp_bits[i - from];
@@ -350,6 +358,7 @@ void sense_snapshot(const Scenario& scenario, const SwarmState& state, Workspace
 
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   sense_in_place(scenario, state, ws);
+  if (scenario.comms) detail::perceive(scenario, state, ws);
   const std::size_t n = state.uav.size();
   ws.nu_next.resize(n);
   ws.command.resize(n);
@@ -461,12 +470,14 @@ void commit(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   state.nu.swap(ws.nu_next);
   ++state.step;
   state.t = static_cast<double>(state.step) * scenario.simulation.dt;
+  if (scenario.comms) detail::commit_links(scenario, state, ws);
 }
 
 }  // namespace
 
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   sense(scenario, state, ws);  // a large swarm re-sorted into cells first, where one left its skin
+  if (scenario.comms) detail::perceive(scenario, state, ws);  // what each UAV knows, when links are real
   command_and_advance(scenario, state, ws);  // decide, command, advance, check
   commit(scenario, state, ws);
 }

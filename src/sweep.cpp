@@ -458,6 +458,7 @@ const std::vector<std::string>& sweep_metric_names() {
     Scenario sc;
     sc.swarm.n_uav = 2;
     sc.simulation.duration = sc.simulation.dt;
+    sc.comms.emplace();  // the links' columns too (empty in the rows of runs with perfect links)
     const nlohmann::json summary = nlohmann::json::parse(summary_json(sc, simulate(sc)));
     std::vector<std::string> out;
     for (const auto& [key, value] : summary.at("metrics").items()) {

@@ -5,6 +5,7 @@ add_executable(wingflock_tests
   avoidance_test.cpp
   batch_test.cpp
   cli_test.cpp
+  comms_test.cpp
   external_law_test.cpp
   flocking_test.cpp
   leader_test.cpp

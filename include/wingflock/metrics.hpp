@@ -220,6 +220,7 @@ struct RunMetrics {
   std::int64_t max_components = 0; ///< largest number of connected components
   double mean_neighbors = 0.0;     ///< mean number of neighbours per UAV over the run
   ClampCounts clamps;              ///< clamps that bit, per kind, in UAV-steps
+  LinkCounts links;                ///< what the links did (scenario.comms; else zero)
   /// the last t_k at which the graph was connected [s]; NaN if it never was
   double last_connected_t = std::numeric_limits<double>::quiet_NaN();
 };
@@ -252,7 +253,8 @@ class RunMetricsAccumulator {
   /// Goes on from the sums another accumulator of the same run left.
   RunMetricsAccumulator(std::size_t n_uav, const Sums& sums);
   /// Folds a step in, with its events (UAVs by number).
-  void add(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps);
+  void add(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps,
+           const LinkCounts& links = {});
   [[nodiscard]] RunMetrics result() const;
   [[nodiscard]] Sums sums() const;
   /// The obstacles UAVs entered, ascending.

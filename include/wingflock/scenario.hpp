@@ -2,6 +2,7 @@
 /// A scenario: every parameter of a run, immutable while it runs. A default-constructed
 /// Scenario is the paper's case 1 with the paper's method (docs/model.md §5).
 
+#include "wingflock/comms.hpp"
 #include "wingflock/flocking.hpp"
 #include "wingflock/leader.hpp"
 #include "wingflock/obstacles.hpp"
@@ -9,6 +10,7 @@
 
 #include <cstdint>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -79,6 +81,7 @@ struct Scenario {
   Trajectory leader = paper_case1_trajectory();  ///< virtual leader
   std::vector<Obstacle> obstacles = paper_case1_obstacles();  ///< (any) obstacles
   MetricsParams metrics;                   ///< extra metrics
+  std::optional<CommsParams> comms;        ///< the links as they are (docs/conditions.md); none: perfect
   OutputParams output;                     ///< run-folder contents
 
   /// Two cylinders of radius 8 m, unbounded in height, axes at (200, +-30) (docs/model.md §5, case 1).

@@ -1,6 +1,7 @@
 #pragma once
 /// The step: sense -> decide -> command -> advance -> check, on a synchronous snapshot.
 
+#include "wingflock/comms.hpp"
 #include "wingflock/flocking.hpp"
 #include "wingflock/neighbors.hpp"
 #include "wingflock/scenario.hpp"
@@ -28,6 +29,8 @@ struct SwarmState {
   /// is sorted again once a UAV has moved half the skin from it (within_skin). Kept by step.
   std::vector<Eigen::Vector3f> anchor;
   std::uint64_t anchor_key = 0;     ///< a key of `anchor`'s bits, for the workspace's cells; 0: none
+  std::uint64_t seed = 0;           ///< the seed it was drawn from: also the key of the run's random streams
+  CommsState comms;                 ///< messages still in use and GPS biases (scenario.comms; else empty)
 
   /// The UAV held in slot k.
   [[nodiscard]] std::size_t uav_id(std::size_t k) const {
@@ -67,6 +70,20 @@ struct Workspace {
   std::vector<VehicleState> next;   ///< (n_uav) states at t_k+1 before commit; after step, those of t_k
   std::vector<Vec3> given;          ///< (n_uav) an external law's accelerations at t_k; else empty
   ClampCounts clamps;               ///< clamps of the last step, summed over UAVs
+  // What the UAVs perceive at t_k under scenario.comms (else all empty): the laws read these in
+  // place of q, p and graph.
+  /// (n_uav + heard links) slot k's own position fix and velocity at k, then the contents of
+  /// the messages each UAV acts on, in the order of `heard`'s entries
+  std::vector<Vec3> heard_q;
+  std::vector<Vec3> heard_p;
+  /// By slot: row k lists n_uav + e for each message e slot k acts on, its senders in slot order
+  NeighborGraph heard;
+  std::vector<std::int32_t> heard_from;  ///< (heard links) the slot of each entry's sender
+  Broadcast outgoing;               ///< the broadcast of t_k, if one is sent then; committed by step
+  std::vector<std::int32_t> slot_of;    ///< (n_uav) each UAV's slot
+  std::vector<std::int32_t> mark;       ///< (n_uav) scratch of the perception
+  std::vector<double> gps_bias_next;    ///< (3 n_uav, by id) the GPS biases of t_k+1
+  LinkCounts links;                 ///< the links of the last step
 };
 
 /// Bytes held by a state and its workspace (allocated capacity, not just size).
