@@ -2,11 +2,14 @@
 // latency, timeout, noise and GPS against their models, and the determinism of the draws.
 
 #include "wingflock/run.hpp"
+#include "wingflock/run_folder.hpp"
 #include "wingflock/scenario_io.hpp"
 
 #include "test_support.hpp"
 #include "../src/checkpoint.hpp"
 #include "../src/perceive.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <numeric>
@@ -231,6 +234,21 @@ TEST(Comms, TheRunCountsWhatTheLinksDid) {
   EXPECT_LE(l.lambda2_min, l.lambda2_sum / static_cast<double>(l.lambda2_steps));
   // Without the block nothing is counted.
   EXPECT_EQ(simulate(paper("case2", {{"simulation.duration", "1"}})).metrics.links.sent, 0);
+}
+
+TEST(Comms, TheSummaryNamesWhatTheLinksDidOnlyWhereThereAreLinks) {
+  const Scenario linked = with_comms("case1", {{"comms.loss", "0.25"}}, "2");
+  const RunResult r = simulate(linked);
+  const nlohmann::json m = nlohmann::json::parse(summary_json(linked, r)).at("metrics");
+  EXPECT_EQ(m.at("links_sent").get<std::int64_t>(), r.metrics.links.sent);
+  EXPECT_EQ(m.at("links_lost").get<std::int64_t>(), r.metrics.links.lost);
+  EXPECT_DOUBLE_EQ(m.at("links_lost_share").get<double>(),
+                   static_cast<double>(r.metrics.links.lost) / static_cast<double>(r.metrics.links.sent));
+  EXPECT_DOUBLE_EQ(m.at("links_Lambda").get<double>(),
+                   static_cast<double>(r.metrics.links.connected_steps) / static_cast<double>(r.metrics.steps));
+  EXPECT_TRUE(m.at("links_mean_age_s").is_number());
+  const Scenario plain = paper("case1", {{"simulation.duration", "2"}});
+  EXPECT_FALSE(nlohmann::json::parse(summary_json(plain, simulate(plain))).at("metrics").contains("links_sent"));
 }
 
 std::string error_of(const std::string& extra) {

@@ -141,3 +141,18 @@ def test_the_type_stub_names_everything_the_package_exports():
     members = {n.name for n in simulation.body if isinstance(n, ast.FunctionDef)}
     public = {m for m in dir(wingflock.Simulation) if not m.startswith("_")}
     assert public <= members, public - members
+
+
+def test_links_are_a_block_of_the_scenario_and_report_what_they_did():
+    # A comms block set from Python, as any key: the run acts on what the links deliver, and
+    # a Python controller, which is handed the true states, is refused with it.
+    result = wingflock.run(PAPER / "case1.yaml", overrides={"simulation.duration": 10,
+                                                            "comms.loss": 0.3,
+                                                            "comms.period": 0.1})
+    assert 0.25 < result.metrics["links_lost_share"] < 0.35
+    assert result.scenario.to_dict()["comms"]["loss"] == 0.3
+    assert "links_sent" not in wingflock.run(PAPER / "case1.yaml",
+                                             overrides={"simulation.duration": 1}).metrics
+    with pytest.raises(wingflock.ScenarioError, match="comms"):
+        wingflock.run(PAPER / "case1.yaml", flocking=lambda swarm: np.zeros((20, 3)),
+                      overrides={"simulation.duration": 1, "comms.loss": 0.3})
