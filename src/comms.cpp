@@ -6,15 +6,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace wingflock::detail {
 
 namespace {
 
-/// Steps in `seconds`, rounded up (with room for the round-off of a multiple of dt).
+/// More steps than any run has; a message this late never arrives.
+constexpr double never_steps = std::numeric_limits<std::int32_t>::max();
+
+/// Steps in `seconds`, rounded up (with room for the round-off of a multiple of dt), at most
+/// never_steps.
 std::int64_t steps_in(double seconds, double dt) {
-  return static_cast<std::int64_t>(std::ceil(seconds / dt - 1e-9));
+  return static_cast<std::int64_t>(std::min(std::ceil(seconds / dt - 1e-9), never_steps));
 }
 
 /// A message is acted on while its age in steps is below this (comms.timeout).
@@ -22,7 +27,8 @@ std::int64_t lifetime(const Scenario& scenario) {
   const CommsParams& cp = *scenario.comms;
   const double dt = scenario.simulation.dt;
   if (cp.timeout) return steps_in(*cp.timeout, dt);
-  return broadcast_every(scenario) + steps_in(cp.delay + cp.jitter, dt);
+  return std::min(broadcast_every(scenario) + steps_in(cp.delay + cp.jitter, dt),
+                  static_cast<std::int64_t>(never_steps));
 }
 
 /// The chance that a message between UAVs rho apart arrives.
@@ -116,7 +122,7 @@ void measure_heard(const Scenario& scenario, Workspace& ws, std::size_t n) {
 
 std::int64_t broadcast_every(const Scenario& scenario) {
   const double dt = scenario.simulation.dt;
-  return std::max<std::int64_t>(1, std::llround(scenario.comms->period / dt));
+  return std::max<std::int64_t>(1, std::llround(std::min(scenario.comms->period / dt, never_steps)));
 }
 
 std::vector<double> initial_gps_bias(const Scenario& scenario, std::uint64_t seed, std::size_t n) {
