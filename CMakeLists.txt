@@ -110,6 +110,7 @@ add_library(wingflock
   src/sweep.cpp
   src/vehicle.cpp
   src/warnings.cpp
+  src/wind.cpp
 )
 add_library(wingflock::wingflock ALIAS wingflock)
 target_include_directories(wingflock PUBLIC

@@ -94,6 +94,7 @@ std::string encode_checkpoint(const CheckpointFile& file) {
   w.put_all(anchor);
   w.put(s.anchor_key);
   w.put(s.seed);
+  w.put_all(s.wind.filter);
   w.put_all(s.comms.gps_bias);
   w.put(static_cast<std::uint64_t>(s.comms.sent.size()));
   for (const Broadcast& b : s.comms.sent) {
@@ -161,6 +162,10 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   for (std::size_t k = 0; k < anchor.size(); k += 3) s.anchor.emplace_back(anchor[k], anchor[k + 1], anchor[k + 2]);
   s.anchor_key = r.get<std::uint64_t>();
   s.seed = r.get<std::uint64_t>();
+  s.wind.filter = r.get_all<double>(5 * most);
+  if (!s.wind.filter.empty() && s.wind.filter.size() != 5 * most) {
+    throw CheckpointFormatError("turbulence filters for another swarm size");
+  }
   s.comms.gps_bias = r.get_all<double>(3 * most);
   const auto broadcasts = r.get<std::uint64_t>();
   if (broadcasts > r.left()) throw CheckpointFormatError("a count of " + std::to_string(broadcasts) + " broadcasts");

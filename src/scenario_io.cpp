@@ -48,6 +48,8 @@ constexpr Check grid_skin_range{[](double x) { return x >= 0.0 && x <= 10.0; },
                                 "a number in [0, 10]"};
 constexpr Check negative{[](double x) { return x < 0.0; }, "a number < 0"};
 constexpr Check open_unit{[](double x) { return x > 0.0 && x < 1.0; }, "a number in (0, 1)"};
+constexpr Check low_altitude{[](double x) { return x >= 3.0 && x <= 305.0; },
+                             "a number in [3, 305] (MIL-F-8785C's low-altitude forms, 10 to 1000 ft)"};
 constexpr Check probability_below_one{[](double x) { return x >= 0.0 && x < 1.0; }, "a number in [0, 1)"};
 constexpr Check at_least_one{[](double x) { return x >= 1.0; }, "an integer >= 1"};
 constexpr Check swarm_size{[](double x) { return x >= 1.0 && x <= 1e7; },
@@ -89,6 +91,12 @@ template <>
 struct EnumNames<LossModel> {
   static constexpr std::array<std::pair<const char*, LossModel>, 2> values{
       {{"independent", LossModel::independent}, {"range-power", LossModel::range_power}}};
+};
+template <>
+struct EnumNames<Turbulence> {
+  static constexpr std::array<std::pair<const char*, Turbulence>, 4> values{
+      {{"none", Turbulence::none}, {"light", Turbulence::light}, {"moderate", Turbulence::moderate},
+       {"severe", Turbulence::severe}}};
 };
 template <>
 struct EnumNames<HarmonicTerm::Fn> {
@@ -1002,6 +1010,19 @@ void io_fields(IO& io, OutputParams& o) {
 }
 
 template <class IO>
+void io_fields(IO& io, WindParams& w) {
+  io.field("mean", w.mean);
+  io.field("turbulence", w.turbulence);
+  io.field("altitude", w.altitude, low_altitude);
+  io.field("airspeed", w.airspeed, positive);
+}
+
+template <class IO>
+void io_fields(IO& io, EnvironmentParams& e) {
+  io.section("wind", e.wind);
+}
+
+template <class IO>
 void io_fields(IO& io, GpsParams& g) {
   io.field("noise", g.noise, nonnegative);
   io.field("bias", g.bias, nonnegative);
@@ -1035,6 +1056,7 @@ void io_fields(IO& io, Scenario& s) {
   io.list("obstacles", s.obstacles, true);
   io.section("metrics", s.metrics);
   io.section("comms", s.comms);
+  io.section("environment", s.environment);
   io.section("output", s.output);
 }
 

@@ -2,6 +2,7 @@
 
 #include "wingflock/rng.hpp"
 
+#include "environment.hpp"
 #include "perceive.hpp"
 
 #include "parallel.hpp"
@@ -78,6 +79,7 @@ SwarmState initial_state(const Scenario& scenario, std::uint64_t seed) {
   std::iota(s.id.begin(), s.id.end(), 0);
   s.seed = seed;
   s.comms.gps_bias = detail::initial_gps_bias(scenario, seed, n);
+  s.wind.filter = detail::initial_turbulence(scenario, seed, n);
   return s;
 }
 
@@ -162,6 +164,7 @@ void sense_in_place(const Scenario& scenario, const SwarmState& state, Workspace
   detail::parallel_for((n + detail::reduction_chunk - 1) / detail::reduction_chunk, [&](std::size_t c) {
     sense_uavs(state.uav, ws, c * detail::reduction_chunk, std::min(n, (c + 1) * detail::reduction_chunk));
   }, detail::parallel_min_chunks);
+  if (detail::blows(scenario)) detail::sense_wind(scenario, state, ws);  // before the pairs' sums read p
   const FlockingLaw& law = flocking_law(scenario.control.flocking);
   // Under comms the law reads what each UAV heard, row by row (perceive), not the pairs' sums.
   if (n < grid_min_uav && law.pairs && !scenario.comms) {
@@ -243,6 +246,7 @@ void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) 
     const CellGeometry& built = ws.grid.geometry;
     const bool cells_of_the_anchors = ws.cells_key == state.anchor_key && built.valid &&
                                       built.n == n && built.r == r && built.skin == skin;
+    if (detail::blows(scenario)) detail::sense_wind(scenario, state, ws);
     if (cells_of_the_anchors) {
       find_neighbors_in_cells(ws.q, r, ws.graph, ws.grid, ws.nearest2);
     } else {
@@ -252,6 +256,7 @@ void sort_and_sense(const Scenario& scenario, SwarmState& state, Workspace& ws) 
     return;
   }
   if (!cell_order(ws.q, r, ws.grid)) gather_into_cell_order(state, ws);
+  if (detail::blows(scenario)) detail::sense_wind(scenario, state, ws);  // in the new slots
   adopt_cell_order(ws.grid, ws.q);  // the cells hold for the positions in their slots
   // The grid's anchors become the state's. The grid keeps the state's old buffer, empty, for
   // its next build: the two alternate at each sort, and no sort allocates.
@@ -447,6 +452,15 @@ void command_and_advance(const Scenario& scenario, const SwarmState& state, Work
                                held[i - from], dt, bits[i - from]);
         }
       }
+      if (!ws.wind.empty()) {
+        // Ground velocity = air velocity + wind: the wind of t_k, held over the step, drifts
+        // each UAV by w dt (exact for the horizontal, where the position feeds nothing back).
+        for (std::size_t i = from; i < to; ++i) {
+          ws.next[i].x += ws.wind[i].x() * dt;
+          ws.next[i].y += ws.wind[i].y() * dt;
+          ws.next[i].h += ws.wind[i].z() * dt;
+        }
+      }
       for (std::size_t i = from; i < to; ++i) {
         if (c.first_failure == none && !healthy(i)) c.first_failure = i;
         c.clamps.add(bits[i - from]);
@@ -471,6 +485,7 @@ void commit(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   ++state.step;
   state.t = static_cast<double>(state.step) * scenario.simulation.dt;
   if (scenario.comms) detail::commit_links(scenario, state, ws);
+  if (!state.wind.filter.empty()) detail::commit_wind(scenario, state, ws);
 }
 
 }  // namespace

@@ -19,6 +19,8 @@ enum class Stream : std::uint64_t {
   link_noise = 2,  ///< (step sent, sender, receiver): the noise on what a message carries
   gps = 3,         ///< (step, UAV): a position fix's white noise and the bias's increment
   gps_start = 4,   ///< (UAV): the GPS bias at t = 0
+  gust = 5,        ///< (step, UAV): the turbulence filters' increments
+  gust_start = 6,  ///< (UAV): the turbulence filters at t = 0
 };
 
 /// Four independent 64-bit words of the stream `s` at counters (a, b, c, word).

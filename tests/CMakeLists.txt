@@ -26,6 +26,7 @@ add_executable(wingflock_tests
   sweep_test.cpp
   text_file_test.cpp
   vehicle_test.cpp
+  wind_test.cpp
 )
 target_compile_options(wingflock_tests PRIVATE ${WINGFLOCK_WARNINGS})
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -7,6 +7,7 @@
 #include "wingflock/leader.hpp"
 #include "wingflock/obstacles.hpp"
 #include "wingflock/vehicle.hpp"
+#include "wingflock/wind.hpp"
 
 #include <cstdint>
 #include <numbers>
@@ -82,6 +83,7 @@ struct Scenario {
   std::vector<Obstacle> obstacles = paper_case1_obstacles();  ///< (any) obstacles
   MetricsParams metrics;                   ///< extra metrics
   std::optional<CommsParams> comms;        ///< the links as they are (docs/conditions.md); none: perfect
+  std::optional<EnvironmentParams> environment;  ///< wind (docs/conditions.md); none: still air
   OutputParams output;                     ///< run-folder contents
 
   /// Two cylinders of radius 8 m, unbounded in height, axes at (200, +-30) (docs/model.md §5, case 1).

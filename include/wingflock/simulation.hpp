@@ -31,6 +31,7 @@ struct SwarmState {
   std::uint64_t anchor_key = 0;     ///< a key of `anchor`'s bits, for the workspace's cells; 0: none
   std::uint64_t seed = 0;           ///< the seed it was drawn from: also the key of the run's random streams
   CommsState comms;                 ///< messages still in use and GPS biases (scenario.comms; else empty)
+  WindState wind;                   ///< the turbulence filters (scenario.environment; else empty)
 
   /// The UAV held in slot k.
   [[nodiscard]] std::size_t uav_id(std::size_t k) const {
@@ -84,6 +85,8 @@ struct Workspace {
   std::vector<std::int32_t> mark;       ///< (n_uav) scratch of the perception
   std::vector<double> gps_bias_next;    ///< (3 n_uav, by id) the GPS biases of t_k+1
   LinkCounts links;                 ///< the links of the last step
+  /// (n_uav, by slot; empty in still air) the wind at each UAV at t_k [m/s], held over the step
+  std::vector<Vec3> wind;
 };
 
 /// Bytes held by a state and its workspace (allocated capacity, not just size).
