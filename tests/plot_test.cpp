@@ -150,5 +150,26 @@ TEST_F(Plot, ASweepsMetricAgainstAFactorOneLineALevel) {
   EXPECT_EQ(plot_sweep("--metric nothing --x control.lm_apf.c_o --where scenario=case1"), 3);
 }
 
+TEST_F(Plot, TheRobustnessStudyWritesItsTablesAndCurves) {
+  // Two seeds a cell: every sweep runs, the table names each stressor, case and law, and each
+  // case has its degradation curves in PNG and SVG. Run again, it runs no sweep twice.
+  const std::string cmd = words({q(test::source_dir() / "scripts" / "robustness"), "--seeds 2 --exe",
+                                 q(WINGFLOCK_CLI), "-o", q(dir_ / "study"), ">", q(dir_ / "out.txt"),
+                                 "2>", q(dir_ / "err.txt")});
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << test::slurp(dir_ / "err.txt");
+  const std::string table = test::slurp(dir_ / "study" / "robustness.md");
+  for (const char* part : {"## message loss (probability): case1", "## latency [s]: case2",
+                           "## position noise, each axis [m]: case1", "## mean wind [m/s] (+ moderate turbulence): case2",
+                           "| proposed | e_q_bar [m] |", "| normal | colliding pairs |",
+                           "| olfati-saber+olfati-saber-beta | kappa_bar |"}) {
+    EXPECT_NE(table.find(part), std::string::npos) << part;
+  }
+  for (const char* figure : {"robustness-case1.png", "robustness-case1.svg", "robustness-case2.png", "robustness-case2.svg"}) {
+    EXPECT_GT(fs::exists(dir_ / "study" / figure) ? fs::file_size(dir_ / "study" / figure) : 0, 10000u) << figure;
+  }
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << test::slurp(dir_ / "err.txt");
+  EXPECT_EQ(test::slurp(dir_ / "out.txt").find("wingflock sweep"), std::string::npos) << test::slurp(dir_ / "out.txt");
+}
+
 }  // namespace
 }  // namespace wingflock
