@@ -90,6 +90,7 @@ add_library(wingflock
   src/avoidance.cpp
   src/batch.cpp
   src/comms.cpp
+  src/failures.cpp
   src/flocking.cpp
   src/leader.cpp
   src/metrics.cpp

@@ -95,6 +95,9 @@ std::string encode_checkpoint(const CheckpointFile& file) {
   w.put(s.anchor_key);
   w.put(s.seed);
   w.put_all(s.wind.filter);
+  w.put_all(s.failures.at);
+  w.put_all(s.failures.mode);
+  w.put_all(s.failures.held);
   w.put_all(s.comms.gps_bias);
   w.put(static_cast<std::uint64_t>(s.comms.sent.size()));
   for (const Broadcast& b : s.comms.sent) {
@@ -163,6 +166,15 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   s.anchor_key = r.get<std::uint64_t>();
   s.seed = r.get<std::uint64_t>();
   s.wind.filter = r.get_all<double>(5 * most);
+  s.failures.at = r.get_all<double>(most);
+  s.failures.mode = r.get_all<FailureMode>(most);
+  s.failures.held = r.get_all<Command>(most);
+  if (s.failures.mode.size() != s.failures.at.size() || s.failures.held.size() != s.failures.at.size() ||
+      (!s.failures.at.empty() && s.failures.at.size() != most) ||
+      std::any_of(s.failures.mode.begin(), s.failures.mode.end(),
+                  [](FailureMode mode) { return mode != FailureMode::silent && mode != FailureMode::frozen; })) {
+    throw CheckpointFormatError("failures for another swarm size");
+  }
   if (!s.wind.filter.empty() && s.wind.filter.size() != 5 * most) {
     throw CheckpointFormatError("turbulence filters for another swarm size");
   }

@@ -5,7 +5,8 @@
 // key of the folder's scenario.yaml (u64: FNV-1a of its bytes), the checkpoint interval in
 // steps (i64), the UAVs n (i64), then the SwarmState (step, t, n vehicle states of six
 // doubles, n dampings, the ids and the anchors each with their count, the anchors' key, the
-// seed, the turbulence filters with their count, the GPS biases with their count, and the broadcasts kept with their count, each its
+// seed, the turbulence filters, the failure times, modes and held commands, the GPS biases,
+// each with its count, and the broadcasts kept with their count, each its
 // step, positions, velocities, row offsets, senders and arrival steps, each with its count), the
 // metrics' sums (RunMetrics as its bytes, the degree sum, the counts of lambda2 and of
 // connected steps, the colliding pairs with their count, then the count of obstacles entered

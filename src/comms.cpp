@@ -1,5 +1,7 @@
 #include "perceive.hpp"
 
+#include "failing.hpp"
+
 #include "wingflock/metrics.hpp"
 
 #include "streams.hpp"
@@ -24,7 +26,7 @@ std::int64_t steps_in(double seconds, double dt) {
 
 /// A message is acted on while its age in steps is below this (comms.timeout).
 std::int64_t lifetime(const Scenario& scenario) {
-  const CommsParams& cp = *scenario.comms;
+  const CommsParams& cp = links_of(scenario);
   const double dt = scenario.simulation.dt;
   if (cp.timeout) return steps_in(*cp.timeout, dt);
   return std::min(broadcast_every(scenario) + steps_in(cp.delay + cp.jitter, dt),
@@ -41,7 +43,7 @@ double delivery(const CommsParams& cp, double r, double rho) {
 /// Fills ws.outgoing with the broadcast of t_k: every UAV's position fix and velocity, and for
 /// each receiver the senders within r (the true graph) with the step each message arrives.
 void broadcast(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
-  const CommsParams& cp = *scenario.comms;
+  const CommsParams& cp = links_of(scenario);
   const double dt = scenario.simulation.dt;
   const std::size_t n = state.uav.size();
   Broadcast& b = ws.outgoing;
@@ -67,6 +69,7 @@ void broadcast(const Scenario& scenario, const SwarmState& state, Workspace& ws)
     for (const std::int32_t t : ws.graph.of(s)) row.push_back(static_cast<std::int32_t>(state.uav_id(static_cast<std::size_t>(t))));
     std::sort(row.begin(), row.end());
     for (const std::int32_t j : row) {
+      if (failed(state, static_cast<std::size_t>(j), FailureMode::silent)) continue;  // sends nothing
       const auto w = draw(state.seed, Stream::link, static_cast<std::uint64_t>(state.step),
                           static_cast<std::uint64_t>(j), i);
       const auto sj = static_cast<std::size_t>(ws.slot_of[static_cast<std::size_t>(j)]);
@@ -122,7 +125,7 @@ void measure_heard(const Scenario& scenario, Workspace& ws, std::size_t n) {
 
 std::int64_t broadcast_every(const Scenario& scenario) {
   const double dt = scenario.simulation.dt;
-  return std::max<std::int64_t>(1, std::llround(std::min(scenario.comms->period / dt, never_steps)));
+  return std::max<std::int64_t>(1, std::llround(std::min(links_of(scenario).period / dt, never_steps)));
 }
 
 std::vector<double> initial_gps_bias(const Scenario& scenario, std::uint64_t seed, std::size_t n) {
@@ -136,7 +139,7 @@ std::vector<double> initial_gps_bias(const Scenario& scenario, std::uint64_t see
 }
 
 void perceive(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
-  const CommsParams& cp = *scenario.comms;
+  const CommsParams& cp = links_of(scenario);
   const double dt = scenario.simulation.dt;
   const std::size_t n = state.uav.size();
   const std::int64_t k = state.step;
@@ -228,7 +231,7 @@ void perceive(const Scenario& scenario, const SwarmState& state, Workspace& ws) 
 }
 
 void commit_links(const Scenario& scenario, SwarmState& state, Workspace& ws) {
-  const CommsParams& cp = *scenario.comms;
+  const CommsParams& cp = links_of(scenario);
   const double dt = scenario.simulation.dt;
   // `state.step` is already k + 1.
   const std::int64_t k = state.step - 1;

@@ -162,6 +162,16 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
     out["links_lambda2_mean"] = lambda2(share(l.lambda2_sum, static_cast<double>(l.lambda2_steps)));
     out["links_lambda2_min"] = lambda2(l.lambda2_min);
   }
+  if (scenario.failures) {
+    // The UAVs that failed within the run, by UAV; they stay in every metric above.
+    nlohmann::ordered_json failed = nlohmann::ordered_json::array();
+    const FailureState& f = result.final_state.failures;
+    for (std::size_t id = 0; id < f.at.size(); ++id) {
+      if (f.at[id] > scenario.simulation.duration) continue;
+      failed.push_back({{"uav", id}, {"t", f.at[id]}, {"mode", f.mode[id] == FailureMode::silent ? "silent" : "frozen"}});
+    }
+    j["failures"] = std::move(failed);
+  }
   nlohmann::ordered_json warnings = nlohmann::ordered_json::array();
   for (const RunWarning& w : run_warnings(scenario, result)) {
     warnings.push_back({{"kind", w.kind}, {"message", w.message}});

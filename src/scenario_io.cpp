@@ -99,6 +99,11 @@ struct EnumNames<Turbulence> {
        {"severe", Turbulence::severe}}};
 };
 template <>
+struct EnumNames<FailureMode> {
+  static constexpr std::array<std::pair<const char*, FailureMode>, 2> values{
+      {{"silent", FailureMode::silent}, {"frozen", FailureMode::frozen}}};
+};
+template <>
 struct EnumNames<HarmonicTerm::Fn> {
   static constexpr std::array<std::pair<const char*, HarmonicTerm::Fn>, 2> values{
       {{"sin", HarmonicTerm::Fn::sin}, {"cos", HarmonicTerm::Fn::cos}}};
@@ -1023,6 +1028,30 @@ void io_fields(IO& io, EnvironmentParams& e) {
 }
 
 template <class IO>
+void io_fields(IO& io, FailureEvent& e) {
+  io.required("uav", "the UAV's index, 0 .. n_uav - 1");
+  io.field("uav", e.uav, nonnegative);
+  io.required("t", "when it fails [s]");
+  io.field("t", e.t, nonnegative);
+  io.required("mode", "silent or frozen");
+  io.field("mode", e.mode);
+}
+
+template <class IO>
+void io_fields(IO& io, RandomFailures& r) {
+  io.required("mode", "silent or frozen");
+  io.field("mode", r.mode);
+  io.required("rate", "failures per UAV and second");
+  io.field("rate", r.rate, nonnegative);
+}
+
+template <class IO>
+void io_fields(IO& io, FailureParams& f) {
+  io.list("events", f.events);
+  io.list("random", f.random);
+}
+
+template <class IO>
 void io_fields(IO& io, GpsParams& g) {
   io.field("noise", g.noise, nonnegative);
   io.field("bias", g.bias, nonnegative);
@@ -1057,6 +1086,7 @@ void io_fields(IO& io, Scenario& s) {
   io.section("metrics", s.metrics);
   io.section("comms", s.comms);
   io.section("environment", s.environment);
+  io.section("failures", s.failures);
   io.section("output", s.output);
 }
 
@@ -1114,9 +1144,28 @@ void validate(const Scenario& s, const Context& ctx) {
             fmt::format("{} s is shorter than the broadcast period, {} s (expected timeout >= period: "
                         "else every neighbour is dropped between two broadcasts)",
                         num(cp.timeout.value_or(0.0)), num(period)));
-    require(s.control.flocking != FlockingMethod::external, "comms",
-            "a law given in code sees the true states; it cannot yet act on what the links deliver "
-            "(remove the comms block, or use a built-in law)");
+  }
+  if (s.comms || s.failures) {
+    const char* block = s.comms ? "comms" : "failures";
+    require(s.control.flocking != FlockingMethod::external, block,
+            fmt::format("a law given in code sees the true states; it cannot yet act on what the links "
+                        "deliver (remove the {} block, or use a built-in law)", block));
+  }
+
+  if (s.failures) {
+    std::vector<std::int64_t> seen;
+    for (std::size_t k = 0; k < s.failures->events.size(); ++k) {
+      const FailureEvent& e = s.failures->events[k];
+      const std::string at = fmt::format("failures.events.{}", k);
+      require(e.uav < s.swarm.n_uav, at + ".uav",
+              fmt::format("{} is not a UAV of this swarm (expected 0 .. {})", e.uav, s.swarm.n_uav - 1));
+      require(e.t <= s.simulation.duration, at + ".t",
+              fmt::format("{} s is after the run's end, simulation.duration = {} s", num(e.t),
+                          num(s.simulation.duration)));
+      require(std::find(seen.begin(), seen.end(), e.uav) == seen.end(), at + ".uav",
+              fmt::format("UAV {} fails twice (a UAV fails once)", e.uav));
+      seen.push_back(e.uav);
+    }
   }
 
   // The name becomes the name of a folder (runs/<name>-<variant>-seed<N>, reproduce's case

@@ -3,6 +3,7 @@
 #include "wingflock/rng.hpp"
 
 #include "environment.hpp"
+#include "failing.hpp"
 #include "perceive.hpp"
 
 #include "parallel.hpp"
@@ -80,6 +81,7 @@ SwarmState initial_state(const Scenario& scenario, std::uint64_t seed) {
   s.seed = seed;
   s.comms.gps_bias = detail::initial_gps_bias(scenario, seed, n);
   s.wind.filter = detail::initial_turbulence(scenario, seed, n);
+  s.failures = detail::initial_failures(scenario, seed, n);
   return s;
 }
 
@@ -167,7 +169,7 @@ void sense_in_place(const Scenario& scenario, const SwarmState& state, Workspace
   if (detail::blows(scenario)) detail::sense_wind(scenario, state, ws);  // before the pairs' sums read p
   const FlockingLaw& law = flocking_law(scenario.control.flocking);
   // Under comms the law reads what each UAV heard, row by row (perceive), not the pairs' sums.
-  if (n < grid_min_uav && law.pairs && !scenario.comms) {
+  if (n < grid_min_uav && law.pairs && !detail::perceives(scenario)) {
     ws.nearest2.clear();  // the metrics walk the bits' few edges themselves
     ws.sums.resize(n);
     law.pairs(scenario.control, Kinematics{ws.q, ws.p}, ws.sums, ws.graph_bits);
@@ -292,10 +294,15 @@ class Commander {
   Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
       : scenario_(scenario), state_(state), ws_(ws),
         law_(flocking_law(scenario.control.flocking)),
-        inputs_(scenario.comms ? FlockingInputs{scenario.control, Kinematics{ws.heard_q, ws.heard_p}, ws.heard,
+        inputs_(detail::perceives(scenario) ? FlockingInputs{scenario.control, Kinematics{ws.heard_q, ws.heard_p}, ws.heard,
                                                 ws.sums, ws.leader, {}}
                                : FlockingInputs{scenario.control, Kinematics{ws.q, ws.p}, ws.graph, ws.sums,
                                                 ws.leader, {}}) {
+    if (state.failures.at.empty()) {
+      ws.freezing.clear();
+    } else {
+      ws.freezing.assign(state.uav.size(), Command{std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0});
+    }
     if (const SwarmLaw* external = scenario.control.external.get()) {
       // A law given in code answers once for the swarm, before the blocks, on this thread.
       ws.given.assign(state.uav.size(), Vec3::Zero());  // what it leaves unwritten is zero
@@ -325,12 +332,28 @@ class Commander {
       command[i - from] = command_from_acceleration(scenario_.vehicle, state_.uav[i], ws_.heading[i],
                                                     u[i - from], bits);
     }
+    if (!state_.failures.at.empty()) hold_frozen(from, to, command);
   }
 
  private:
   const Scenario& scenario_;
   const SwarmState& state_;
   Workspace& ws_;
+  /// A frozen autopilot holds the command of the step it failed at: taken then (into
+  /// ws.freezing, which the commit keeps), held after.
+  void hold_frozen(std::size_t from, std::size_t to, Command* command) const {
+    for (std::size_t i = from; i < to; ++i) {
+      const std::size_t id = state_.uav_id(i);
+      if (!detail::failed(state_, id, FailureMode::frozen)) continue;
+      const Command& held = state_.failures.held[id];
+      if (std::isnan(held.V_c)) {
+        ws_.freezing[i] = command[i - from];
+      } else {
+        command[i - from] = held;
+      }
+    }
+  }
+
   const FlockingLaw& law_;
   FlockingInputs inputs_;
 };
@@ -363,7 +386,7 @@ void sense_snapshot(const Scenario& scenario, const SwarmState& state, Workspace
 
 void compute_commands(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   sense_in_place(scenario, state, ws);
-  if (scenario.comms) detail::perceive(scenario, state, ws);
+  if (detail::perceives(scenario)) detail::perceive(scenario, state, ws);
   const std::size_t n = state.uav.size();
   ws.nu_next.resize(n);
   ws.command.resize(n);
@@ -484,7 +507,8 @@ void commit(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   state.nu.swap(ws.nu_next);
   ++state.step;
   state.t = static_cast<double>(state.step) * scenario.simulation.dt;
-  if (scenario.comms) detail::commit_links(scenario, state, ws);
+  if (detail::perceives(scenario)) detail::commit_links(scenario, state, ws);
+  if (!state.failures.at.empty()) detail::commit_failures(state, ws);
   if (!state.wind.filter.empty()) detail::commit_wind(scenario, state, ws);
 }
 
@@ -492,7 +516,7 @@ void commit(const Scenario& scenario, SwarmState& state, Workspace& ws) {
 
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
   sense(scenario, state, ws);  // a large swarm re-sorted into cells first, where one left its skin
-  if (scenario.comms) detail::perceive(scenario, state, ws);  // what each UAV knows, when links are real
+  if (detail::perceives(scenario)) detail::perceive(scenario, state, ws);  // what each UAV knows, when links are real
   command_and_advance(scenario, state, ws);  // decide, command, advance, check
   commit(scenario, state, ws);
 }

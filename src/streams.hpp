@@ -21,6 +21,7 @@ enum class Stream : std::uint64_t {
   gps_start = 4,   ///< (UAV): the GPS bias at t = 0
   gust = 5,        ///< (step, UAV): the turbulence filters' increments
   gust_start = 6,  ///< (UAV): the turbulence filters at t = 0
+  failure = 7,     ///< (UAV, entry of failures.random): when the UAV fails in that mode
 };
 
 /// Four independent 64-bit words of the stream `s` at counters (a, b, c, word).

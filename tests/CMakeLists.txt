@@ -7,6 +7,7 @@ add_executable(wingflock_tests
   cli_test.cpp
   comms_test.cpp
   external_law_test.cpp
+  failures_test.cpp
   flocking_test.cpp
   leader_test.cpp
   math_test.cpp

@@ -3,6 +3,7 @@
 /// Scenario is the paper's case 1 with the paper's method (docs/model.md §5).
 
 #include "wingflock/comms.hpp"
+#include "wingflock/failures.hpp"
 #include "wingflock/flocking.hpp"
 #include "wingflock/leader.hpp"
 #include "wingflock/obstacles.hpp"
@@ -84,6 +85,7 @@ struct Scenario {
   MetricsParams metrics;                   ///< extra metrics
   std::optional<CommsParams> comms;        ///< the links as they are (docs/conditions.md); none: perfect
   std::optional<EnvironmentParams> environment;  ///< wind (docs/conditions.md); none: still air
+  std::optional<FailureParams> failures;   ///< UAVs that fail (docs/conditions.md); none: none do
   OutputParams output;                     ///< run-folder contents
 
   /// Two cylinders of radius 8 m, unbounded in height, axes at (200, +-30) (docs/model.md §5, case 1).

@@ -32,6 +32,7 @@ struct SwarmState {
   std::uint64_t seed = 0;           ///< the seed it was drawn from: also the key of the run's random streams
   CommsState comms;                 ///< messages still in use and GPS biases (scenario.comms; else empty)
   WindState wind;                   ///< the turbulence filters (scenario.environment; else empty)
+  FailureState failures;            ///< who fails when, and frozen commands (scenario.failures; else empty)
 
   /// The UAV held in slot k.
   [[nodiscard]] std::size_t uav_id(std::size_t k) const {
@@ -87,6 +88,9 @@ struct Workspace {
   LinkCounts links;                 ///< the links of the last step
   /// (n_uav, by slot; empty in still air) the wind at each UAV at t_k [m/s], held over the step
   std::vector<Vec3> wind;
+  /// (n_uav, by slot; empty without failures) the commands of the step at which each frozen
+  /// autopilot failed, which it holds from then on (NaN V_c: none taken)
+  std::vector<Command> freezing;
 };
 
 /// Bytes held by a state and its workspace (allocated capacity, not just size).

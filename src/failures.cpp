@@ -1,0 +1,58 @@
+#include "failing.hpp"
+
+#include "streams.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace wingflock::detail {
+
+FailureState initial_failures(const Scenario& scenario, std::uint64_t seed, std::size_t n) {
+  FailureState f;
+  if (!scenario.failures) return f;
+  constexpr double never = std::numeric_limits<double>::infinity();
+  f.at.assign(n, never);
+  f.mode.assign(n, FailureMode::silent);
+  f.held.assign(n, Command{std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0});
+  const auto fail = [&](std::size_t id, double t, FailureMode mode) {
+    if (t < f.at[id]) {
+      f.at[id] = t;
+      f.mode[id] = mode;
+    }
+  };
+  for (const FailureEvent& e : scenario.failures->events) fail(static_cast<std::size_t>(e.uav), e.t, e.mode);
+  const std::vector<RandomFailures>& random = scenario.failures->random;
+  for (std::size_t k = 0; k < random.size(); ++k) {
+    if (random[k].rate <= 0.0) continue;
+    for (std::size_t id = 0; id < n; ++id) {
+      const double u = uniform(draw(seed, Stream::failure, id, k)[0]);  // in (0, 1]
+      fail(id, -std::log(u) / random[k].rate, random[k].mode);
+    }
+  }
+  return f;
+}
+
+bool perceives(const Scenario& scenario) {
+  if (scenario.comms) return true;
+  if (!scenario.failures) return false;
+  const FailureParams& f = *scenario.failures;
+  return std::any_of(f.events.begin(), f.events.end(), [](const FailureEvent& e) { return e.mode == FailureMode::silent; }) ||
+         std::any_of(f.random.begin(), f.random.end(),
+                     [](const RandomFailures& r) { return r.mode == FailureMode::silent && r.rate > 0.0; });
+}
+
+const CommsParams& links_of(const Scenario& scenario) {
+  static const CommsParams perfect;
+  return scenario.comms ? *scenario.comms : perfect;
+}
+
+void commit_failures(SwarmState& state, const Workspace& ws) {
+  if (ws.freezing.empty()) return;
+  for (std::size_t s = 0; s < ws.freezing.size(); ++s) {
+    if (std::isnan(ws.freezing[s].V_c)) continue;
+    Command& held = state.failures.held[state.uav_id(s)];
+    if (std::isnan(held.V_c)) held = ws.freezing[s];
+  }
+}
+
+}  // namespace wingflock::detail
