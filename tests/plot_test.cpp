@@ -151,7 +151,7 @@ TEST_F(Plot, ASweepsMetricAgainstAFactorOneLineALevel) {
 }
 
 TEST_F(Plot, TheRobustnessStudyWritesItsTablesAndCurves) {
-  // Two seeds a cell: every sweep runs, the table names each stressor, case and law, and each
+  // Two seeds a cell: each of the five sweeps runs, the table names each stressor, case and law, and each
   // case has its degradation curves in PNG and SVG. Run again, it runs no sweep twice.
   const std::string cmd = words({q(test::source_dir() / "scripts" / "robustness"), "--seeds 2 --exe",
                                  q(WINGFLOCK_CLI), "-o", q(dir_ / "study"), ">", q(dir_ / "out.txt"),
@@ -160,6 +160,7 @@ TEST_F(Plot, TheRobustnessStudyWritesItsTablesAndCurves) {
   const std::string table = test::slurp(dir_ / "study" / "robustness.md");
   for (const char* part : {"## message loss (probability): case1", "## latency [s]: case2",
                            "## position noise, each axis [m]: case1", "## mean wind [m/s] (+ moderate turbulence): case2",
+                           "## rate of UAVs falling silent [1/s]: case1",
                            "| proposed | e_q_bar [m] |", "| normal | colliding pairs |",
                            "| olfati-saber+olfati-saber-beta | kappa_bar |"}) {
     EXPECT_NE(table.find(part), std::string::npos) << part;
