@@ -10,8 +10,12 @@
 
 namespace wingflock::detail {
 
-/// Whether the scenario has any wind: a non-zero mean or turbulence.
-[[nodiscard]] bool blows(const Scenario& scenario);
+/// Whether the wind of an environment is not still air: a non-zero mean or turbulence.
+[[nodiscard]] bool blows(const EnvironmentParams& environment);
+/// Whether the scenario has any wind. Inline: the step asks at every sense.
+[[nodiscard]] inline bool blows(const Scenario& scenario) {
+  return scenario.environment && blows(*scenario.environment);
+}
 
 /// One Dryden component as an exact discrete-time linear filter of two states driven by unit
 /// normals (u's first-order form uses the first state only): x_k+1 = phi x_k + chol w_k,

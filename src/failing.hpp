@@ -16,9 +16,14 @@ namespace wingflock::detail {
   return !state.failures.at.empty() && state.failures.at[id] <= state.t && state.failures.mode[id] == mode;
 }
 
+/// Whether a UAV of the scenario may fall silent.
+[[nodiscard]] bool may_fall_silent(const FailureParams& failures);
+
 /// Whether the step perceives (src/perceive.hpp): under comms, or where a UAV may fall silent
-/// (with perfect links otherwise).
-[[nodiscard]] bool perceives(const Scenario& scenario);
+/// (with perfect links otherwise). Inline: the step asks at every stage.
+[[nodiscard]] inline bool perceives(const Scenario& scenario) {
+  return scenario.comms || (scenario.failures && may_fall_silent(*scenario.failures));
+}
 
 /// The links the step perceives through: the scenario's, else perfect ones.
 [[nodiscard]] const CommsParams& links_of(const Scenario& scenario);

@@ -32,10 +32,7 @@ FailureState initial_failures(const Scenario& scenario, std::uint64_t seed, std:
   return f;
 }
 
-bool perceives(const Scenario& scenario) {
-  if (scenario.comms) return true;
-  if (!scenario.failures) return false;
-  const FailureParams& f = *scenario.failures;
+bool may_fall_silent(const FailureParams& f) {
   return std::any_of(f.events.begin(), f.events.end(), [](const FailureEvent& e) { return e.mode == FailureMode::silent; }) ||
          std::any_of(f.random.begin(), f.random.end(),
                      [](const RandomFailures& r) { return r.mode == FailureMode::silent && r.rate > 0.0; });

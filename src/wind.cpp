@@ -82,9 +82,8 @@ bool turbulent(const Scenario& scenario) {
 
 }  // namespace
 
-bool blows(const Scenario& scenario) {
-  if (!scenario.environment) return false;
-  const WindParams& w = scenario.environment->wind;
+bool blows(const EnvironmentParams& environment) {
+  const WindParams& w = environment.wind;
   return w.turbulence != Turbulence::none || w.mean != Vec3::Zero();
 }
 
