@@ -251,31 +251,21 @@ TEST(Comms, TheSummaryNamesWhatTheLinksDidOnlyWhereThereAreLinks) {
   EXPECT_FALSE(nlohmann::json::parse(summary_json(plain, simulate(plain))).at("metrics").contains("links_sent"));
 }
 
-std::string error_of(const std::string& extra) {
-  try {
-    (void)load_scenario_text("leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: []\n" + extra,
-                             "t.yaml");
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "(accepted)";
-}
-
 TEST(Comms, BadSettingsAreRefusedWithWhereAndWhy) {
-  EXPECT_EQ(error_of("comms:\n  loss: 1\n"),
+  EXPECT_EQ(test::error_of_document("comms:\n  loss: 1\n"),
             "t.yaml:4:9: comms.loss: 1 is out of range (expected a number in [0, 1))");
-  EXPECT_EQ(error_of("comms:\n  period: 0.03\n"),
+  EXPECT_EQ(test::error_of_document("comms:\n  period: 0.03\n"),
             "t.yaml:4:11: comms.period: 0.03 s is not a whole number of steps of simulation.dt = 0.025 s");
-  EXPECT_EQ(error_of("comms:\n  period: 0.1\n  timeout: 0.05\n"),
+  EXPECT_EQ(test::error_of_document("comms:\n  period: 0.1\n  timeout: 0.05\n"),
             "t.yaml:5:12: comms.timeout: 0.05 s is shorter than the broadcast period, 0.1 s (expected "
             "timeout >= period: else every neighbour is dropped between two broadcasts)");
-  EXPECT_EQ(error_of("comms:\n  loss_model: range-powr\n"),
+  EXPECT_EQ(test::error_of_document("comms:\n  loss_model: range-powr\n"),
             "t.yaml:4:15: comms.loss_model: `range-powr` is not a choice here (expected one of independent, "
             "range-power; did you mean `range-power`?)");
-  EXPECT_EQ(error_of("comms:\n  gps:\n    bias_tim: 3\n"),
+  EXPECT_EQ(test::error_of_document("comms:\n  gps:\n    bias_tim: 3\n"),
             "t.yaml:5:5: comms.gps.bias_tim: unknown key (expected one of noise, bias, bias_time; did "
             "you mean `bias_time`?)");
-  EXPECT_EQ(error_of("comms:\n  delay: -0.1\n"),
+  EXPECT_EQ(test::error_of_document("comms:\n  delay: -0.1\n"),
             "t.yaml:4:10: comms.delay: -0.1 is out of range (expected a number >= 0)");
   // Written back whole, and read back to the same scenario.
   const Scenario sc = load_scenario_text(

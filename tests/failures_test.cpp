@@ -130,29 +130,19 @@ TEST(Failures, ARunWithFailuresResumesToTheSameBitsAndNamesThem) {
   EXPECT_TRUE(one && two) << failed.dump();
 }
 
-std::string error_of(const std::string& extra) {
-  try {
-    (void)load_scenario_text("leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: []\n" + extra,
-                             "t.yaml");
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "(accepted)";
-}
-
 TEST(Failures, BadFailuresAreRefusedWithWhereAndWhy) {
-  EXPECT_EQ(error_of("failures:\n  events: [{uav: 20, t: 1, mode: silent}]\n"),
+  EXPECT_EQ(test::error_of_document("failures:\n  events: [{uav: 20, t: 1, mode: silent}]\n"),
             "t.yaml:4:18: failures.events.0.uav: 20 is not a UAV of this swarm (expected 0 .. 19)");
-  EXPECT_EQ(error_of("failures:\n  events: [{uav: 2, t: 90, mode: silent}]\n"),
+  EXPECT_EQ(test::error_of_document("failures:\n  events: [{uav: 2, t: 90, mode: silent}]\n"),
             "t.yaml:4:24: failures.events.0.t: 90 s is after the run's end, simulation.duration = 80 s");
-  EXPECT_EQ(error_of("failures:\n  events: [{uav: 2, t: 1, mode: silent}, {uav: 2, t: 3, mode: frozen}]\n"),
+  EXPECT_EQ(test::error_of_document("failures:\n  events: [{uav: 2, t: 1, mode: silent}, {uav: 2, t: 3, mode: frozen}]\n"),
             "t.yaml:4:48: failures.events.1.uav: UAV 2 fails twice (a UAV fails once)");
-  EXPECT_EQ(error_of("failures:\n  events: [{uav: 2, t: 1, mode: silnt}]\n"),
+  EXPECT_EQ(test::error_of_document("failures:\n  events: [{uav: 2, t: 1, mode: silnt}]\n"),
             "t.yaml:4:33: failures.events.0.mode: `silnt` is not a choice here (expected one of silent, "
             "frozen; did you mean `silent`?)");
-  EXPECT_EQ(error_of("failures:\n  random: [{mode: silent}]\n"),
+  EXPECT_EQ(test::error_of_document("failures:\n  random: [{mode: silent}]\n"),
             "t.yaml:4:12: failures.random.0.rate: missing key (expected failures per UAV and second)");
-  EXPECT_EQ(error_of("failures:\n  random: [{mode: frozen, rate: -1}]\n"),
+  EXPECT_EQ(test::error_of_document("failures:\n  random: [{mode: frozen, rate: -1}]\n"),
             "t.yaml:4:33: failures.random.0.rate: -1 is out of range (expected a number >= 0)");
 }
 

@@ -5,6 +5,7 @@
 #include "wingflock/metrics.hpp"
 #include "wingflock/neighbors.hpp"
 #include "wingflock/scenario.hpp"
+#include "wingflock/scenario_io.hpp"
 #include "wingflock/vehicle.hpp"
 
 #include "../src/parallel.hpp"
@@ -28,6 +29,18 @@
 #include <unistd.h>
 
 namespace wingflock::test {
+
+/// The message that refuses a minimal document (a two-point leader, no obstacles: lines 1-2)
+/// followed by `extra`, as "t.yaml"; "(accepted)" if none does.
+inline std::string error_of_document(const std::string& extra) {
+  try {
+    (void)load_scenario_text("leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: []\n" + extra,
+                             "t.yaml");
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
 
 /// Runs the rest of the scope with this many OpenMP threads, then restores the count it found
 /// (also when an assertion leaves the scope early).

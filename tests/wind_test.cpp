@@ -158,26 +158,16 @@ TEST(Wind, TurbulentRunsAreTheSameForAnyThreadCountAndAfterAResume) {
   EXPECT_EQ(hash_state(back), one);
 }
 
-std::string error_of(const std::string& extra) {
-  try {
-    (void)load_scenario_text("leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: []\n" + extra,
-                             "t.yaml");
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "(accepted)";
-}
-
 TEST(Wind, BadSettingsAreRefusedWithWhereAndWhy) {
-  EXPECT_EQ(error_of("environment:\n  wind:\n    altitude: 400\n"),
+  EXPECT_EQ(test::error_of_document("environment:\n  wind:\n    altitude: 400\n"),
             "t.yaml:5:15: environment.wind.altitude: 400 is out of range (expected a number in [3, 305] "
             "(MIL-F-8785C's low-altitude forms, 10 to 1000 ft))");
-  EXPECT_EQ(error_of("environment:\n  wind:\n    turbulence: moderat\n"),
+  EXPECT_EQ(test::error_of_document("environment:\n  wind:\n    turbulence: moderat\n"),
             "t.yaml:5:17: environment.wind.turbulence: `moderat` is not a choice here (expected one of "
             "none, light, moderate, severe; did you mean `moderate`?)");
-  EXPECT_EQ(error_of("environment:\n  wind:\n    mean: [1, 2]\n"),
+  EXPECT_EQ(test::error_of_document("environment:\n  wind:\n    mean: [1, 2]\n"),
             "t.yaml:5:11: environment.wind.mean: a list of 2 given (expected a list of 3 numbers [x, y, h])");
-  EXPECT_EQ(error_of("environment:\n  wnd: {}\n"),
+  EXPECT_EQ(test::error_of_document("environment:\n  wnd: {}\n"),
             "t.yaml:4:3: environment.wnd: unknown key (expected one of wind; did you mean `wind`?)");
   const Scenario sc = load_scenario_text(
       "leader: {type: polyline, waypoints: [[0, 0], [100, 0]]}\nobstacles: []\n"
