@@ -30,12 +30,20 @@ std::size_t bytes(const std::vector<T>& v) {
 MemoryUse memory_use(const SwarmState& state, const Workspace& ws) {
   MemoryUse m;
   m.state = sizeof(SwarmState) + bytes(state.uav) + bytes(state.nu) + bytes(state.id) +
-            bytes(state.anchor);
+            bytes(state.anchor) + bytes(state.comms.gps_bias) + bytes(state.wind.filter) +
+            bytes(state.failures.at) + bytes(state.failures.mode) + bytes(state.failures.held);
+  for (const Broadcast& b : state.comms.sent) {
+    m.state += bytes(b.q) + bytes(b.p) + bytes(b.from.offsets) + bytes(b.from.indices) + bytes(b.arrives);
+  }
   m.workspace = sizeof(Workspace) + bytes(ws.q) + bytes(ws.p) + bytes(ws.heading) +
                 bytes(ws.command) + bytes(ws.nu_next) + bytes(ws.nearest2) + bytes(ws.clamp_bits) +
                 bytes(ws.next) + bytes(ws.grid.cell) + bytes(ws.grid.order) + bytes(ws.grid.sorted_cell) +
                 bytes(ws.grid.cell_start) + bytes(ws.grid.sorted_q) + bytes(ws.sums) +
                 bytes(ws.graph_bits.bits) + bytes(ws.grid.anchor);  // the grid's own anchors: below cell order
+  m.workspace += bytes(ws.heard_q) + bytes(ws.heard_p) + bytes(ws.heard.offsets) + bytes(ws.heard.indices) +
+                 bytes(ws.heard_from) + bytes(ws.slot_of) + bytes(ws.mark) + bytes(ws.gps_bias_next) +
+                 bytes(ws.outgoing.q) + bytes(ws.outgoing.p) + bytes(ws.outgoing.from.offsets) +
+                 bytes(ws.outgoing.from.indices) + bytes(ws.outgoing.arrives) + bytes(ws.wind) + bytes(ws.freezing);
   for (const auto& rows : ws.grid.rows) m.workspace += sizeof(rows) + bytes(rows);
   for (const auto& strays : ws.grid.strays) m.workspace += sizeof(strays) + bytes(strays);
   m.graph = bytes(ws.graph.offsets) + bytes(ws.graph.indices);
