@@ -90,14 +90,16 @@ void broadcast(const Scenario& scenario, const SwarmState& state, Workspace& ws)
 }
 
 /// Connectivity and lambda2 of the graph of the links heard (i and j linked if either heard
-/// the other) into ws.links.
-void measure_heard(const Scenario& scenario, Workspace& ws, std::size_t n) {
+/// the other) at step k into ws.links: lambda2 as the true graph's is taken, by the dense
+/// solver at every step up to metrics.lambda2_max_n UAVs, above by the sparse one every
+/// metrics.lambda2_sparse_every-th step (0 where the graph is not connected).
+void measure_heard(const Scenario& scenario, Workspace& ws, std::size_t n, std::int64_t k) {
   std::vector<std::pair<std::int32_t, std::int32_t>> pairs;
   pairs.reserve(2 * ws.heard.indices.size());
   for (std::size_t s = 0; s < n; ++s) {
     const auto b = static_cast<std::size_t>(ws.heard.offsets[s]), e = static_cast<std::size_t>(ws.heard.offsets[s + 1]);
-    for (std::size_t k = b; k < e; ++k) {
-      const std::int32_t t = ws.heard_from[k];
+    for (std::size_t entry = b; entry < e; ++entry) {
+      const std::int32_t t = ws.heard_from[entry];
       pairs.emplace_back(static_cast<std::int32_t>(s), t);
       pairs.emplace_back(t, static_cast<std::int32_t>(s));
     }
@@ -112,9 +114,12 @@ void measure_heard(const Scenario& scenario, Workspace& ws, std::size_t n) {
     g.indices.push_back(c);
   }
   for (std::size_t s = 0; s < n; ++s) g.offsets[s + 1] += g.offsets[s];
-  ws.links.connected_steps = connected_components(g) <= 1 ? 1 : 0;
-  if (static_cast<std::int64_t>(n) <= scenario.metrics.lambda2_max_n) {
-    const double l2 = algebraic_connectivity(g);
+  const bool connected = connected_components(g) <= 1;
+  ws.links.connected_steps = connected ? 1 : 0;
+  const MetricsParams& mp = scenario.metrics;
+  const bool dense = static_cast<std::int64_t>(n) <= mp.lambda2_max_n;
+  if (dense || (mp.lambda2_sparse_every > 0 && k % mp.lambda2_sparse_every == 0)) {
+    const double l2 = dense ? algebraic_connectivity(g) : connected ? algebraic_connectivity_sparse(g) : 0.0;
     ws.links.lambda2_sum = l2;
     ws.links.lambda2_min = l2;
     ws.links.lambda2_steps = 1;
@@ -227,7 +232,7 @@ void perceive(const Scenario& scenario, const SwarmState& state, Workspace& ws) 
   }
   ws.links.heard = static_cast<std::int64_t>(ws.heard.indices.size());
   ws.links.linked = static_cast<std::int64_t>(ws.graph.indices.size());
-  measure_heard(scenario, ws, n);
+  measure_heard(scenario, ws, n, k);
 }
 
 void commit_links(const Scenario& scenario, SwarmState& state, Workspace& ws) {

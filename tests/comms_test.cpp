@@ -236,6 +236,36 @@ TEST(Comms, TheRunCountsWhatTheLinksDid) {
   EXPECT_EQ(simulate(paper("case2", {{"simulation.duration", "1"}})).metrics.links.sent, 0);
 }
 
+TEST(Comms, TheHeardGraphsLambdaTwoIsSampledAboveTheDenseSize) {
+  // 120 UAVs linked far (r = 40 m) over 40 steps: by the dense solver at every step, or by the
+  // sparse one at every 10th; the samples agree with the dense values of their steps.
+  const auto run = [](const char* max_n, const char* every) {
+    const Scenario sc = load_scenario_file(
+        test::source_dir() / "scenarios" / "scale" / "case1.yaml",
+        {{"swarm.n_uav", "120"}, {"simulation.duration", "1"}, {"control.r", "40"}, {"comms.period", "0.1"},
+         {"comms.timeout", "0.5"},
+         {"metrics.lambda2_max_n", max_n}, {"metrics.lambda2_sparse_every", every}});
+    SwarmState state = initial_state(sc, 2);
+    Workspace ws = make_workspace(sc);
+    std::vector<double> values;
+    for (int k = 0; k < 40; ++k) {
+      step(sc, state, ws);
+      values.push_back(ws.links.lambda2_steps > 0 ? ws.links.lambda2_sum : -1.0);
+    }
+    return values;
+  };
+  const std::vector<double> dense = run("200", "40"), sampled = run("50", "10");
+  EXPECT_GT(*std::max_element(dense.begin(), dense.end()), 0.1);  // connected at some samples
+  for (std::size_t k = 0; k < dense.size(); ++k) {
+    ASSERT_GE(dense[k], 0.0) << k;
+    if (k % 10 == 0) {
+      EXPECT_NEAR(sampled[k], dense[k], 1e-7 * std::max(1.0, dense[k])) << k;
+    } else {
+      EXPECT_EQ(sampled[k], -1.0) << k;
+    }
+  }
+}
+
 TEST(Comms, TheSummaryNamesWhatTheLinksDidOnlyWhereThereAreLinks) {
   const Scenario linked = with_comms("case1", {{"comms.loss", "0.25"}}, "2");
   const RunResult r = simulate(linked);

@@ -78,8 +78,8 @@ struct LinkCounts {
   /// Steps whose graph of the links heard (a pair linked if either UAV heard the other) was
   /// connected.
   std::int64_t connected_steps = 0;
-  /// lambda2 of that graph, summed over the steps it was computed (swarms of up to
-  /// metrics.lambda2_max_n UAVs, by the dense solver), and its smallest value
+  /// lambda2 of that graph, summed over the steps it was computed (as the true graph's: every
+  /// step by the dense solver up to metrics.lambda2_max_n UAVs, else sampled), and its smallest
   double lambda2_sum = 0.0;
   double lambda2_min = std::numeric_limits<double>::infinity();
   std::int64_t lambda2_steps = 0;
