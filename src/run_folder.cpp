@@ -168,7 +168,7 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
     const FailureState& f = result.final_state.failures;
     for (std::size_t id = 0; id < f.at.size(); ++id) {
       if (f.at[id] > scenario.simulation.duration) continue;
-      failed.push_back({{"uav", id}, {"t", f.at[id]}, {"mode", f.mode[id] == FailureMode::silent ? "silent" : "frozen"}});
+      failed.push_back({{"uav", id}, {"t", f.at[id]}, {"mode", to_string(f.mode[id])}});
     }
     j["failures"] = std::move(failed);
   }

@@ -66,6 +66,14 @@ const char* to_string(AvoidanceMethod m) {
 
 const char* to_string(Integrator m) { return m == Integrator::rk4 ? "rk4" : "euler"; }
 
+const char* to_string(FailureMode m) {
+  switch (m) {
+    case FailureMode::silent: return "silent";
+    case FailureMode::frozen: return "frozen";
+  }
+  return "?";
+}
+
 const char* method_preset(FlockingMethod flocking, AvoidanceMethod avoidance) {
   if (flocking == FlockingMethod::normal && avoidance == AvoidanceMethod::apf) return "normal";
   if (flocking == FlockingMethod::altitude_consensus && avoidance == AvoidanceMethod::lm_apf) {

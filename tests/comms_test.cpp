@@ -6,7 +6,6 @@
 #include "wingflock/scenario_io.hpp"
 
 #include "test_support.hpp"
-#include "../src/checkpoint.hpp"
 #include "../src/perceive.hpp"
 
 #include <nlohmann/json.hpp>
@@ -87,9 +86,8 @@ TEST(Comms, LatencyAndPeriodSetTheAgeOfWhatIsHeard) {
   const LinkCounts& l = r.metrics.links;
   const double mean_age = l.age_sum / static_cast<double>(l.heard);
   EXPECT_NEAR(mean_age, 5.5 * sc.simulation.dt, 0.02 * 5.5 * sc.simulation.dt);
-  // Nothing has arrived in the first 4 steps; from then on every pair within r at the last
-  // broadcast is heard.
-  EXPECT_EQ(l.sent, l.sent - l.lost);
+  // Nothing is lost, and something is heard.
+  EXPECT_EQ(l.lost, 0);
   EXPECT_GT(l.heard, 0);
 
   // A jitter of up to one more period spreads the ages and raises their mean.
@@ -192,24 +190,15 @@ TEST(Comms, TheDrawsAreTheSameForAnyThreadCountAndAfterAResume) {
        {"comms.period", "0.1"}, {"comms.delay", "0.05"}, {"comms.jitter", "0.1"}, {"comms.timeout", "0.5"},
        {"comms.extrapolate", "true"}, {"comms.position_noise", "1"}, {"comms.velocity_noise", "0.2"},
        {"comms.gps.noise", "0.5"}, {"comms.gps.bias", "2"}});
-  const auto run = [&](int threads) {
-    const test::Threads use(threads);
-    SwarmState state = initial_state(sc, 3);
-    Workspace ws = make_workspace(sc);
-    for (int k = 0; k < 80; ++k) step(sc, state, ws);
-    return hash_state(state);
-  };
-  const std::uint64_t one = run(1);
-  EXPECT_EQ(run(2), one);
+  const std::uint64_t one = test::hash_after(sc, 3, 80, 1);
+  EXPECT_EQ(test::hash_after(sc, 3, 80, 2), one);
 
   SwarmState state = initial_state(sc, 3);
   Workspace ws = make_workspace(sc);
   for (int k = 0; k < 30; ++k) step(sc, state, ws);
   ASSERT_FALSE(state.comms.sent.empty());
   ASSERT_FALSE(state.comms.gps_bias.empty());
-  detail::CheckpointFile file;
-  file.run.state = state;
-  SwarmState copy = detail::decode_checkpoint(detail::encode_checkpoint(file)).run.state;
+  SwarmState copy = test::through_checkpoint(state);
   EXPECT_EQ(copy.seed, state.seed);
   EXPECT_EQ(copy.comms.sent.size(), state.comms.sent.size());
   Workspace fresh = make_workspace(sc);

@@ -7,7 +7,6 @@
 #include "wingflock/scenario_io.hpp"
 
 #include "test_support.hpp"
-#include "../src/checkpoint.hpp"
 #include "../src/failing.hpp"
 
 #include <nlohmann/json.hpp>
@@ -109,9 +108,7 @@ TEST(Failures, ARunWithFailuresResumesToTheSameBitsAndNamesThem) {
   SwarmState state = initial_state(sc, 1);
   Workspace ws = make_workspace(sc);
   for (int k = 0; k < 200; ++k) step(sc, state, ws);
-  detail::CheckpointFile file;
-  file.run.state = state;
-  SwarmState back = detail::decode_checkpoint(detail::encode_checkpoint(file)).run.state;
+  SwarmState back = test::through_checkpoint(state);
   Workspace fresh = make_workspace(sc);
   for (int k = 200; k < 400; ++k) {
     step(sc, state, ws);

@@ -8,6 +8,7 @@
 #include "wingflock/scenario_io.hpp"
 #include "wingflock/vehicle.hpp"
 
+#include "../src/checkpoint.hpp"
 #include "../src/parallel.hpp"
 
 #include <gtest/gtest.h>
@@ -45,6 +46,22 @@ inline std::string error_of_document(const std::string& extra) {
 /// Runs the rest of the scope with this many OpenMP threads, then restores the count it found
 /// (also when an assertion leaves the scope early).
 using Threads = detail::ScopedThreads;
+
+/// The state as a checkpoint file carries it: written and read back.
+inline SwarmState through_checkpoint(const SwarmState& state) {
+  detail::CheckpointFile file;
+  file.run.state = state;
+  return detail::decode_checkpoint(detail::encode_checkpoint(file)).run.state;
+}
+
+/// The hash of the state `steps` steps from the initial draw of `seed`, on `threads` threads.
+inline std::uint64_t hash_after(const Scenario& scenario, std::uint64_t seed, int steps, int threads) {
+  const Threads use(threads);
+  SwarmState state = initial_state(scenario, seed);
+  Workspace ws = make_workspace(scenario);
+  for (int k = 0; k < steps; ++k) step(scenario, state, ws);
+  return hash_state(state);
+}
 
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
 inline std::filesystem::path paper_scenario(const std::string& name) {

@@ -5,7 +5,6 @@
 #include "wingflock/scenario_io.hpp"
 
 #include "test_support.hpp"
-#include "../src/checkpoint.hpp"
 #include "../src/environment.hpp"
 
 #include <cmath>
@@ -136,22 +135,13 @@ TEST(Wind, TurbulentRunsAreTheSameForAnyThreadCountAndAfterAResume) {
       test::source_dir() / "scenarios" / "scale" / "case1.yaml",
       {{"swarm.n_uav", "600"}, {"environment.wind.mean", "[2, 1, 0]"},
        {"environment.wind.turbulence", "moderate"}, {"comms.period", "0.1"}, {"comms.loss", "0.1"}});
-  const auto run = [&](int threads) {
-    const test::Threads use(threads);
-    SwarmState state = initial_state(sc, 5);
-    Workspace ws = make_workspace(sc);
-    for (int k = 0; k < 60; ++k) step(sc, state, ws);
-    return hash_state(state);
-  };
-  const std::uint64_t one = run(1);
-  EXPECT_EQ(run(2), one);
+  const std::uint64_t one = test::hash_after(sc, 5, 60, 1);
+  EXPECT_EQ(test::hash_after(sc, 5, 60, 2), one);
   SwarmState state = initial_state(sc, 5);
   Workspace ws = make_workspace(sc);
   for (int k = 0; k < 20; ++k) step(sc, state, ws);
   ASSERT_EQ(state.wind.filter.size(), 5u * 600u);
-  detail::CheckpointFile file;
-  file.run.state = state;
-  SwarmState back = detail::decode_checkpoint(detail::encode_checkpoint(file)).run.state;
+  SwarmState back = test::through_checkpoint(state);
   EXPECT_EQ(back.wind.filter, state.wind.filter);
   Workspace fresh = make_workspace(sc);
   for (int k = 20; k < 60; ++k) step(sc, back, fresh);

@@ -102,6 +102,7 @@ void scale_geometry(Scenario& scenario, double factor);
 [[nodiscard]] const char* to_string(FlockingMethod m);   ///< "normal" or "altitude-consensus"
 [[nodiscard]] const char* to_string(AvoidanceMethod m);  ///< "apf" or "lm-apf"
 [[nodiscard]] const char* to_string(Integrator m);       ///< "rk4" or "euler"
+[[nodiscard]] const char* to_string(FailureMode m);      ///< "silent" or "frozen"
 
 /// The paper's method whose pairing this is: "normal" (normal flocking + basic APF) or
 /// "proposed" (altitude consensus + improved APF); nullptr for the two other pairings.
