@@ -82,6 +82,7 @@ std::string encode_checkpoint(const CheckpointFile& file) {
   w.put(CheckpointFile::version);
   w.put(file.scenario_key);
   w.put(file.every);
+  w.put(static_cast<std::int64_t>(s.initial_size()));
   w.put(static_cast<std::int64_t>(s.uav.size()));
   w.put(s.step);
   w.put(s.t);
@@ -152,15 +153,17 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   RunMetricsAccumulator::Sums& m = file.run.metrics;
   file.scenario_key = r.get<std::uint64_t>();
   file.every = r.get<std::int64_t>();
+  const auto initial = r.get<std::int64_t>();
   const auto n = r.get<std::int64_t>();
-  if (n < 0) throw CheckpointFormatError("a negative swarm size");
-  const auto most = static_cast<std::uint64_t>(n);
+  if (n < 0 || initial < n) throw CheckpointFormatError("a negative swarm size, or more UAVs than it started with");
+  const auto most = static_cast<std::uint64_t>(initial);  // arrays by UAV id
+  const auto flying = static_cast<std::uint64_t>(n);      // arrays by slot
   s.step = r.get<std::int64_t>();
   s.t = r.get<double>();
-  s.uav = r.get_all<VehicleState>(most);
-  s.nu = r.get_all<double>(most);
-  s.id = r.get_all<std::int32_t>(most);
-  const auto anchor = r.get_all<float>(3 * most);
+  s.uav = r.get_all<VehicleState>(flying);
+  s.nu = r.get_all<double>(flying);
+  s.id = r.get_all<std::int32_t>(flying);
+  const auto anchor = r.get_all<float>(3 * flying);
   if (anchor.size() % 3 != 0) throw CheckpointFormatError("a third of an anchor");
   for (std::size_t k = 0; k < anchor.size(); k += 3) s.anchor.emplace_back(anchor[k], anchor[k + 1], anchor[k + 2]);
   s.anchor_key = r.get<std::uint64_t>();
@@ -172,7 +175,9 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   if (s.failures.mode.size() != s.failures.at.size() || s.failures.held.size() != s.failures.at.size() ||
       (!s.failures.at.empty() && s.failures.at.size() != most) ||
       std::any_of(s.failures.mode.begin(), s.failures.mode.end(),
-                  [](FailureMode mode) { return mode != FailureMode::silent && mode != FailureMode::frozen; })) {
+                  [](FailureMode mode) {
+                    return mode != FailureMode::silent && mode != FailureMode::frozen && mode != FailureMode::lost;
+                  })) {
     throw CheckpointFormatError("failures for another swarm size");
   }
   if (!s.wind.filter.empty() && s.wind.filter.size() != 5 * most) {
@@ -203,12 +208,12 @@ CheckpointFile decode_checkpoint(std::string_view bytes) {
   if (!s.comms.gps_bias.empty() && s.comms.gps_bias.size() != 3 * most) {
     throw CheckpointFormatError("GPS biases for another swarm size");
   }
-  if (s.uav.size() != most || s.nu.size() != most || (!s.id.empty() && s.id.size() != most) ||
-      (!s.anchor.empty() && s.anchor.size() != most)) {
+  if (s.uav.size() != flying || s.nu.size() != flying || (!s.id.empty() && s.id.size() != flying) ||
+      (!s.anchor.empty() && s.anchor.size() != flying) || s.initial_size() != most) {
     throw CheckpointFormatError("states for another swarm size");
   }
   try {
-    (void)uav_slots(s);  // the ids are a permutation of the UAVs
+    (void)uav_slots(s);  // the ids are distinct UAVs of the swarm
   } catch (const std::invalid_argument& e) {
     throw CheckpointFormatError(e.what());
   }

@@ -31,7 +31,7 @@ class CheckpointFormatError : public std::runtime_error {
 };
 
 struct CheckpointFile {
-  static constexpr std::uint32_t version = 3;
+  static constexpr std::uint32_t version = 4;
   std::uint64_t scenario_key = 0;      ///< fnv1a of the folder's scenario.yaml
   std::int64_t every = 0;              ///< steps between checkpoints
   RunCheckpoint run;                   ///< the state and the metrics so far

@@ -45,12 +45,12 @@ double delivery(const CommsParams& cp, double r, double rho) {
 void broadcast(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const CommsParams& cp = links_of(scenario);
   const double dt = scenario.simulation.dt;
-  const std::size_t n = state.uav.size();
+  const std::size_t n = state.uav.size(), ids = state.initial_size();
   Broadcast& b = ws.outgoing;
   b.step = state.step;
-  b.q.resize(3 * n);
-  b.p.resize(3 * n);
-  b.from.offsets.assign(n + 1, 0);
+  b.q.resize(3 * ids);
+  b.p.resize(3 * ids);
+  b.from.offsets.assign(ids + 1, 0);
   b.from.indices.clear();
   b.arrives.clear();
   for (std::size_t s = 0; s < n; ++s) {
@@ -63,7 +63,11 @@ void broadcast(const Scenario& scenario, const SwarmState& state, Workspace& ws)
   // Receiver by receiver in id order, each row's senders by id.
   std::vector<std::int32_t> row;
   const std::int64_t never = lifetime(scenario);  // past any use
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < ids; ++i) {
+    if (ws.slot_of[i] < 0) {  // lost: hears nothing
+      b.from.offsets[i + 1] = b.from.offsets[i];
+      continue;
+    }
     const auto s = static_cast<std::size_t>(ws.slot_of[i]);
     row.clear();
     for (const std::int32_t t : ws.graph.of(s)) row.push_back(static_cast<std::int32_t>(state.uav_id(static_cast<std::size_t>(t))));
@@ -146,10 +150,10 @@ std::vector<double> initial_gps_bias(const Scenario& scenario, std::uint64_t see
 void perceive(const Scenario& scenario, const SwarmState& state, Workspace& ws) {
   const CommsParams& cp = links_of(scenario);
   const double dt = scenario.simulation.dt;
-  const std::size_t n = state.uav.size();
+  const std::size_t n = state.uav.size(), ids = state.initial_size();
   const std::int64_t k = state.step;
   ws.links = {};
-  ws.slot_of.resize(n);
+  ws.slot_of.assign(ids, -1);  // -1: lost
   for (std::size_t s = 0; s < n; ++s) ws.slot_of[state.uav_id(s)] = static_cast<std::int32_t>(s);
 
   // Own position fixes: truth + bias + white noise (the noise only where it is set, so that
@@ -188,7 +192,7 @@ void perceive(const Scenario& scenario, const SwarmState& state, Workspace& ws) 
     const Broadcast* from;
   };
   std::vector<Found> found;
-  ws.mark.assign(n, -1);
+  ws.mark.assign(ids, -1);
   ws.heard.offsets.assign(n + 1, 0);
   ws.heard.indices.clear();
   ws.heard_from.clear();
@@ -203,6 +207,7 @@ void perceive(const Scenario& scenario, const SwarmState& state, Workspace& ws) 
         const std::int32_t j = row[e];
         const std::int32_t arrives = b->arrives[first + e];
         if (arrives < 0 || arrives > age || ws.mark[static_cast<std::size_t>(j)] == i) continue;
+        if (ws.slot_of[static_cast<std::size_t>(j)] < 0) continue;  // lost since: out of the swarm
         ws.mark[static_cast<std::size_t>(j)] = i;
         found.push_back({ws.slot_of[static_cast<std::size_t>(j)], j, b});
       }

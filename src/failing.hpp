@@ -28,6 +28,10 @@ namespace wingflock::detail {
 /// The links the step perceives through: the scenario's, else perfect ones.
 [[nodiscard]] const CommsParams& links_of(const Scenario& scenario);
 
+/// Takes the UAVs lost by the state's time out of its slots (they fly no step from t_k on),
+/// and drops the anchors where it took any.
+void leave_lost(SwarmState& state);
+
 /// The commands of the UAVs whose autopilots froze at this step become the ones they hold.
 void commit_failures(SwarmState& state, const Workspace& ws);
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <numeric>
 
 namespace wingflock::detail {
 
@@ -41,6 +42,30 @@ bool may_fall_silent(const FailureParams& f) {
 const CommsParams& links_of(const Scenario& scenario) {
   static const CommsParams perfect;
   return scenario.comms ? *scenario.comms : perfect;
+}
+
+void leave_lost(SwarmState& state) {
+  const std::size_t n = state.uav.size();
+  const auto lost = [&](std::size_t s) { return failed(state, state.uav_id(s), FailureMode::lost); };
+  std::size_t kept = 0;
+  while (kept < n && !lost(kept)) ++kept;
+  if (kept == n) return;  // most steps
+  if (state.id.empty()) {
+    state.id.resize(n);
+    std::iota(state.id.begin(), state.id.end(), 0);
+  }
+  for (std::size_t s = kept; s < n; ++s) {
+    if (lost(s)) continue;
+    state.uav[kept] = state.uav[s];
+    state.nu[kept] = state.nu[s];
+    state.id[kept] = state.id[s];
+    ++kept;
+  }
+  state.uav.resize(kept);
+  state.nu.resize(kept);
+  state.id.resize(kept);
+  state.anchor.clear();  // the next sense sorts the swarm into cells again
+  state.anchor_key = 0;
 }
 
 void commit_failures(SwarmState& state, const Workspace& ws) {

@@ -816,6 +816,7 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   const std::size_t n = now.size();
   StepMetrics m;
   m.t = t;
+  m.uavs = static_cast<std::int64_t>(n);
   m.leader = leader.q;
   m.leader_velocity = leader.p;
 
@@ -1023,9 +1024,8 @@ void solve_sample(const Lambda2Sample& sample, StepMetrics& m) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
 }
 
-RunMetricsAccumulator::RunMetricsAccumulator(std::size_t n_uav, const Sums& sums)
-    : n_uav_(n_uav),
-      sum_(sums.sum),
+RunMetricsAccumulator::RunMetricsAccumulator(const Sums& sums)
+    : sum_(sums.sum),
       degree_sum_(sums.degree_sum),
       lambda2_steps_(sums.lambda2_steps),
       connected_steps_(sums.connected_steps),
@@ -1046,6 +1046,7 @@ void RunMetricsAccumulator::add(const StepMetrics& m, const StepEvents& events,
     sum_.min_obstacle_clearance = inf;
   }
   ++sum_.steps;
+  sum_.uav_steps += m.uavs;
   sum_.kappa_bar += m.kappa;
   sum_.e_q_bar += m.e_q;
   sum_.e_h_bar += m.e_h;
@@ -1098,7 +1099,7 @@ RunMetrics RunMetricsAccumulator::result() const {
   }
   r.Lambda = static_cast<double>(connected_steps_) / steps;
   r.collisions = static_cast<std::int64_t>(pairs_.size());
-  r.mean_neighbors = degree_sum_ / (steps * static_cast<double>(n_uav_));
+  r.mean_neighbors = degree_sum_ / static_cast<double>(r.uav_steps);
   return r;
 }
 

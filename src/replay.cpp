@@ -194,10 +194,11 @@ StatesScan scan_states(const fs::path& path, std::int64_t n_uav) {
       csv.fail(fmt::format("t = {} inside the frame of t = {}", csv[0], t));
     }
     const Vec3 q{csv[2], csv[3], csv[4]};
+    expected = uav + 1 == n_uav ? 0 : uav + 1;
+    if (q.array().isNaN().all()) continue;  // a UAV lost (failures)
     if (!q.allFinite()) csv.fail("a position is not finite");
     scan.lo = scan.lo.cwiseMin(q);
     scan.hi = scan.hi.cwiseMax(q);
-    expected = uav + 1 == n_uav ? 0 : uav + 1;
   }
   if (expected != 0) csv.fail(fmt::format("the last frame ends at uav {} of {}", expected, n_uav));
   if (scan.frames == 0) csv.fail("no rows");
@@ -298,9 +299,10 @@ ReplayPayload make_replay_payload(std::span<const fs::path> runs, const ReplayOp
       CsvReader csv(states_path, state_columns);
       std::int64_t frame = -1;
       Vec3 sum = Vec3::Zero();
+      std::int64_t flying = 0;  // UAVs not lost
       const auto close_frame = [&] {
         if (frame < 0 || !frames.keeps(frame)) return;
-        const Vec3 m = sum / static_cast<double>(n);
+        const Vec3 m = sum / static_cast<double>(flying);
         mean.insert(mean.end(), {float(m.x()), float(m.y()), float(m.z())});
       };
       while (csv.next()) {
@@ -309,6 +311,7 @@ ReplayPayload make_replay_payload(std::span<const fs::path> runs, const ReplayOp
           close_frame();
           ++frame;
           sum.setZero();
+          flying = 0;
           if (frames.keeps(frame)) {
             const double t = csv[0];
             times.push_back(static_cast<float>(t));
@@ -318,7 +321,11 @@ ReplayPayload make_replay_payload(std::span<const fs::path> runs, const ReplayOp
           }
         }
         if (!frames.keeps(frame)) continue;
-        sum += Vec3{csv[2], csv[3], csv[4]};
+        // A UAV lost has NaN rows: left out of the mean, NaN in the payload (the viewer hides it).
+        if (const Vec3 q{csv[2], csv[3], csv[4]}; !q.array().isNaN().all()) {
+          sum += q;
+          ++flying;
+        }
         const std::int64_t k = slot[static_cast<std::size_t>(uav)];
         if (k < 0) continue;
         const std::size_t at = (times.size() - 1) * shown + static_cast<std::size_t>(k);

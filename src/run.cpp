@@ -1,5 +1,6 @@
 #include "wingflock/run.hpp"
 
+#include "failing.hpp"
 #include "parallel.hpp"
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <chrono>
 #include <deque>
 #include <exception>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <optional>
@@ -29,7 +31,12 @@ void state_rows(const Scenario& scenario, const SwarmState& state, Workspace& ws
   compute_commands(scenario, state, ws);
   const std::vector<std::int32_t> slots = uav_slots(state);
   rows.resize(slots.size());
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (slots[i] < 0) {  // lost
+      rows[i] = {{nan, nan, nan, nan, nan, nan}, {nan, nan, nan}, nan};
+      continue;
+    }
     const auto k = static_cast<std::size_t>(slots[i]);
     rows[i] = {state.uav[k], ws.command[k], state.nu[k]};
   }
@@ -47,10 +54,13 @@ std::uint64_t hash_state(const SwarmState& state) {
   mix(&state.t, sizeof state.t);
   const std::vector<std::int32_t> slots = uav_slots(state);  // UAV order, whatever the slots
   for (const std::int32_t k : slots) {
+    if (k < 0) continue;  // lost
     const VehicleState& v = state.uav[static_cast<std::size_t>(k)];
     for (const double x : {v.x, v.y, v.h, v.V, v.psi, v.hdot}) mix(&x, sizeof x);
   }
-  for (const std::int32_t k : slots) mix(&state.nu[static_cast<std::size_t>(k)], sizeof(double));
+  for (const std::int32_t k : slots) {
+    if (k >= 0) mix(&state.nu[static_cast<std::size_t>(k)], sizeof(double));
+  }
   return h;
 }
 
@@ -65,6 +75,9 @@ constexpr std::size_t cache_line = 64;
 /// their UAVs.
 struct alignas(cache_line) StepRecord {
   double t = 0.0;                  ///< t_k
+  /// states at t_k where the step took UAVs out (failures: lost); empty: the record before's
+  /// `next`
+  std::vector<VehicleState> now;
   std::vector<VehicleState> next;  ///< states at t_k+1
   /// The graph of t_k, as the step's bit matrix (a tenth of its rows' bytes at the paper's
   /// size, so less to move between the cores) when the step left one, else as rows.
@@ -86,7 +99,7 @@ class alignas(cache_line) StepMeasurer {
   StepMeasurer(const Scenario& scenario, const RunHooks& hooks, RunResult& result,
                const RunMetricsAccumulator::Sums& before)
       : scenario_(scenario), hooks_(hooks), result_(result),
-        accumulator_(static_cast<std::size_t>(scenario.swarm.n_uav), before) {
+        accumulator_(before) {
     if (hooks.keep_series) result.series.reserve(static_cast<std::size_t>(scenario.simulation.steps()));
   }
 
@@ -353,7 +366,7 @@ class alignas(cache_line) MeasuringThread {
       if (!failed_.load()) {
         try {
           StepRecord& r = ring_[tail % capacity];
-          measurer_.measure(r, now_);
+          measurer_.measure(r, r.now.empty() ? now_ : r.now);
           now_.swap(r.next);  // the next step's states at t_k; the record's storage is reused
         } catch (...) {
           error_ = std::current_exception();
@@ -392,14 +405,14 @@ RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks&
   const ProgressSink& on_progress = hooks.on_progress;
   const std::int64_t steps = scenario.simulation.steps();
   const auto n = static_cast<std::size_t>(scenario.swarm.n_uav);
-  if (from.state.uav.size() != n || from.state.nu.size() != n || from.state.step < 0 ||
+  if (from.state.initial_size() != n || from.state.nu.size() != from.state.uav.size() || from.state.step < 0 ||
       from.state.step > steps || from.state.t != static_cast<double>(from.state.step) * scenario.simulation.dt) {
     throw std::invalid_argument("resume: the checkpoint (" + std::to_string(from.state.uav.size()) +
                                 " UAVs at step " + std::to_string(from.state.step) +
                                 ") is not of a run of this scenario (" + std::to_string(n) +
                                 " UAVs, " + std::to_string(steps) + " steps)");
   }
-  (void)uav_slots(from.state);  // the ids are a permutation
+  (void)uav_slots(from.state);  // the ids are distinct UAVs of the swarm
 
   const std::int64_t first_step = from.state.step;
   RunResult result;
@@ -439,6 +452,7 @@ RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks&
         hooks.on_checkpoint({state, measurer.sums()});
       }
       const double t_k = state.t;
+      const std::size_t flying = state.uav.size();
       step(scenario, state, ws);
       // The sink sees snapshot k in the slots the step took it in, where its commands are
       // those the step applied (ws holds its states and damping after the commit).
@@ -448,12 +462,18 @@ RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks&
         before.uav = ws.next;  // reuses its storage after the first step
         before.nu = ws.nu_next;
         before.id = state.id;
+        if (!state.failures.at.empty()) before.failures = state.failures;  // its ids, the held commands
         on_snapshot(before);
       }
       // The step left snapshot k's states in ws.next, in the slots of the new ones.
       if (beside) {
         StepRecord& r = beside->next_record();
         r.t = t_k;
+        if (state.uav.size() == flying) {
+          r.now.clear();
+        } else {
+          r.now = ws.next;
+        }
         r.next = state.uav;
         if (!ws.graph_bits.empty()) {
           r.bits = ws.graph_bits;
@@ -481,6 +501,8 @@ RunResult run_from(const Scenario& scenario, RunCheckpoint from, const RunHooks&
     throw;
   }
   if (beside) beside->finish();
+  // The UAVs lost by T leave the final state too, as a next step would take them out.
+  if (!state.failures.at.empty()) detail::leave_lost(state);
   if (on_snapshot) on_snapshot(state);  // the final snapshot, at T
 
   result.metrics = measurer.result();

@@ -208,24 +208,24 @@ std::span<const SeriesColumn> timeseries_columns() {
   // The rows are formatted in this order by FolderRun's on_step; the Python package's test
   // compares its series with the file's, column by column.
   static constexpr std::array<SeriesColumn, 18> columns{{
-      {"t", [](const M& m, double) { return m.t; }},
-      {"e_q", [](const M& m, double) { return m.e_q; }},
-      {"e_h", [](const M& m, double) { return m.e_h; }},
-      {"kappa", [](const M& m, double) { return m.kappa; }},
-      {"lambda2", [](const M& m, double) { return m.lambda2; }},
-      {"connected", [](const M& m, double) { return m.connected ? 1.0 : 0.0; }},
-      {"components", [](const M& m, double) { return static_cast<double>(m.components); }},
-      {"min_separation", [](const M& m, double) { return m.min_separation; }},
-      {"min_obstacle_clearance", [](const M& m, double) { return m.min_clearance; }},
-      {"inside_obstacles", [](const M& m, double) { return static_cast<double>(m.inside); }},
-      {"mean_neighbors", [](const M& m, double n) { return static_cast<double>(m.degree_sum) / n; }},
-      {"x_L", [](const M& m, double) { return m.leader.x(); }},
-      {"y_L", [](const M& m, double) { return m.leader.y(); }},
-      {"h_L", [](const M& m, double) { return m.leader.z(); }},
-      {"xdot_L", [](const M& m, double) { return m.leader_velocity.x(); }},
-      {"ydot_L", [](const M& m, double) { return m.leader_velocity.y(); }},
-      {"hdot_L", [](const M& m, double) { return m.leader_velocity.z(); }},
-      {"lambda2_largest", [](const M& m, double) { return m.lambda2_largest; }},
+      {"t", [](const M& m) { return m.t; }},
+      {"e_q", [](const M& m) { return m.e_q; }},
+      {"e_h", [](const M& m) { return m.e_h; }},
+      {"kappa", [](const M& m) { return m.kappa; }},
+      {"lambda2", [](const M& m) { return m.lambda2; }},
+      {"connected", [](const M& m) { return m.connected ? 1.0 : 0.0; }},
+      {"components", [](const M& m) { return static_cast<double>(m.components); }},
+      {"min_separation", [](const M& m) { return m.min_separation; }},
+      {"min_obstacle_clearance", [](const M& m) { return m.min_clearance; }},
+      {"inside_obstacles", [](const M& m) { return static_cast<double>(m.inside); }},
+      {"mean_neighbors", [](const M& m) { return static_cast<double>(m.degree_sum) / static_cast<double>(m.uavs); }},
+      {"x_L", [](const M& m) { return m.leader.x(); }},
+      {"y_L", [](const M& m) { return m.leader.y(); }},
+      {"h_L", [](const M& m) { return m.leader.z(); }},
+      {"xdot_L", [](const M& m) { return m.leader_velocity.x(); }},
+      {"ydot_L", [](const M& m) { return m.leader_velocity.y(); }},
+      {"hdot_L", [](const M& m) { return m.leader_velocity.z(); }},
+      {"lambda2_largest", [](const M& m) { return m.lambda2_largest; }},
   }};
   return columns;
 }
@@ -300,13 +300,12 @@ class FolderRun {
         states_->flush_if_large();
       };
     }
-    const double n = static_cast<double>(scenario_.swarm.n_uav);
     const std::int64_t pause_at_step = pause_hook("WINGFLOCK_PAUSE_AT_STEP");
     hooks.on_step = [&, step = from ? from->state.step : 0](const StepMetrics& m) mutable {
       fmt::format_to(std::back_inserter(series_.buffer()),
                      "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.t, m.e_q, m.e_h,
                      m.kappa, m.lambda2, m.connected ? 1 : 0, m.components, m.min_separation,
-                     m.min_clearance, m.inside, static_cast<double>(m.degree_sum) / n,
+                     m.min_clearance, m.inside, static_cast<double>(m.degree_sum) / static_cast<double>(m.uavs),
                      m.leader.x(), m.leader.y(), m.leader.z(), m.leader_velocity.x(),
                      m.leader_velocity.y(), m.leader_velocity.z(), m.lambda2_largest);
       series_.flush_if_large();

@@ -70,6 +70,7 @@ const char* to_string(FailureMode m) {
   switch (m) {
     case FailureMode::silent: return "silent";
     case FailureMode::frozen: return "frozen";
+    case FailureMode::lost: return "lost";
   }
   return "?";
 }

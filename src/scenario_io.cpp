@@ -100,8 +100,8 @@ struct EnumNames<Turbulence> {
 };
 template <>
 struct EnumNames<FailureMode> {
-  static constexpr std::array<std::pair<const char*, FailureMode>, 2> values{
-      {{"silent", FailureMode::silent}, {"frozen", FailureMode::frozen}}};
+  static constexpr std::array<std::pair<const char*, FailureMode>, 3> values{
+      {{"silent", FailureMode::silent}, {"frozen", FailureMode::frozen}, {"lost", FailureMode::lost}}};
 };
 template <>
 struct EnumNames<HarmonicTerm::Fn> {
@@ -1033,13 +1033,13 @@ void io_fields(IO& io, FailureEvent& e) {
   io.field("uav", e.uav, nonnegative);
   io.required("t", "when it fails [s]");
   io.field("t", e.t, nonnegative);
-  io.required("mode", "silent or frozen");
+  io.required("mode", "silent, frozen or lost");
   io.field("mode", e.mode);
 }
 
 template <class IO>
 void io_fields(IO& io, RandomFailures& r) {
-  io.required("mode", "silent or frozen");
+  io.required("mode", "silent, frozen or lost");
   io.field("mode", r.mode);
   io.required("rate", "failures per UAV and second");
   io.field("rate", r.rate, nonnegative);

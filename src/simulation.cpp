@@ -106,17 +106,17 @@ Workspace make_workspace(const Scenario& scenario) {
 }
 
 std::vector<std::int32_t> uav_slots(const SwarmState& state) {
-  const std::size_t n = state.uav.size();
-  if (!state.id.empty() && state.id.size() != n) {
+  const std::size_t n = state.uav.size(), ids = state.initial_size();
+  if (state.id.empty() ? n != ids : state.id.size() != n || n > ids) {
     throw std::invalid_argument("SwarmState: " + std::to_string(state.id.size()) + " ids for " +
-                                std::to_string(n) + " UAVs");
+                                std::to_string(n) + " UAVs of " + std::to_string(ids));
   }
-  std::vector<std::int32_t> slots(n, -1);
+  std::vector<std::int32_t> slots(ids, -1);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = state.uav_id(k);
-    if (i >= n || slots[i] >= 0) {
+    if (i >= ids || slots[i] >= 0) {
       throw std::invalid_argument("SwarmState: the id of slot " + std::to_string(k) +
-                                  " is not a UAV of 0 .. " + std::to_string(n - 1) +
+                                  " is not a UAV of 0 .. " + std::to_string(ids - 1) +
                                   " held by no other slot");
     }
     slots[i] = static_cast<std::int32_t>(k);
@@ -375,15 +375,21 @@ void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws) {
 void sort_by_id(SwarmState& state) {
   if (state.id.empty()) return;
   const std::vector<std::int32_t> slots = uav_slots(state);
-  std::vector<VehicleState> uav(slots.size());
-  std::vector<double> nu(slots.size());
+  std::vector<VehicleState> uav;
+  std::vector<double> nu;
+  std::vector<std::int32_t> id;
+  uav.reserve(state.uav.size());
+  nu.reserve(state.uav.size());
+  id.reserve(state.uav.size());
   for (std::size_t i = 0; i < slots.size(); ++i) {
-    uav[i] = state.uav[static_cast<std::size_t>(slots[i])];
-    nu[i] = state.nu[static_cast<std::size_t>(slots[i])];
+    if (slots[i] < 0) continue;  // lost
+    uav.push_back(state.uav[static_cast<std::size_t>(slots[i])]);
+    nu.push_back(state.nu[static_cast<std::size_t>(slots[i])]);
+    id.push_back(static_cast<std::int32_t>(i));
   }
   state.uav.swap(uav);
   state.nu.swap(nu);
-  std::iota(state.id.begin(), state.id.end(), 0);
+  state.id.swap(id);
   state.anchor.clear();  // the next step sorts again
   state.anchor_key = 0;
 }
@@ -523,6 +529,7 @@ void commit(const Scenario& scenario, SwarmState& state, Workspace& ws) {
 }  // namespace
 
 void step(const Scenario& scenario, SwarmState& state, Workspace& ws) {
+  if (!state.failures.at.empty()) detail::leave_lost(state);  // before anything reads the swarm
   sense(scenario, state, ws);  // a large swarm re-sorted into cells first, where one left its skin
   if (detail::perceives(scenario)) detail::perceive(scenario, state, ws);  // what each UAV knows, when links are real
   command_and_advance(scenario, state, ws);  // decide, command, advance, check

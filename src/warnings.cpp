@@ -71,7 +71,7 @@ std::vector<RunWarning> run_warnings(const Scenario& scenario, const RunResult& 
                                      settle_time_s, m.last_connected_t, m.max_components)});
   }
   const VehicleParams& v = scenario.vehicle;
-  const double uav_steps = static_cast<double>(m.steps) * static_cast<double>(scenario.swarm.n_uav);
+  const auto uav_steps = static_cast<double>(m.uav_steps);
   // The limits on the motion itself. The speed command's clamp is left out: it bounds what the
   // autopilot is asked, the airspeed follows over tau_v, and the paper's own runs have it
   // active in 45-53 % of their UAV-steps.

@@ -190,24 +190,12 @@ TEST(Comms, TheDrawsAreTheSameForAnyThreadCountAndAfterAResume) {
        {"comms.period", "0.1"}, {"comms.delay", "0.05"}, {"comms.jitter", "0.1"}, {"comms.timeout", "0.5"},
        {"comms.extrapolate", "true"}, {"comms.position_noise", "1"}, {"comms.velocity_noise", "0.2"},
        {"comms.gps.noise", "0.5"}, {"comms.gps.bias", "2"}});
-  const std::uint64_t one = test::hash_after(sc, 3, 80, 1);
-  EXPECT_EQ(test::hash_after(sc, 3, 80, 2), one);
-
-  SwarmState state = initial_state(sc, 3);
-  Workspace ws = make_workspace(sc);
-  for (int k = 0; k < 30; ++k) step(sc, state, ws);
+  const SwarmState state = test::expect_the_same_bits_on_threads_and_resume(sc, 3, 30, 80);
   ASSERT_FALSE(state.comms.sent.empty());
   ASSERT_FALSE(state.comms.gps_bias.empty());
-  SwarmState copy = test::through_checkpoint(state);
+  const SwarmState copy = test::through_checkpoint(state);
   EXPECT_EQ(copy.seed, state.seed);
   EXPECT_EQ(copy.comms.sent.size(), state.comms.sent.size());
-  Workspace fresh = make_workspace(sc);
-  for (int k = 30; k < 80; ++k) {
-    step(sc, state, ws);
-    step(sc, copy, fresh);
-  }
-  EXPECT_EQ(hash_state(state), one);
-  EXPECT_EQ(hash_state(copy), one);
 }
 
 TEST(Comms, TheRunCountsWhatTheLinksDid) {

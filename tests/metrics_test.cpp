@@ -254,7 +254,7 @@ TEST(MeasureStep, Lambda2IsLeftOutAboveItsSizeLimit) {
   EXPECT_TRUE(std::isnan(m.lambda2));
   EXPECT_TRUE(std::isnan(m.lambda2_largest));
   EXPECT_TRUE(m.connected);  // connectivity is still exact
-  RunMetricsAccumulator acc(3);
+  RunMetricsAccumulator acc;
   acc.add(m, {}, {});
   EXPECT_TRUE(std::isnan(acc.result().lambda2_mean));
 }
@@ -527,7 +527,7 @@ TEST(MeasureStep, SparseLambda2IsSampledAndCoversTheLargestComponent) {
   EXPECT_TRUE(std::isnan(skipped.lambda2));
   EXPECT_TRUE(std::isnan(skipped.lambda2_largest));
   EXPECT_EQ(skipped.components, 2);  // every step
-  RunMetricsAccumulator acc(6);
+  RunMetricsAccumulator acc;
   acc.add(sampled, {}, {});
   acc.add(skipped, {}, {});
   EXPECT_EQ(acc.result().lambda2_samples, 1);
@@ -763,7 +763,7 @@ TEST(Lambda2Memo, KeepsItsGraphsWithinItsBytes) {
 }
 
 TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
-  RunMetricsAccumulator acc(4);
+  RunMetricsAccumulator acc;
   StepMetrics a;
   a.kappa = 0.2;
   a.e_q = 1.0;
@@ -772,6 +772,7 @@ TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
   a.connected = true;
   a.components = 1;
   a.degree_sum = 8;
+  a.uavs = 4;
   StepMetrics b = a;
   b.kappa = 0.4;
   b.lambda2 = 0.0;
@@ -786,6 +787,7 @@ TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
   acc.add(b, pair, clamps);
   const RunMetrics r = acc.result();
   EXPECT_EQ(r.steps, 2);
+  EXPECT_EQ(r.uav_steps, 8);
   EXPECT_NEAR(r.kappa_bar, 0.3, 1e-15);
   EXPECT_EQ(r.Lambda, 0.5);
   EXPECT_EQ(r.lambda2_min, 0.0);
@@ -799,7 +801,7 @@ TEST(RunMetrics, MeansFractionsAndDistinctCollisions) {
 }
 
 TEST(RunMetrics, ObstaclesEnteredByWhomHowLongHowDeep) {
-  RunMetricsAccumulator acc(4);
+  RunMetricsAccumulator acc;
   StepMetrics a;
   a.t = 1.0;
   StepMetrics b = a;
@@ -819,7 +821,7 @@ TEST(RunMetrics, ObstaclesEnteredByWhomHowLongHowDeep) {
   EXPECT_EQ(in[1].uavs, (std::vector<std::int32_t>{2, 3}));
   EXPECT_TRUE(std::isnan(acc.result().last_connected_t));  // never connected
   // A run resumed from the sums goes on with them.
-  RunMetricsAccumulator resumed(4, acc.sums());
+  RunMetricsAccumulator resumed(acc.sums());
   resumed.add(b, StepEvents{{}, {{1, 0, 0.3}}}, {});
   EXPECT_EQ(resumed.incursions()[0].uavs, (std::vector<std::int32_t>{1, 3}));
   EXPECT_EQ(resumed.incursions()[0].deepest, 0.3);

@@ -146,6 +146,35 @@ TEST_F(Replay, KeepsEveryFrameAndUavOfASmallRunExactly) {
   EXPECT_EQ(path.size(), 5000u * 3);
 }
 
+TEST_F(Replay, AUavLostLeavesTheFramesAndTheirMean) {
+  // UAV 3 of 10 lost at 1 s: its rows of states.csv are NaN from the first frame at 1 s on, its
+  // positions in the payload too (the viewer hides them), and the frames' means are the others'.
+  Scenario sc;
+  sc.swarm.n_uav = 10;
+  sc.simulation.duration = 2.0;
+  sc.output.states_every = 1;
+  sc.failures.emplace();
+  sc.failures->events = {{3, 1.0, FailureMode::lost}};
+  const fs::path folder = dir_ / "lost";
+  (void)run_to_folder(sc, folder);
+  const json run = payload(std::span(&folder, 1))["runs"][0];
+  const std::vector<float> t = floats(run["frames"]["t"]);
+  const std::vector<float> q = floats(run["frames"]["positions"]);
+  const std::vector<float> mean = floats(run["frames"]["mean"]);
+  const auto states = read_states(folder / "states.csv");
+  ASSERT_EQ(t.size(), 81u);
+  for (std::size_t f = 0; f < t.size(); ++f) {
+    const bool lost = states[f][0][0] >= 1.0;
+    ASSERT_EQ(std::isnan(q[(f * 10 + 3) * 3]), lost) << "t = " << t[f];
+    ASSERT_EQ(std::isnan(states[f][3][1]), lost);
+    double x = 0.0;
+    for (std::size_t i = 0; i < 10; ++i) {
+      if (!(lost && i == 3)) x += states[f][i][1];
+    }
+    EXPECT_NEAR(mean[f * 3], x / (lost ? 9.0 : 10.0), 1e-3) << "t = " << t[f];
+  }
+}
+
 TEST_F(Replay, ThinsFramesToTheBudgetKeepingFirstAndLast) {
   const fs::path folder = make_run("long", 20, 10.0);  // 401 frames
   ReplayOptions options;

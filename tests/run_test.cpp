@@ -402,6 +402,7 @@ TEST(Run, WarnsOfWhatDefeatsARun) {
   RunResult r;
   RunMetrics& m = r.metrics;
   m.steps = sc.simulation.steps();  // 3200 steps of 20 UAVs: 64 000 UAV-steps
+  m.uav_steps = m.steps * sc.swarm.n_uav;
   m.last_connected_t = 79.975;
   EXPECT_TRUE(run_warnings(sc, r).empty());
 

@@ -63,6 +63,29 @@ inline std::uint64_t hash_after(const Scenario& scenario, std::uint64_t seed, in
   return hash_state(state);
 }
 
+/// Runs `steps` steps from the initial draw of `seed` and checks the run's determinism: 1 and
+/// 2 threads end on the same hash, and so does the state at step `split` copied, or written
+/// as a checkpoint and read back, then stepped on with a fresh workspace. Returns the state at
+/// `split`.
+inline SwarmState expect_the_same_bits_on_threads_and_resume(const Scenario& scenario, std::uint64_t seed,
+                                                             int split, int steps) {
+  const std::uint64_t one = hash_after(scenario, seed, steps, 1);
+  EXPECT_EQ(hash_after(scenario, seed, steps, 2), one) << "1 and 2 threads";
+  SwarmState state = initial_state(scenario, seed);
+  Workspace ws = make_workspace(scenario);
+  for (int k = 0; k < split; ++k) step(scenario, state, ws);
+  const SwarmState at_split = state;
+  SwarmState copy = through_checkpoint(state);
+  Workspace fresh = make_workspace(scenario);
+  for (int k = split; k < steps; ++k) {
+    step(scenario, state, ws);
+    step(scenario, copy, fresh);
+  }
+  EXPECT_EQ(hash_state(state), one) << "copied at step " << split;
+  EXPECT_EQ(hash_state(copy), one) << "through a checkpoint at step " << split;
+  return at_split;
+}
+
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
 inline std::filesystem::path paper_scenario(const std::string& name) {
   return source_dir() / "scenarios" / "paper" / (name + ".yaml");

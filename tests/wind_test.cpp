@@ -135,17 +135,9 @@ TEST(Wind, TurbulentRunsAreTheSameForAnyThreadCountAndAfterAResume) {
       test::source_dir() / "scenarios" / "scale" / "case1.yaml",
       {{"swarm.n_uav", "600"}, {"environment.wind.mean", "[2, 1, 0]"},
        {"environment.wind.turbulence", "moderate"}, {"comms.period", "0.1"}, {"comms.loss", "0.1"}});
-  const std::uint64_t one = test::hash_after(sc, 5, 60, 1);
-  EXPECT_EQ(test::hash_after(sc, 5, 60, 2), one);
-  SwarmState state = initial_state(sc, 5);
-  Workspace ws = make_workspace(sc);
-  for (int k = 0; k < 20; ++k) step(sc, state, ws);
+  const SwarmState state = test::expect_the_same_bits_on_threads_and_resume(sc, 5, 20, 60);
   ASSERT_EQ(state.wind.filter.size(), 5u * 600u);
-  SwarmState back = test::through_checkpoint(state);
-  EXPECT_EQ(back.wind.filter, state.wind.filter);
-  Workspace fresh = make_workspace(sc);
-  for (int k = 20; k < 60; ++k) step(sc, back, fresh);
-  EXPECT_EQ(hash_state(back), one);
+  EXPECT_EQ(test::through_checkpoint(state).wind.filter, state.wind.filter);
 }
 
 TEST(Wind, BadSettingsAreRefusedWithWhereAndWhy) {

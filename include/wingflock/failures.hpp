@@ -1,8 +1,8 @@
 #pragma once
 /// UAVs that fail (docs/conditions.md): one that falls silent keeps flying and sends nothing;
-/// one whose autopilot freezes holds the command of the step it failed at from then on. By a
-/// list, or drawn at random at a rate. A scenario without a `failures:` block costs nothing
-/// of this.
+/// one whose autopilot freezes holds the command of the step it failed at from then on; one
+/// that is lost leaves the swarm. By a list, or drawn at random at a rate. A scenario without
+/// a `failures:` block costs nothing of this.
 
 #include "wingflock/vehicle.hpp"
 
@@ -15,6 +15,7 @@ namespace wingflock {
 enum class FailureMode : std::uint8_t {
   silent,  ///< keeps flying on its own law, sends nothing: its neighbours lose it
   frozen,  ///< its autopilot holds its last command; it still sends
+  lost,    ///< leaves the swarm: flies no further step, is in no metric from then on
 };
 
 /// One UAV failing at a time.
@@ -39,7 +40,8 @@ struct FailureParams {
 };
 
 /// Who fails when (by UAV id; drawn at t = 0 from the run's seed), and the commands frozen
-/// autopilots hold (part of SwarmState; empty without failures).
+/// autopilots hold (part of SwarmState; empty without failures). Its size is the swarm's at
+/// the start, whatever UAVs were lost since.
 struct FailureState {
   std::vector<double> at;                 ///< (n) when each UAV fails [s]; infinity: never
   std::vector<FailureMode> mode;          ///< (n) how

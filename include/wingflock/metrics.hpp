@@ -67,6 +67,7 @@ struct ComponentSearch {
 /// Everything measured at one step k (time t_k).
 struct StepMetrics {
   double t = 0.0;               ///< t_k [s]
+  std::int64_t uavs = 0;        ///< UAVs measured: those that fly the step (none lost)
   double e_q = 0.0;             ///< ||mean_i [x_i, y_i] - [x_L, y_L]|| [m]
   double e_h = 0.0;             ///< |mean_i h_i - h_L| [m]
   double kappa = 0.0;           ///< maneuvering index over [t_k, t_k + dt] [-]
@@ -204,6 +205,7 @@ struct MeasureScratch {
 /// Run-level metrics (Table 3 and beyond), accumulated step by step.
 struct RunMetrics {
   std::int64_t steps = 0;          ///< steps measured
+  std::int64_t uav_steps = 0;      ///< UAV-steps measured: each step's UAVs, summed
   double kappa_bar = 0.0;          ///< mean of kappa(t) over the steps
   double e_q_bar = 0.0;            ///< mean of e_q(t)
   double e_h_bar = 0.0;            ///< mean of e_h(t)
@@ -249,9 +251,9 @@ class RunMetricsAccumulator {
     std::vector<ObstacleIncursions> incursions;  ///< by obstacle, ascending; only those entered
   };
 
-  explicit RunMetricsAccumulator(std::size_t n_uav) : n_uav_(n_uav) {}
+  RunMetricsAccumulator() = default;
   /// Goes on from the sums another accumulator of the same run left.
-  RunMetricsAccumulator(std::size_t n_uav, const Sums& sums);
+  explicit RunMetricsAccumulator(const Sums& sums);
   /// Folds a step in, with its events (UAVs by number).
   void add(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps,
            const LinkCounts& links = {});
@@ -261,7 +263,6 @@ class RunMetricsAccumulator {
   [[nodiscard]] const std::vector<ObstacleIncursions>& incursions() const { return incursions_; }
 
  private:
-  std::size_t n_uav_;
   RunMetrics sum_;
   double degree_sum_ = 0.0;
   std::int64_t lambda2_steps_ = 0;

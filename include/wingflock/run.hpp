@@ -120,8 +120,9 @@ struct StateRow {
 /// for a swarm of at most output.states_max_uav UAVs (states.csv, the Python package's states).
 [[nodiscard]] bool records_snapshot(const Scenario& scenario, std::int64_t step);
 
-/// The snapshot's UAVs in UAV order into rows (resized), each with the command the step
-/// applies from it; ws is scratch for compute_commands.
+/// The snapshot's UAVs in UAV order into rows (resized to the initial swarm), each with the
+/// command the step applies from it; a UAV lost has a row of NaN. ws is scratch for
+/// compute_commands.
 void state_rows(const Scenario& scenario, const SwarmState& state, Workspace& ws,
                 std::vector<StateRow>& rows);
 

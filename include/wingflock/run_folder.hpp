@@ -12,10 +12,10 @@
 
 namespace wingflock {
 
-/// A column of timeseries.csv: its header and its value at a step of a swarm of n_uav UAVs.
+/// A column of timeseries.csv: its header and its value at a step.
 struct SeriesColumn {
   const char* name;
-  double (*value)(const StepMetrics& m, double n_uav);
+  double (*value)(const StepMetrics& m);
 };
 
 /// timeseries.csv's columns in file order (docs/cli.md), which the Python package's series

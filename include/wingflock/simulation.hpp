@@ -23,7 +23,9 @@ struct SwarmState {
   double t = 0.0;                   ///< time t_k = k dt [s]
   std::vector<VehicleState> uav;    ///< (n_uav) vehicle states at t_k, by slot
   std::vector<double> nu;           ///< (n_uav) Levenberg-Marquardt damping nu [1/s^2] (docs/model.md), by slot
-  std::vector<std::int32_t> id;     ///< (n_uav) the UAV in each slot; empty: slot k holds UAV k
+  /// (n_uav) the UAV in each slot; empty: slot k holds UAV k. The ids are distinct and below
+  /// initial_size(); a UAV lost (failures) leaves its id unused.
+  std::vector<std::int32_t> id;
   /// (n_uav, by slot; empty until the first sort, below cell_order_min_uav UAVs and without a
   /// grid skin) each UAV's position at the last sort into cells, rounded to float: the swarm
   /// is sorted again once a UAV has moved half the skin from it (within_skin). Kept by step.
@@ -37,6 +39,11 @@ struct SwarmState {
   /// The UAV held in slot k.
   [[nodiscard]] std::size_t uav_id(std::size_t k) const {
     return id.empty() ? k : static_cast<std::size_t>(id[k]);
+  }
+  /// The UAVs the swarm started with: uav.size() unless some were lost since. The state's
+  /// arrays by UAV id (comms, wind, failures) have this size.
+  [[nodiscard]] std::size_t initial_size() const {
+    return failures.at.empty() ? uav.size() : failures.at.size();
   }
 };
 
@@ -82,8 +89,8 @@ struct Workspace {
   NeighborGraph heard;
   std::vector<std::int32_t> heard_from;  ///< (heard links) the slot of each entry's sender
   Broadcast outgoing;               ///< the broadcast of t_k, if one is sent then; committed by step
-  std::vector<std::int32_t> slot_of;    ///< (n_uav) each UAV's slot
-  std::vector<std::int32_t> mark;       ///< (n_uav) scratch of the perception
+  std::vector<std::int32_t> slot_of;    ///< (the initial swarm) each UAV's slot; -1: lost
+  std::vector<std::int32_t> mark;       ///< (the initial swarm) scratch of the perception
   std::vector<double> gps_bias_next;    ///< (3 n_uav, by id) the GPS biases of t_k+1
   LinkCounts links;                 ///< the links of the last step
   /// (n_uav, by slot; empty in still air) the wind at each UAV at t_k [m/s], held over the step
@@ -121,8 +128,9 @@ class NumericalError : public std::runtime_error {
 /// calls that fill them).
 [[nodiscard]] Workspace make_workspace(const Scenario& scenario);
 
-/// The slot of each UAV: slots[i] holds UAV i (the inverse of SwarmState::id). Throws
-/// std::invalid_argument if id is not a permutation of 0 .. n_uav - 1.
+/// The slot of each UAV of the initial swarm: slots[i] holds UAV i (the inverse of
+/// SwarmState::id), -1 for a UAV lost. Throws std::invalid_argument if the ids are not
+/// distinct UAVs of 0 .. initial_size() - 1, or every one of them where none can be lost.
 [[nodiscard]] std::vector<std::int32_t> uav_slots(const SwarmState& state);
 
 /// From this many UAVs on, step keeps the swarm in the order of the neighbour grid's cells:
@@ -136,7 +144,8 @@ constexpr std::size_t cell_order_min_uav = 256;
 /// Throws std::invalid_argument for a position that is not finite (which step never commits).
 void sort_by_cell(const Scenario& scenario, SwarmState& state, Workspace& ws);
 
-/// Puts UAV k back into slot k, for every k (id becomes 0, 1, 2, ...), and drops the anchors.
+/// Puts the UAVs back in the order of their ids (id becomes 0, 1, 2, ..., less the UAVs lost),
+/// and drops the anchors.
 void sort_by_id(SwarmState& state);
 
 /// Sense on the snapshot `state` as its slots lie: fills ws.q, ws.p, ws.heading, ws.leader and

@@ -254,12 +254,11 @@ RunOutput run_one(const Scenario& sc, bool measure_beside) {
 py::dict to_python(const Scenario& sc, RunOutput&& out) {
   py::dict d;
   d["summary"] = out.summary;
-  const auto n = static_cast<double>(sc.swarm.n_uav);
   py::dict series;
   for (const SeriesColumn& c : timeseries_columns()) {
     py::array_t<double> a(static_cast<py::ssize_t>(out.series.size()));
     double* data = a.mutable_data();
-    for (std::size_t k = 0; k < out.series.size(); ++k) data[k] = c.value(out.series[k], n);
+    for (std::size_t k = 0; k < out.series.size(); ++k) data[k] = c.value(out.series[k]);
     series[c.name] = a;
   }
   d["series"] = series;
@@ -344,9 +343,9 @@ py::list run_many(const std::vector<Scenario>& scenarios, const std::vector<py::
 // ---------------------------------------------------------------------------------------------
 // Step by step.
 
-py::dict metrics_dict(const StepMetrics& m, double n) {
+py::dict metrics_dict(const StepMetrics& m) {
   py::dict d;
-  for (const SeriesColumn& c : timeseries_columns()) d[c.name] = c.value(m, n);
+  for (const SeriesColumn& c : timeseries_columns()) d[c.name] = c.value(m);
   return d;
 }
 
@@ -406,16 +405,16 @@ class Simulation {
     // started from in ws.next.
     const StepMetrics m = measure_step(sc_, view_of_step(ws_, state_.t - sc_.simulation.dt, state_.uav),
                                        scratch_);
-    return metrics_dict(m, static_cast<double>(state_.uav.size()));
+    return metrics_dict(m);
   }
 
   SwarmState state() const { return state_; }
   void set_state(const SwarmState& s) {
-    if (s.uav.size() != state_.uav.size()) {
-      throw py::value_error("set_state: a state of " + std::to_string(s.uav.size()) +
-                            " UAVs for a simulation of " + std::to_string(state_.uav.size()) + " UAVs");
+    if (s.initial_size() != static_cast<std::size_t>(sc_.swarm.n_uav)) {
+      throw py::value_error("set_state: a state of " + std::to_string(s.initial_size()) +
+                            " UAVs for a simulation of " + std::to_string(sc_.swarm.n_uav) + " UAVs");
     }
-    (void)uav_slots(s);  // the ids are a permutation
+    (void)uav_slots(s);  // the ids are distinct UAVs of the swarm
     state_ = s;
     stepped_ = false;
     if (observed_) observe();
@@ -434,15 +433,14 @@ class Simulation {
   /// (below 256). Commanding calls the flocking law, a Python controller too: it is not
   /// called for the sensing alone.
   void observe() {
-    const std::size_t n = state_.uav.size();
     observe_state_.step = state_.step;
     observe_state_.t = state_.t;
-    observe_state_.uav.resize(n);
-    observe_state_.nu.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = state_.uav_id(k);
-      observe_state_.uav[i] = state_.uav[k];
-      observe_state_.nu[i] = state_.nu[k];
+    observe_state_.uav.clear();
+    observe_state_.nu.clear();
+    for (const std::int32_t k : uav_slots(state_)) {
+      if (k < 0) continue;  // lost: the UAVs left, in id order
+      observe_state_.uav.push_back(state_.uav[static_cast<std::size_t>(k)]);
+      observe_state_.nu.push_back(state_.nu[static_cast<std::size_t>(k)]);
     }
     if (commands_observed_) {
       compute_commands(sc_, observe_state_, observe_ws_);

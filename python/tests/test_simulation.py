@@ -82,3 +82,18 @@ def test_a_saved_state_goes_on_bit_for_bit():
         other.set_state(saved)
     with pytest.raises(ValueError):
         sim.step(-1)
+
+
+def test_a_lost_uav_leaves_the_views_and_the_states():
+    scenario = wingflock.load_scenario(PAPER / "case1.yaml", overrides={
+        "simulation.duration": 2, "failures.events": "[{uav: 4, t: 1, mode: lost}]"})
+    result = wingflock.run(scenario)
+    lost = result.states["t"] >= 1.0
+    assert lost.any() and not lost.all()
+    assert np.isnan(result.states["x"][lost, 4]).all()
+    assert np.isfinite(result.states["x"][~lost, 4]).all()
+    assert np.isfinite(np.delete(result.states["x"], 4, axis=1)).all()
+    sim = wingflock.Simulation(scenario).step(scenario.steps)
+    assert sim.n_uav == 19 and sim.positions.shape == (19, 3)
+    # The UAVs left, in id order: the run's last states less UAV 4.
+    np.testing.assert_array_equal(sim.positions[:, 2], np.delete(result.states["h"][-1], 4))

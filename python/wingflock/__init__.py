@@ -199,7 +199,8 @@ class Result:
     states
         states.csv's quantities as arrays (snapshots, n_uav), UAV order: x, y, h [m], V [m/s],
         psi [rad], hdot [m/s], the commands V_c, psi_c, h_c and the damping nu; ``t``
-        (snapshots,). Every output.states_every-th step and the last.
+        (snapshots,). Every output.states_every-th step and the last. A UAV lost (failures) is
+        NaN from the snapshot it is gone.
     warnings
         (kind, message) pairs: what may defeat the run's purpose (docs/cli.md).
     """
@@ -346,7 +347,9 @@ class Simulation:
     scenario = property(lambda self: Scenario(self._sim.scenario), doc="the scenario it runs")
     t = property(lambda self: self._sim.t, doc="time of the current snapshot [s]")
     step_index = property(lambda self: self._sim.step_index, doc="index k of the current snapshot")
-    n_uav = property(lambda self: self._sim.n_uav, doc="swarm size")
+    n_uav = property(lambda self: self._sim.n_uav,
+                     doc="UAVs flying: the swarm's size less those lost (failures), whose rows "
+                         "leave the views below (the others stay in id order)")
     positions = property(lambda self: self._sim.positions, doc="(n_uav, 3) [x, y, h] [m]")
     velocities = property(lambda self: self._sim.velocities,
                           doc="(n_uav, 3) [V cos psi, V sin psi, hdot] [m/s]")

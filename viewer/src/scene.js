@@ -298,6 +298,7 @@ export class Pane {
       this.scratch[3 * k + 1] = p[1];
       this.scratch[3 * k + 2] = p[2];
       const mesh = this.uavs[k];
+      mesh.visible = Number.isFinite(p[0]);  // NaN: the UAV was lost (failures)
       mesh.position.set(p[0], p[1], p[2]);
       mesh.rotation.z = run.uavHeading(k, at);
     }
@@ -325,6 +326,7 @@ export class Pane {
       for (let f = first; f < at.i; ++f) {
         const a = (f * run.shown + k) * 3;
         const b = ((f + 1) * run.shown + k) * 3;
+        if (!Number.isFinite(run.positions[b])) break;  // lost from frame f + 1 on
         buffer[n++] = run.positions[a]; buffer[n++] = run.positions[a + 1]; buffer[n++] = run.positions[a + 2];
         buffer[n++] = run.positions[b]; buffer[n++] = run.positions[b + 1]; buffer[n++] = run.positions[b + 2];
       }
@@ -344,7 +346,9 @@ export class Pane {
     // Integer cell coordinates from the sample's bounding box, one numeric key per cell.
     const lo = [Infinity, Infinity, Infinity];
     const hi = [-Infinity, -Infinity, -Infinity];
-    for (let k = 0; k < n; ++k) {
+    const flying = [];  // the shown UAVs not lost
+    for (let k = 0; k < n; ++k) if (Number.isFinite(q[3 * k])) flying.push(k);
+    for (const k of flying) {
       for (let c = 0; c < 3; ++c) {
         lo[c] = Math.min(lo[c], q[3 * k + c]);
         hi[c] = Math.max(hi[c], q[3 * k + c]);
@@ -354,7 +358,7 @@ export class Pane {
     const cellOf = (k, c) => Math.floor((q[3 * k + c] - lo[c]) / r) + 1;
     const key = (x, y, z) => (x * dims[1] + y) * dims[2] + z;
     const cells = new Map();
-    for (let k = 0; k < n; ++k) {
+    for (const k of flying) {
       const c = key(cellOf(k, 0), cellOf(k, 1), cellOf(k, 2));
       const list = cells.get(c);
       if (list) list.push(k);
@@ -364,7 +368,7 @@ export class Pane {
     let count = 0;
     this.linksTruncated = false;
     const r2 = r * r;
-    outer: for (let k = 0; k < n; ++k) {
+    outer: for (const k of flying) {
       const cx = cellOf(k, 0), cy = cellOf(k, 1), cz = cellOf(k, 2);
       for (let dx = -1; dx <= 1; ++dx) for (let dy = -1; dy <= 1; ++dy) for (let dz = -1; dz <= 1; ++dz) {
         const list = cells.get(key(cx + dx, cy + dy, cz + dz));

@@ -102,5 +102,5 @@ environment:
   wind: {mean: [4, -1, 0], turbulence: moderate, altitude: 100, airspeed: 10}
 
 failures:
-  events: [{uav: 3, t: 20, mode: silent}, {uav: 7, t: 30, mode: frozen}]
+  events: [{uav: 3, t: 20, mode: silent}, {uav: 7, t: 30, mode: frozen}, {uav: 9, t: 40, mode: lost}]
   random: [{mode: silent, rate: 0.001}]
