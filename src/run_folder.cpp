@@ -72,6 +72,7 @@ std::string failure_json(const Scenario& scenario, const std::string& error,
     j["step"] = numerical->step;
     j["t"] = numerical->t;
     j["uav"] = numerical->uav;
+    j["law"] = numerical->law;
     j["quantity"] = numerical->quantity;
   }
   return j.dump(2) + "\n";

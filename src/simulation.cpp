@@ -9,6 +9,8 @@
 #include "parallel.hpp"
 #include "simd.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -59,14 +61,14 @@ static_assert(grid_min_uav <= detail::parallel_min_items);
 
 }  // namespace
 
-NumericalError::NumericalError(std::int64_t step_, double t_, std::size_t uav_,
+NumericalError::NumericalError(std::int64_t step_, double t_, std::size_t uav_, const std::string& law_,
                                const std::string& quantity_, const std::string& problem)
-    : std::runtime_error("numerical failure at step " + std::to_string(step_) + " (t = " +
-                         std::to_string(t_) + " s): UAV " + std::to_string(uav_) + ": " +
-                         problem),
+    : std::runtime_error(fmt::format("numerical failure at step {} (t = {:g} s): UAV {} under {}: {}",
+                                     step_, t_, uav_, law_, problem)),
       step(step_),
       t(t_),
       uav(uav_),
+      law(law_),
       quantity(quantity_) {}
 
 SwarmState initial_state(const Scenario& scenario, std::uint64_t seed) {
@@ -426,20 +428,21 @@ const char* non_finite_field(const VehicleState& v) {
   return nullptr;
 }
 
-/// Throws the NumericalError of the state v (with damping nu) that slot k failed to reach.
-[[noreturn]] void throw_failure(const SwarmState& state, const VehicleState& v, double nu,
-                                std::size_t k, double reach) {
+/// Throws the NumericalError of the state v (with damping nu) that slot k failed to reach,
+/// naming the laws it flew under.
+[[noreturn]] void throw_failure(const Scenario& scenario, const SwarmState& state, const VehicleState& v,
+                                double nu, std::size_t k) {
   const std::size_t uav = state.uav_id(k);
+  const std::string law = variant_name(scenario.control);
+  const double reach = scenario.simulation.max_distance;
   if (const char* field = non_finite_field(v)) {
-    throw NumericalError(state.step, state.t, uav, field, std::string(field) + " is not finite");
+    throw NumericalError(state.step, state.t, uav, law, field, std::string(field) + " is not finite");
   }
-  if (!std::isfinite(nu)) throw NumericalError(state.step, state.t, uav, "nu", "nu is not finite");
+  if (!std::isfinite(nu)) throw NumericalError(state.step, state.t, uav, law, "nu", "nu is not finite");
   for (const auto& [name, value] : {std::pair{"x", v.x}, {"y", v.y}, {"h", v.h}}) {
     if (std::abs(value) > reach) {
-      throw NumericalError(state.step, state.t, uav, name,
-                           std::string(name) + " = " + std::to_string(value) +
-                               " m is beyond simulation.max_distance = " + std::to_string(reach) +
-                               " m");
+      throw NumericalError(state.step, state.t, uav, law, name,
+                           fmt::format("{} = {:g} m is beyond simulation.max_distance = {:g} m", name, value, reach));
     }
   }
   throw std::logic_error("throw_failure: the state is healthy");
@@ -508,7 +511,7 @@ void command_and_advance(const Scenario& scenario, const SwarmState& state, Work
   ws.clamps = {};
   for (const ChunkCheck& c : checks) {
     if (c.first_failure != none) {
-      throw_failure(state, ws.next[c.first_failure], ws.nu_next[c.first_failure], c.first_failure, reach);
+      throw_failure(scenario, state, ws.next[c.first_failure], ws.nu_next[c.first_failure], c.first_failure);
     }
     ws.clamps += c.clamps;
   }

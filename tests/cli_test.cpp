@@ -219,6 +219,16 @@ TEST_F(Cli, DivergedRunIsMarkedFailedAndKeepsItsData) {
   EXPECT_FALSE(fs::exists(dir_ / "failed" / "timeseries.csv"));
 }
 
+TEST_F(Cli, ALawThatBlowsUpIsNamedWithItsUavAndStep) {
+  // Reynolds' separation at 1e308 flings UAV 0 out of the envelope in the first step.
+  const Outcome o = run("run " + case1() + " --flocking reynolds --set control.reynolds.separation=1e308 --out blown");
+  EXPECT_EQ(o.code, 6);
+  EXPECT_NE(o.err.find("error: numerical failure at step 0 (t = 0 s): UAV 0 under reynolds+lm-apf: h = "),
+            std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "blown" / "summary.json"));
+  EXPECT_NE(slurp(dir_ / "blown" / "failed.json").find("\"law\": \"reynolds+lm-apf\""), std::string::npos);
+}
+
 /// Starts `wingflock ARGS...` in dir with the environment variable `hook` set to `value`
 /// (a pause hook: the run stops itself there), output to /dev/null, and waits until it has
 /// stopped or exited. Returns its pid and whether it stopped.

@@ -506,7 +506,8 @@ TEST(Step, NonFiniteStateStopsWithTheStepTimeUavAndQuantity) {
     EXPECT_EQ(e.step, 0);
     EXPECT_EQ(e.uav, 7u);
     EXPECT_EQ(e.quantity, "h");
-    EXPECT_NE(std::string(e.what()).find("UAV 7"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("UAV 7 under proposed: h"), std::string::npos) << e.what();
+    EXPECT_EQ(e.law, "proposed");
   }
 }
 

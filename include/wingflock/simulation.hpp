@@ -112,11 +112,12 @@ struct MemoryUse {
 /// The run cannot go on: a state became non-finite or left the envelope.
 class NumericalError : public std::runtime_error {
  public:
-  NumericalError(std::int64_t step, double t, std::size_t uav, const std::string& quantity,
-                 const std::string& problem);
+  NumericalError(std::int64_t step, double t, std::size_t uav, const std::string& law,
+                 const std::string& quantity, const std::string& problem);
   std::int64_t step;     ///< step index k of the failing advance
   double t;              ///< time t_k [s]
   std::size_t uav;       ///< UAV index
+  std::string law;       ///< the laws it flew under (variant_name: a preset or flocking+avoidance)
   std::string quantity;  ///< name of the failing field: x, y, h, V, psi, hdot or nu
 };
 
@@ -130,7 +131,7 @@ class NumericalError : public std::runtime_error {
 
 /// The slot of each UAV of the initial swarm: slots[i] holds UAV i (the inverse of
 /// SwarmState::id), -1 for a UAV lost. Throws std::invalid_argument if the ids are not
-/// distinct UAVs of 0 .. initial_size() - 1, or every one of them where none can be lost.
+/// distinct UAVs of 0 .. initial_size() - 1.
 [[nodiscard]] std::vector<std::int32_t> uav_slots(const SwarmState& state);
 
 /// From this many UAVs on, step keeps the swarm in the order of the neighbour grid's cells:
