@@ -324,8 +324,8 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   reproduce->add_option("--laws", repro.laws,
                         "Variants to run instead of the ablation, comma-separated: normal, "
-                        "proposed (both required), a flocking law (with the improved APF), "
-                        "or FLOCKING+AVOIDANCE; e.g. "
+                        "proposed, a flocking law (with the improved APF), "
+                        "or FLOCKING+AVOIDANCE (Table 3 where normal and proposed are among them); e.g. "
                         "--laws normal,proposed,reynolds,olfati-saber+olfati-saber-beta")
       ->delimiter(',');
   reproduce->add_flag("!--no-figures", repro.figures, "Skip the figures");

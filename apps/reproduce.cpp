@@ -82,31 +82,37 @@ int run_reproduce(const ReproduceOptions& options) {
     throw OutputError(fmt::format("{}: cannot create the folder: {}", out.string(),
                                   ec ? ec.message() : "unknown error"));
   }
-  write_text_file(out / "table3.csv", table3_csv(r));
-  write_text_file(out / "table3_paired.csv", table3_paired_csv(r));
   std::string preface;
   for (const std::string& set : options.sets) preface += fmt::format("Override in every run: `{}`.\n", set);
   if (!preface.empty()) preface += "\n";
-  write_text_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r));
+  const bool table3 = r.has_paper_methods();  // Table 3 pairs the paper's two methods
+  if (table3) {
+    write_text_file(out / "table3.csv", table3_csv(r));
+    write_text_file(out / "table3_paired.csv", table3_paired_csv(r));
+    write_text_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r));
+  }
+  const std::string compared = (options.laws.empty() ? "# Ablation\n\n" : "# The laws compared\n\n") +
+                               preface + ablation_markdown(r);
   write_text_file(out / "ablation.csv", ablation_csv(r));
-  write_text_file(out / "ablation.md",
-                  (options.laws.empty() ? "# Ablation\n\n" : "# The laws compared\n\n") + preface +
-                      ablation_markdown(r));
+  write_text_file(out / "ablation.md", compared);
 
-  // One representative seed per case, both methods, as run folders, figures and a replay.
+  // One representative seed per case, the two shown variants, as run folders, figures and a
+  // replay.
+  const auto [first, second] = r.shown();
   std::string figures_note;
   const std::optional<std::string> viewer = load_viewer(viewer_path());
   std::vector<std::string> replays;
   for (std::size_t c = 0; c < r.cases.size(); ++c) {
     const std::uint64_t seed = representative_seed(r, c);
     std::vector<fs::path> runs;
-    for (const char* method : {"normal", "proposed"}) {
+    for (const std::size_t v : {first, second}) {
+      if (v == first && !runs.empty()) break;  // a single variant
       std::vector<Override> overrides = common;
-      const auto& own = variants[r.variant(method)].overrides;
+      const auto& own = variants[v].overrides;
       overrides.insert(overrides.end(), own.begin(), own.end());
       Scenario sc = load_scenario_file(files[c], overrides);
       sc.simulation.seed = seed;
-      runs.push_back(out / "runs" / fmt::format("{}-{}-seed{}", r.cases[c], method, seed));
+      runs.push_back(out / "runs" / fmt::format("{}-{}-seed{}", r.cases[c], variants[v].name, seed));
       (void)run_to_folder(sc, runs.back());
     }
     if (viewer) {
@@ -117,8 +123,9 @@ int run_reproduce(const ReproduceOptions& options) {
     const fs::path script = options.plot_script.empty()
                                 ? fs::path(WINGFLOCK_SOURCE_DIR) / "scripts" / "plot"
                                 : fs::path(options.plot_script);
-    const std::string cmd = fmt::format("{} {} {} --out {}", quoted(script), quoted(runs[0]),
-                                        quoted(runs[1]), quoted(out / "figures" / r.cases[c]));
+    std::string folders;
+    for (const fs::path& run : runs) folders += quoted(run) + " ";
+    const std::string cmd = fmt::format("{} {}--out {}", quoted(script), folders, quoted(out / "figures" / r.cases[c]));
     const int status = std::system(cmd.c_str());
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
       figures_note = fmt::format(
@@ -129,13 +136,15 @@ int run_reproduce(const ReproduceOptions& options) {
 
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  fmt::print("{}\n", plain_text(table3_markdown(r)));  // the files keep the Markdown
+  // The files keep the Markdown. Without the paper's two methods there is no Table 3.
+  fmt::print("{}\n", plain_text(table3 ? table3_markdown(r) : ablation_markdown(r)));
   fmt::print("{} runs ({} seeds x {} variants x {} cases) in {:.1f} s, {:.1f} s in all.\n",
              r.runs.size(), r.seeds.size(), r.variants.size(), r.cases.size(), run_seconds, total);
-  fmt::print("Tables, ablation, representative runs{}: {}\n", options.figures ? " and figures" : "",
-             out.string());
+  fmt::print("{}, representative runs{}: {}\n", table3 ? "Tables, ablation" : "The laws compared",
+             options.figures ? " and figures" : "", out.string());
   if (viewer) {
-    fmt::print("3D replays, normal | proposed (open in a browser): {}\n", fmt::join(replays, ", "));
+    fmt::print("3D replays, {} | {} (open in a browser): {}\n", variants[first].name, variants[second].name,
+               fmt::join(replays, ", "));
   } else {
     fmt::print("3D replays: not written ({})\n", viewer_missing);
   }

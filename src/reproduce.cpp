@@ -82,13 +82,6 @@ std::vector<Variant> law_variants(const std::vector<std::string>& names) {
     }
     out.push_back(std::move(v));
   }
-  for (const char* method : {"normal", "proposed"}) {
-    if (std::none_of(out.begin(), out.end(), [&](const Variant& v) { return v.name == method; })) {
-      throw std::invalid_argument(fmt::format(
-          "`{}` is missing: Table 3 compares the paper's two methods, so the list must hold "
-          "`normal` and `proposed`", method));
-    }
-  }
   return out;
 }
 
@@ -107,6 +100,18 @@ std::size_t Reproduction::variant(const std::string& name) const {
     if (variants[v].name == name) return v;
   }
   throw std::out_of_range("no variant " + name);
+}
+
+bool Reproduction::has_paper_methods() const {
+  const auto has = [&](const char* name) {
+    return std::any_of(variants.begin(), variants.end(), [&](const Variant& v) { return v.name == name; });
+  };
+  return has("normal") && has("proposed");
+}
+
+std::pair<std::size_t, std::size_t> Reproduction::shown() const {
+  if (has_paper_methods()) return {variant("normal"), variant("proposed")};
+  return {0, std::min<std::size_t>(1, variants.size() - 1)};
 }
 
 Reproduction run_reproduction(const std::vector<std::filesystem::path>& scenario_files,
@@ -363,7 +368,7 @@ std::string ablation_markdown(const Reproduction& r) {
 }
 
 std::uint64_t representative_seed(const Reproduction& r, std::size_t c) {
-  const auto [vn, vp] = paper_methods(r);
+  const auto [vn, vp] = r.shown();
   const MetricColumn& e_q = table3_metrics()[1];
   const auto median = [](std::vector<double> x) {
     std::sort(x.begin(), x.end());

@@ -521,6 +521,22 @@ TEST_F(Cli, ReproduceComparesTheLawsItIsGiven) {
     EXPECT_NE(md.find(row), std::string::npos) << row;
   }
   EXPECT_TRUE(fs::exists(dir_ / "laws" / "table3.md"));
+
+  // Laws without the paper's two: their comparison, its representative runs, no Table 3.
+  const Outcome others = run("reproduce --seeds 2 --no-figures --out others --set simulation.duration=4 "
+                             "--scenarios " + paper + " --laws reynolds,olfati-saber");
+  ASSERT_EQ(others.code, 0) << others.err;
+  EXPECT_NE(others.out.find("reynolds+lm-apf"), std::string::npos) << others.out;
+  EXPECT_NE(slurp(dir_ / "others" / "ablation.md").find("| olfati-saber+lm-apf |"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "others" / "table3.md"));
+  EXPECT_FALSE(fs::exists(dir_ / "others" / "table3.csv"));
+  std::vector<std::string> shown;
+  for (const auto& e : fs::directory_iterator(dir_ / "others" / "runs")) shown.push_back(e.path().filename().string());
+  std::sort(shown.begin(), shown.end());
+  ASSERT_EQ(shown.size(), 4u);  // two cases, two laws
+  EXPECT_TRUE(shown[0].starts_with("case1-olfati-saber+lm-apf-seed")) << shown[0];
+  EXPECT_TRUE(shown[1].starts_with("case1-reynolds+lm-apf-seed")) << shown[1];
+
   const Outcome bad = run("reproduce --seeds 2 --no-figures --out bad --scenarios " + paper +
                           " --laws normal,proposed,olfati-sabre");
   EXPECT_EQ(bad.code, 2);

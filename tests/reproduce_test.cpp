@@ -148,7 +148,7 @@ TEST(Reproduce, LawsAreNamedAsPairingsAndCheckedByName) {
   EXPECT_EQ(refused({"normal", "proposed", "reynolds+apff"}),
             "`apff` is not an avoidance law (expected one of apf, lm-apf, olfati-saber-beta); did "
             "you mean `apf`?");
-  EXPECT_EQ(refused({"normal", "reynolds"}).find("`proposed` is missing"), 0u);
+  EXPECT_EQ(refused({"normal", "reynolds"}), "accepted");  // Table 3 is then left out
   EXPECT_EQ(refused({"normal", "proposed", "normal"}), "`normal` is named twice");
 
   // A reproduction of them: every variant's row in the tables, Table 3 as before.
@@ -159,6 +159,8 @@ TEST(Reproduce, LawsAreNamedAsPairingsAndCheckedByName) {
   const std::string md = ablation_markdown(r);
   for (const std::string& name : names) EXPECT_NE(md.find("| " + name + " |"), std::string::npos) << name;
   EXPECT_NE(table3_csv(r).find("case1,proposed,Lambda,"), std::string::npos);
+  EXPECT_TRUE(r.has_paper_methods());
+  EXPECT_EQ(r.shown(), std::pair(r.variant("normal"), r.variant("proposed")));
   EXPECT_NE(r.at(0, 2, 0).e_q_bar, r.at(0, 3, 0).e_q_bar);  // the laws really differ
 }
 

@@ -38,9 +38,9 @@ struct Variant {
 
 /// The variants `reproduce --laws` names, in its order: a preset (`normal`, `proposed`), a
 /// pairing `<flocking>+<avoidance>`, or a flocking law alone, which takes the paper's
-/// improved APF (`<flocking>+lm-apf`); named as variant_name names the pairing. Table 3 compares the paper's two methods, so both must
-/// be among them. Throws std::invalid_argument naming an unknown law (with the likeliest one
-/// meant), a repeated name, or a missing method.
+/// improved APF (`<flocking>+lm-apf`); named as variant_name names the pairing. Throws
+/// std::invalid_argument naming an unknown law (with the likeliest one meant), or a repeated
+/// name.
 [[nodiscard]] std::vector<Variant> law_variants(const std::vector<std::string>& names);
 
 /// One row of the paper's Table 3 (docs/model.md §6).
@@ -81,6 +81,11 @@ struct Reproduction {
     return runs[(c * variants.size() + v) * seeds.size() + s];
   }
   [[nodiscard]] std::size_t variant(const std::string& name) const;  ///< index by name
+  /// Whether the paper's two methods are among the variants: Table 3 compares them.
+  [[nodiscard]] bool has_paper_methods() const;
+  /// The two variants a reproduction draws and replays side by side: the paper's methods where
+  /// both are there, else the first two (the first twice where there is one).
+  [[nodiscard]] std::pair<std::size_t, std::size_t> shown() const;
 
   /// The metric `key`'s values over the seeds of case c and variant v summarised, with the
   /// interval its domain calls for; computed once (a bootstrap takes milliseconds, and the
@@ -125,8 +130,8 @@ struct Reproduction {
 /// underlined, `<br>` as " / " and `**bold**` as plain; every other line as it is.
 [[nodiscard]] std::string plain_text(std::string_view markdown);
 
-/// The seed of case c whose e_q_bar under both paper methods lies nearest the medians (in
-/// units of each method's standard deviation): a typical run to draw.
+/// The seed of case c whose e_q_bar under both shown variants (Reproduction::shown) lies
+/// nearest the medians (in units of each variant's standard deviation): a typical run to draw.
 [[nodiscard]] std::uint64_t representative_seed(const Reproduction& r, std::size_t c);
 
 }  // namespace wingflock
