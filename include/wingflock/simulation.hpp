@@ -40,8 +40,8 @@ struct SwarmState {
   [[nodiscard]] std::size_t uav_id(std::size_t k) const {
     return id.empty() ? k : static_cast<std::size_t>(id[k]);
   }
-  /// The UAVs the swarm started with: uav.size() unless some were lost since. The state's
-  /// arrays by UAV id (comms, wind, failures) have this size.
+  /// The UAVs the swarm started with: uav.size() unless some were lost since. UAVs are lost
+  /// only under failures, whose arrays by UAV id keep this size (as do comms' and wind's).
   [[nodiscard]] std::size_t initial_size() const {
     return failures.at.empty() ? uav.size() : failures.at.size();
   }
