@@ -91,7 +91,9 @@ TEST(Failures, ALostUavLeavesTheSwarmAndEveryMetric) {
     const bool lost = t >= 5.0;
     step(sc, state, ws);
     ASSERT_EQ(state.uav.size(), lost ? 19u : 20u);
-    for (std::size_t s = 0; s < state.uav.size(); ++s) ASSERT_NE(state.uav_id(s), lost ? 4u : 20u);
+    if (lost) {
+      for (std::size_t s = 0; s < state.uav.size(); ++s) ASSERT_NE(state.uav_id(s), 4u);
+    }
     for (const std::int32_t from : ws.heard_from) ASSERT_GE(from, 0);  // nothing heard from it
     // The step's metrics are those of the UAVs that flew it: kappa's 1/N and the means too.
     const StepMetrics m = measure_step(sc, view_of_step(ws, t, state.uav), scratch);
