@@ -92,6 +92,7 @@ add_library(wingflock
   src/comms.cpp
   src/failures.cpp
   src/flocking.cpp
+  src/laws.cpp
   src/leader.cpp
   src/metrics.cpp
   src/neighbors.cpp

@@ -126,8 +126,8 @@ struct ScenarioOptions {
 void print_metrics(const Scenario& sc, const RunResult& r) {
   const RunMetrics& m = r.metrics;
   fmt::print("{} | {} ({} flocking + {}) | seed {} | {} UAVs | {} steps of {} s | {:.3f} s wall\n",
-             sc.name, variant_name(sc.control), to_string(sc.control.flocking),
-             to_string(sc.control.avoidance), sc.simulation.seed, sc.swarm.n_uav,
+             sc.name, variant_name(sc.control), sc.control.flocking->name,
+             sc.control.avoidance->name, sc.simulation.seed, sc.swarm.n_uav,
              sc.simulation.steps(), sc.simulation.dt, r.wall_time_s);
   fmt::print("  kappa_bar {:.4f}   e_q_bar {:.3f} m   e_h_bar {:.3f} m   Lambda {:.2f} % of steps connected\n",
              m.kappa_bar, m.e_q_bar, m.e_h_bar, 100.0 * m.Lambda);
@@ -249,7 +249,7 @@ int cmd_check(const ScenarioOptions& opts) {
   const Scenario sc = opts.load();
   fmt::print("{}: ok: scenario `{}`, {} UAVs, {} steps of {} s, {} flocking + {}, {} obstacle(s)\n",
              opts.file, sc.name, sc.swarm.n_uav, sc.simulation.steps(), sc.simulation.dt,
-             to_string(sc.control.flocking), to_string(sc.control.avoidance),
+             sc.control.flocking->name, sc.control.avoidance->name,
              sc.obstacles.size());
   return cli::exit_ok;
 }

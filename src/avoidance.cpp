@@ -2,12 +2,15 @@
 
 #include "laws.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <variant>
 
 #include <Eigen/Cholesky>
 
 #include <algorithm>
+#include <array>
 
 namespace wingflock {
 
@@ -125,5 +128,153 @@ Vec3 shill_acceleration(const ShillParams& params, std::span<const Obstacle> obs
   }
   return matched / params.tau;
 }
+
+// The avoidance laws' registrations. Each block function is compiled with the obstacle field
+// inlined (`flatten`), and reads its parameters into locals once: the stores to u and nu could
+// otherwise alias them, and they would be loaded again for every UAV.
+
+namespace detail {
+
+namespace {
+
+[[gnu::flatten]] void apf_block(const ControlParams& cp, std::span<const Obstacle> obstacles,
+                                std::span<const Vec3> q, std::span<const Vec3>, std::span<double>,
+                                Vec3* __restrict u) {
+  const ApfParams g = cp.law<ApfParams>();
+  const ObstaclePotentialParams potential = cp.potential;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    u[k] += apf_acceleration(g, obstacle_field(potential, obstacles, q[k]));
+  }
+}
+
+[[gnu::flatten]] void lm_apf_block(const ControlParams& cp, std::span<const Obstacle> obstacles,
+                                   std::span<const Vec3> q, std::span<const Vec3>,
+                                   std::span<double> nu, Vec3* __restrict u) {
+  const LmApfParams g = cp.law<LmApfParams>();
+  const ObstaclePotentialParams potential = cp.potential;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    u[k] += lm_apf_acceleration(g, obstacle_field(potential, obstacles, q[k]), nu[k]);
+  }
+}
+
+[[gnu::flatten]] void beta_block(const ControlParams& cp, std::span<const Obstacle> obstacles,
+                                 std::span<const Vec3> q, std::span<const Vec3> p, std::span<double>,
+                                 Vec3* __restrict u) {
+  const BetaAgentParams g = cp.law<BetaAgentParams>();
+  const double epsilon = cp.law<OlfatiSaberParams>().epsilon;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    u[k] += beta_agent_acceleration(g, epsilon, obstacles, q[k], p[k]);
+  }
+}
+
+[[gnu::flatten]] void shill_block(const ControlParams& cp, std::span<const Obstacle> obstacles,
+                                  std::span<const Vec3> q, std::span<const Vec3> p, std::span<double>,
+                                  Vec3* __restrict u) {
+  const ShillParams g = cp.law<ShillParams>();
+  for (std::size_t k = 0; k < q.size(); ++k) u[k] += shill_acceleration(g, obstacles, q[k], p[k]);
+}
+
+BlockProblem lm_apf_relations(const LmApfParams& g) {
+  if (g.nu_min <= g.nu_init && g.nu_init <= g.nu_max) return BlockProblem{};
+  return BlockProblem{"nu_init",
+                      fmt::format("{} is outside [control.lm_apf.nu_min, control.lm_apf.nu_max] = [{}, {}] "
+                                  "(expected nu_min <= nu_init <= nu_max)",
+                                  g.nu_init, g.nu_min, g.nu_max)};
+}
+
+BlockProblem beta_relations(const BetaAgentParams& g) {
+  if (g.d_beta < g.r_beta) return BlockProblem{};
+  return BlockProblem{"d_beta", fmt::format("{} is not below control.olfati_saber_beta.r_beta = {} "
+                                            "(expected d_beta < r_beta) [m]", g.d_beta, g.r_beta)};
+}
+
+constexpr std::array<const char*, 1> reads_potential{"control.potential"};
+constexpr std::array<const char*, 1> reads_epsilon{"control.olfati_saber.epsilon"};
+
+}  // namespace
+
+const AvoidanceLaw& apf_law() {
+  static constexpr std::array fields{
+      param<&ApfParams::c3>("c3", checks::nonnegative, "", "gain c_3 of -c_3 grad U_o (eq. 12)"),
+  };
+  static constexpr ParamBlock block = param_block<ApfParams>("apf", fields);
+  static constexpr AvoidanceLaw law{
+      {"apf", "basic APF: the gradient of the obstacles' repulsive potential (eq. 11-12)", &block,
+       reads_potential},
+      apf_block};
+  return law;
+}
+
+const AvoidanceLaw& lm_apf_law() {
+  using P = LmApfParams;
+  static constexpr std::array fields{
+      param<&P::c_o>("c_o", checks::nonnegative, "1/s^2",
+                     "gain c_o of the damped Newton step (eq. 22; the paper gives no value, docs/model.md §4)"),
+      param<&P::nu_init>("nu_init", checks::positive, "1/s^2",
+                         "damping nu at t = 0 (within [nu_min, nu_max])"),
+      param<&P::nu_min>("nu_min", checks::positive, "1/s^2", "lower bound of nu (Algorithm 1)"),
+      param<&P::nu_max>("nu_max", checks::positive, "1/s^2", "upper bound of nu (Algorithm 1)"),
+      param<&P::max_iterations>("max_iterations", checks::at_least_one, "",
+                                "cap on Algorithm 1's steps per call"),
+  };
+  static constexpr ParamBlock block = param_block<P, lm_apf_relations>("lm_apf", fields);
+  static constexpr AvoidanceLaw law{
+      {"lm-apf",
+       "improved APF: a Levenberg-Marquardt-damped Newton step on the repulsive potential "
+       "(eq. 22, Algorithm 1; the paper's method)",
+       &block, reads_potential},
+      lm_apf_block};
+  return law;
+}
+
+const AvoidanceLaw& beta_agents_law() {
+  using P = BetaAgentParams;
+  static constexpr std::array fields{
+      param<&P::c1_beta>("c1_beta", checks::nonnegative, "1/s^2",
+                         "gain of the beta gradient term c1_beta phi_b n_k"),
+      param<&P::c2_beta>("c2_beta", checks::nonnegative, "1/s",
+                         "gain of the beta consensus term c2_beta b_k (p_k - p)"),
+      param<&P::d_beta>("d_beta", checks::positive, "m",
+                        "distance d' kept from an obstacle's surface (below r_beta)"),
+      param<&P::r_beta>("r_beta", checks::positive, "m",
+                        "range r' within which an obstacle's beta-agent is seen"),
+      param<&P::h>("h", checks::open_unit, "", "plateau h of the beta bump function"),
+  };
+  static constexpr ParamBlock block = param_block<P, beta_relations>("olfati_saber_beta", fields);
+  // The beta-agents' sigma-norm is the alpha-lattice's.
+  static constexpr AvoidanceLaw law{
+      {"olfati-saber-beta",
+       "Olfati-Saber (2006), Algorithm 3: each obstacle seen as a beta-agent on its "
+       "surface, kept at d' with the velocity towards it taken away (docs/laws.md)",
+       &block, reads_epsilon},
+      beta_block};
+  return law;
+}
+
+const AvoidanceLaw& shill_law() {
+  using P = ShillParams;
+  static constexpr std::array fields{
+      param<&P::r0_shill>("r0_shill", checks::nonnegative, "m",
+                          "the braking curve starts this far from an obstacle's surface"),
+      param<&P::v_shill>("v_shill", checks::nonnegative, "m/s",
+                         "the shill's speed, away from the obstacle along the surface's normal"),
+      param<&P::p_shill>("p_shill", checks::positive, "1/s",
+                         "slope p_shill of the braking curve near its start"),
+      param<&P::a_shill>("a_shill", checks::positive, "m/s^2",
+                         "deceleration a_shill of the braking curve"),
+      param<&P::tau>("tau", checks::positive, "s",
+                     "time constant of the acceleration towards the shill's velocity"),
+  };
+  static constexpr ParamBlock block = param_block<P>("shill", fields);
+  static constexpr AvoidanceLaw law{
+      {"shill",
+       "Vasarhelyi et al. (2018): a shill agent on each obstacle's surface, flying "
+       "away from it, whose velocity is matched under a braking curve (docs/laws.md)",
+       &block, {}},
+      shill_block};
+  return law;
+}
+
+}  // namespace detail
 
 }  // namespace wingflock

@@ -5,6 +5,7 @@
 #include "laws.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -16,11 +17,18 @@ namespace {
 
 using detail::leader_position_error;
 
+/// The paper's two laws, which share their sums and their pass over the pairs.
+enum class Paper { normal, altitude_consensus };
+
+template <Paper method>
+using Gains =
+    std::conditional_t<method == Paper::normal, NormalFlockingParams, AltitudeConsensusParams>;
+
 /// q_i - q_j as the pair potential of the flocking law sees it: in 3D for normal flocking,
 /// horizontal (third component zero) for altitude consensus.
-template <FlockingMethod method>
+template <Paper method>
 Vec3 potential_delta(const Vec3& delta) {
-  if constexpr (method == FlockingMethod::normal) {
+  if constexpr (method == Paper::normal) {
     return delta;
   } else {
     return {delta.x(), delta.y(), 0.0};
@@ -30,11 +38,11 @@ Vec3 potential_delta(const Vec3& delta) {
 /// grad U_f of q_i - q_j as the flocking law sees it (potential_delta), from the squares the
 /// neighbour test forms: horizontal2 = dx^2 + dy^2 and s2 = horizontal2 + dz^2, the squared
 /// norms of the horizontal and the 3D delta (squared_norm's order; + 0^2 changes no bit).
-template <FlockingMethod method>
+template <Paper method>
 [[gnu::always_inline]] inline Vec3 potential_gradient(const PairGradient& gradient_of,
                                                       const Vec3& delta, double horizontal2,
                                                       double s2) {
-  if constexpr (method == FlockingMethod::normal) {
+  if constexpr (method == Paper::normal) {
     return gradient_of(delta, s2);
   } else {
     return gradient_of(potential_delta<method>(delta), horizontal2);
@@ -43,7 +51,7 @@ template <FlockingMethod method>
 
 /// UAV i's sums from its row. The sums and the laws are inlined into their callers (once per
 /// UAV and step), so the sums pass to the law in registers.
-template <FlockingMethod method>
+template <Paper method>
 [[gnu::always_inline]] inline NeighbourSums sums_of_row(const ControlParams& cp, const Kinematics& kin,
                                                        const NeighborGraph& graph, std::size_t i) {
   // Local sums, not the returned object's: those the compiler keeps in registers.
@@ -52,7 +60,7 @@ template <FlockingMethod method>
   const PairGradient gradient_of(cp.d, cp.s_min);
   for (const std::int32_t jj : graph.of(i)) {
     const auto j = static_cast<std::size_t>(jj);
-    if constexpr (method == FlockingMethod::altitude_consensus) q += kin.q[j];
+    if constexpr (method == Paper::altitude_consensus) q += kin.q[j];
     p += kin.p[j];
     const Vec3 delta = qi - kin.q[j];
     const double horizontal2 = delta.x() * delta.x() + delta.y() * delta.y();
@@ -65,7 +73,7 @@ template <FlockingMethod method>
 /// Never inlined: inlined by the link-time optimiser into the step's sense pass, it shares that
 /// pass's registers, and the paper-size steps slow down. With `nearest` it also keeps each
 /// UAV's nearest neighbour in nearest2; without, nearest2 is not touched.
-template <FlockingMethod method, bool nearest>
+template <Paper method, bool nearest>
 [[gnu::noinline]] void pass_over_pairs(const ControlParams& cp, const Kinematics& kin,
                                        std::span<NeighbourSums> sums, BitGraph& graph,
                                        std::span<double> nearest2) {
@@ -88,7 +96,7 @@ template <FlockingMethod method, bool nearest>
   // their rows, before its own row adds its j > v: ascending j throughout, from zero, as
   // sums_of_row. grad U_f(q_j - q_i) = -grad U_f(q_i - q_j) exactly, and s - g = s + (-g).
   // Normal flocking needs no sum of positions.
-  constexpr bool sum_q = method == FlockingMethod::altitude_consensus;
+  constexpr bool sum_q = method == Paper::altitude_consensus;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 qi = q[i], pi = p[i];
     NeighbourSums si = out[i];
@@ -133,10 +141,10 @@ template <FlockingMethod method, bool nearest>
 
 /// Normal 3D flocking (eq. 8-13) without f_o:
 /// -c1 sum_j (p_i - p_j) - c2 sum_j grad U_f(||q_i - q_j||) - c4 (p_i - p_L) - c5 (q_i - q_L).
-[[gnu::always_inline]] inline Vec3 normal_flocking(const ControlParams& cp, const Kinematics& kin,
+[[gnu::always_inline]] inline Vec3 normal_flocking(const ControlParams& cp,
+                                                   const NormalFlockingParams& g, const Kinematics& kin,
                                                    const NeighbourSums& sums, const LeaderSample& leader,
                                                    std::size_t i) {
-  const NormalFlockingParams& g = cp.normal;
   const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j)
   return -g.c1 * consensus - g.c2 * sums.potential - g.c4 * (kin.p[i] - leader.p) -
          g.c5 * leader_position_error(cp, kin.q[i] - leader.q);
@@ -145,10 +153,10 @@ template <FlockingMethod method, bool nearest>
 /// Altitude-consensus flocking (eq. 18-21) without f_o. Horizontal channel: consensus and
 /// pair potential on [x, y], local averages over N_i and i itself (eq. 19-20) tracking the
 /// leader. Vertical channel: altitude and climb-rate consensus plus leader feedback.
-[[gnu::always_inline]] inline Vec3 altitude_consensus(const ControlParams& cp, const Kinematics& kin,
-                                                      const NeighbourSums& sums,
+[[gnu::always_inline]] inline Vec3 altitude_consensus(const ControlParams& cp,
+                                                      const AltitudeConsensusParams& g,
+                                                      const Kinematics& kin, const NeighbourSums& sums,
                                                       const LeaderSample& leader, std::size_t i) {
-  const AltitudeConsensusParams& g = cp.altitude_consensus;
   const Vec3 consensus = sums.degree * kin.p[i] - sums.p;  // sum_j (p_i - p_j): xy for eq. 18, z for eq. 21
   const Vec3 spacing = sums.degree * kin.q[i] - sums.q;    // sum_j (q_i - q_j), z used by eq. 21
   const double share = 1.0 / (sums.degree + 1.0);  // the local averages over N_i and i itself
@@ -170,14 +178,15 @@ template <FlockingMethod method, bool nearest>
 /// else from the rows; the sums and the law inlined, so the sums pass to the law in registers.
 /// Everything it calls is inlined (`flatten`: the pair gradient too); u is restrict, since a
 /// store to it could otherwise alias the gains and the snapshot, loaded again for every UAV.
-template <FlockingMethod method>
+template <Paper method>
 [[gnu::flatten]] void accelerate(const FlockingInputs& in, std::size_t from, std::size_t to,
                                  Vec3* __restrict u) {
+  const auto& gains = in.params.law<Gains<method>>();
   const auto law = [&](const NeighbourSums& sums, std::size_t i) {
-    if constexpr (method == FlockingMethod::normal) {
-      return normal_flocking(in.params, in.kin, sums, in.leader, i);
+    if constexpr (method == Paper::normal) {
+      return normal_flocking(in.params, gains, in.kin, sums, in.leader, i);
     } else {
-      return altitude_consensus(in.params, in.kin, sums, in.leader, i);
+      return altitude_consensus(in.params, gains, in.kin, sums, in.leader, i);
     }
   };
   if (!in.sums.empty()) {
@@ -200,7 +209,7 @@ void accelerate_given(const FlockingInputs& in, std::size_t from, std::size_t to
 }
 
 /// The pass with the nearest neighbours where nearest2 is given, without where it is empty.
-template <FlockingMethod method>
+template <Paper method>
 void pairs(const ControlParams& cp, const Kinematics& kin, std::span<NeighbourSums> sums,
            BitGraph& graph, std::span<double> nearest2) {
   if (nearest2.empty()) {
@@ -212,83 +221,106 @@ void pairs(const ControlParams& cp, const Kinematics& kin, std::span<NeighbourSu
 
 }  // namespace
 
-const FlockingLaw& flocking_law(FlockingMethod method) {
-  static constexpr FlockingLaw normal{pairs<FlockingMethod::normal>, accelerate<FlockingMethod::normal>};
-  static constexpr FlockingLaw altitude{pairs<FlockingMethod::altitude_consensus>,
-                                        accelerate<FlockingMethod::altitude_consensus>};
-  switch (method) {
-    case FlockingMethod::normal: return normal;
-    case FlockingMethod::altitude_consensus: return altitude;
-    case FlockingMethod::reynolds: return detail::reynolds_law();
-    case FlockingMethod::olfati_saber: return detail::olfati_saber_law();
-    case FlockingMethod::vasarhelyi: return detail::vasarhelyi_law();
-    case FlockingMethod::external: {
-      static constexpr FlockingLaw given{nullptr, accelerate_given};
-      return given;
-    }
-  }
-  return normal;
+namespace detail {
+
+const FlockingLaw& normal_law() {
+  using P = NormalFlockingParams;
+  static constexpr std::array fields{
+      param<&P::c1>("c1", checks::nonnegative, "1/s", "velocity consensus c_1 (eq. 9)"),
+      param<&P::c2>("c2", checks::nonnegative, "m^2/s^2", "pair potential c_2 (eq. 9)"),
+      param<&P::c4>("c4", checks::nonnegative, "1/s", "leader velocity feedback c_4 (eq. 13)"),
+      param<&P::c5>("c5", checks::nonnegative, "1/s^2", "leader position feedback c_5 (eq. 13)"),
+  };
+  static constexpr ParamBlock block = param_block<P>("normal", fields);
+  static constexpr FlockingLaw law{
+      {"normal",
+       "Olfati-Saber-style 3D flocking: velocity consensus, pair potential and leader feedback "
+       "in 3D (eq. 8-13; the paper's baseline)",
+       &block, {}},
+      pairs<Paper::normal>,
+      accelerate<Paper::normal>};
+  return law;
+}
+
+const FlockingLaw& altitude_consensus_law() {
+  using P = AltitudeConsensusParams;
+  static constexpr std::array fields{
+      param<&P::c_p>("c_p", checks::nonnegative, "1/s", "horizontal velocity consensus c_p (eq. 18)"),
+      param<&P::c_q>("c_q", checks::nonnegative, "m^2/s^2", "horizontal pair potential c_q (eq. 18)"),
+      param<&P::c_ql>("c_ql", checks::nonnegative, "1/s^2",
+                      "local-average position tracking c_q^l (eq. 18; Table 2 is ambiguous, docs/model.md §3)"),
+      param<&P::c_pl>("c_pl", checks::nonnegative, "1/s",
+                      "local-average velocity tracking c_p^l (eq. 18)"),
+      param<&P::c_hd>("c_hd", checks::nonnegative, "1/s", "climb-rate consensus c_hdot (eq. 21)"),
+      param<&P::c_h>("c_h", checks::nonnegative, "1/s^2", "altitude consensus c_h (eq. 21)"),
+      param<&P::c_hdl>("c_hdl", checks::nonnegative, "1/s",
+                       "leader climb-rate feedback c_hdot^l (eq. 21)"),
+      param<&P::c_hl>("c_hl", checks::nonnegative, "1/s^2", "leader altitude feedback c_h^l (eq. 21)"),
+  };
+  static constexpr ParamBlock block = param_block<P>("altitude_consensus", fields);
+  static constexpr FlockingLaw law{
+      {"altitude-consensus",
+       "horizontal flocking tracking the local average, with altitude and climb-rate consensus "
+       "(eq. 17-21; the paper's method)",
+       &block, {}},
+      pairs<Paper::altitude_consensus>,
+      accelerate<Paper::altitude_consensus>};
+  return law;
+}
+
+}  // namespace detail
+
+const FlockingLaw& external_law() {
+  static constexpr FlockingLaw law{
+      {"external", "a law given in code (ControlParams::external; the Python package's controllers)",
+       nullptr, {}},
+      nullptr,
+      accelerate_given};
+  return law;
 }
 
 NeighbourSums neighbour_sums(const ControlParams& params, const Kinematics& kin,
                              const NeighborGraph& graph, std::size_t i) {
-  switch (params.flocking) {
-    case FlockingMethod::normal:
-      return sums_of_row<FlockingMethod::normal>(params, kin, graph, i);
-    case FlockingMethod::altitude_consensus:
-      return sums_of_row<FlockingMethod::altitude_consensus>(params, kin, graph, i);
-    case FlockingMethod::reynolds:
-    case FlockingMethod::olfati_saber:
-    case FlockingMethod::vasarhelyi:
-    case FlockingMethod::external:
-      break;  // no sums
+  if (params.flocking == &detail::normal_law()) {
+    return sums_of_row<Paper::normal>(params, kin, graph, i);
   }
-  return {};
+  if (params.flocking == &detail::altitude_consensus_law()) {
+    return sums_of_row<Paper::altitude_consensus>(params, kin, graph, i);
+  }
+  return {};  // no sums
 }
 
 void neighbours_and_sums(const ControlParams& params, const Kinematics& kin,
                          std::span<NeighbourSums> sums, BitGraph& graph, std::span<double> nearest2) {
-  flocking_law(params.flocking).pairs(params, kin, sums, graph, nearest2);
+  params.flocking->pairs(params, kin, sums, graph, nearest2);
 }
 
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighbourSums& sums, const LeaderSample& leader, std::size_t i) {
-  switch (params.flocking) {
-    case FlockingMethod::normal:
-      return normal_flocking(params, kin, sums, leader, i);
-    case FlockingMethod::altitude_consensus:
-      return altitude_consensus(params, kin, sums, leader, i);
-    case FlockingMethod::reynolds:
-    case FlockingMethod::olfati_saber:
-    case FlockingMethod::vasarhelyi:
-    case FlockingMethod::external:
-      break;  // no sums
+  if (params.flocking == &detail::normal_law()) {
+    return normal_flocking(params, params.law<NormalFlockingParams>(), kin, sums, leader, i);
   }
-  return Vec3::Zero();
+  if (params.flocking == &detail::altitude_consensus_law()) {
+    return altitude_consensus(params, params.law<AltitudeConsensusParams>(), kin, sums, leader, i);
+  }
+  return Vec3::Zero();  // no sums
 }
 
 Vec3 flocking_acceleration(const ControlParams& params, const Kinematics& kin,
                            const NeighborGraph& graph, const LeaderSample& leader,
                            std::size_t i) {
   Vec3 u;
-  flocking_law(params.flocking).accelerate(FlockingInputs{params, kin, graph, {}, leader, {}}, i, i + 1, &u);
+  params.flocking->accelerate(FlockingInputs{params, kin, graph, {}, leader, {}}, i, i + 1, &u);
   return u;
 }
 
 Vec3 avoidance_acceleration(const ControlParams& params, std::span<const Obstacle> obstacles,
                             const Vec3& q, const Vec3& p, double& nu) {
-  if (obstacles.empty()) return Vec3::Zero();
-  switch (params.avoidance) {
-    case AvoidanceMethod::apf:
-      return apf_acceleration(params.apf, obstacle_field(params.potential, obstacles, q));
-    case AvoidanceMethod::lm_apf:
-      return lm_apf_acceleration(params.lm_apf, obstacle_field(params.potential, obstacles, q), nu);
-    case AvoidanceMethod::beta_agents:
-      return beta_agent_acceleration(params.beta, params.olfati_saber.epsilon, obstacles, q, p);
-    case AvoidanceMethod::shill:
-      return shill_acceleration(params.shill, obstacles, q, p);
+  Vec3 u = Vec3::Zero();
+  if (!obstacles.empty()) {
+    params.avoidance->accelerate(params, obstacles, {&q, 1}, {&p, 1}, {&nu, 1}, &u);
   }
-  return Vec3::Zero();
+  return u;
 }
 
 }  // namespace wingflock

@@ -1,7 +1,6 @@
 #pragma once
-// Internal: the laws beyond the paper's two, each in a file of its own, registered in
-// flocking_law() (src/flocking.cpp) under its FlockingMethod (docs/laws.md: adding a law),
-// and the functions several laws share.
+// Internal: the functions several laws share. Each law is declared in its own file and
+// registered in src/laws.cpp (docs/laws.md: adding a law).
 
 #include "wingflock/flocking.hpp"
 
@@ -44,9 +43,5 @@ namespace wingflock::detail {
   if (r * p <= a / p) return r * p;
   return std::sqrt(2.0 * a * r - a * a / (p * p));
 }
-
-[[nodiscard]] const FlockingLaw& reynolds_law();      ///< src/reynolds.cpp
-[[nodiscard]] const FlockingLaw& olfati_saber_law();  ///< src/olfati_saber.cpp
-[[nodiscard]] const FlockingLaw& vasarhelyi_law();    ///< src/vasarhelyi.cpp
 
 }  // namespace wingflock::detail

@@ -14,6 +14,9 @@
 
 #include "laws.hpp"
 
+#include <fmt/format.h>
+
+#include <array>
 #include <cmath>
 
 namespace wingflock::detail {
@@ -23,17 +26,15 @@ namespace {
 /// What the law computes once a step, not once a pair.
 struct Constants {
   double r_a, d_a, c;
-  explicit Constants(const ControlParams& cp)
-      : r_a(sigma_norm(cp.r * cp.r, cp.olfati_saber.epsilon)),
-        d_a(sigma_norm(cp.d * cp.d, cp.olfati_saber.epsilon)),
-        c(std::abs(cp.olfati_saber.a - cp.olfati_saber.b) /
-          std::sqrt(4.0 * cp.olfati_saber.a * cp.olfati_saber.b)) {}
+  Constants(const ControlParams& cp, const OlfatiSaberParams& g)
+      : r_a(sigma_norm(cp.r * cp.r, g.epsilon)),
+        d_a(sigma_norm(cp.d * cp.d, g.epsilon)),
+        c(std::abs(g.a - g.b) / std::sqrt(4.0 * g.a * g.b)) {}
 };
 
-[[gnu::always_inline]] inline Vec3 olfati_saber(const ControlParams& cp, const Constants& k,
+[[gnu::always_inline]] inline Vec3 olfati_saber(const OlfatiSaberParams& g, const Constants& k,
                                                 const Kinematics& kin, const NeighborGraph& graph,
                                                 const LeaderSample& leader, std::size_t i) {
-  const OlfatiSaberParams& g = cp.olfati_saber;
   const Vec3 qi = kin.q[i], pi = kin.p[i];
   Vec3 gradient = Vec3::Zero(), consensus = Vec3::Zero();
   for (const std::int32_t jj : graph.of(i)) {
@@ -53,16 +54,45 @@ struct Constants {
 
 [[gnu::flatten]] void accelerate(const FlockingInputs& in, std::size_t from, std::size_t to,
                                  Vec3* __restrict u) {
-  const Constants k(in.params);
+  const OlfatiSaberParams& g = in.params.law<OlfatiSaberParams>();
+  const Constants k(in.params, g);
   for (std::size_t i = from; i < to; ++i) {
-    u[i - from] = olfati_saber(in.params, k, in.kin, in.graph, in.leader, i);
+    u[i - from] = olfati_saber(g, k, in.kin, in.graph, in.leader, i);
   }
+}
+
+BlockProblem olfati_saber_relations(const OlfatiSaberParams& g) {
+  if (g.a <= g.b) return BlockProblem{};
+  return BlockProblem{
+      "a", fmt::format("{} exceeds control.olfati_saber.b = {} (expected 0 < a <= b) [m/s^2]", g.a, g.b)};
 }
 
 }  // namespace
 
 const FlockingLaw& olfati_saber_law() {
-  static constexpr FlockingLaw law{nullptr, accelerate};
+  using P = OlfatiSaberParams;
+  static constexpr std::array fields{
+      param<&P::c1_alpha>("c1_alpha", checks::nonnegative, "1/s^2",
+                          "gain of the gradient term sum phi_a(||q_j - q_i||_sigma) n_ij"),
+      param<&P::c2_alpha>("c2_alpha", checks::nonnegative, "1/s",
+                          "gain of the consensus term sum a_ij (p_j - p_i)"),
+      param<&P::a>("a", checks::positive, "m/s^2", "action function phi's a (0 < a <= b)"),
+      param<&P::b>("b", checks::positive, "m/s^2", "action function phi's b"),
+      param<&P::h>("h", checks::open_unit, "", "plateau h of the bump function rho_h"),
+      param<&P::epsilon>("epsilon", checks::open_unit, "1/m", "epsilon of the sigma-norm"),
+      param<&P::c1_gamma>("c1_gamma", checks::nonnegative, "1/s^2", "navigation position gain"),
+      param<&P::c2_gamma>("c2_gamma", checks::nonnegative, "1/s", "navigation velocity gain"),
+      param<&P::gamma_length>("gamma_length", checks::positive, "m",
+                              "the navigation's sigma_1 saturates at this distance (Olfati-Saber's: 1 in his units)"),
+  };
+  static constexpr ParamBlock block = param_block<P, olfati_saber_relations>("olfati_saber", fields);
+  static constexpr FlockingLaw law{
+      {"olfati-saber",
+       "Olfati-Saber (2006), Algorithm 2: the alpha-lattice's gradient and consensus terms "
+       "over the sigma-norm, with gamma-agent navigation to the leader (docs/laws.md)",
+       &block, {}},
+      nullptr,
+      accelerate};
   return law;
 }
 

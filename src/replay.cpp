@@ -380,8 +380,8 @@ ReplayPayload make_replay_payload(std::span<const fs::path> runs, const ReplayOp
     run["folder"] = folder_name(folder);
     run["scenario"] = sc.name;
     run["description"] = sc.description;
-    run["flocking"] = to_string(sc.control.flocking);
-    run["avoidance"] = to_string(sc.control.avoidance);
+    run["flocking"] = sc.control.flocking->name;
+    run["avoidance"] = sc.control.avoidance->name;
     run["variant"] = variant_name(sc.control);
     run["seed"] = sc.simulation.seed;
     run["n_uav"] = n;

@@ -19,10 +19,10 @@ std::vector<Variant> ablation_variants() {
   const Override gains_b1{"control.altitude_consensus.c_ql", "1"};
   const Override gains_b2{"control.altitude_consensus.c_pl", "2"};
   // Named as runs are (variant_name), the other gain reading with "/B".
-  const auto variant = [&](FlockingMethod flocking, AvoidanceMethod avoidance, const char* label,
+  const auto variant = [&](const char* flocking, const char* avoidance, const char* label,
                            bool gains_b = false) {
-    Variant out{variant_name(flocking, avoidance), label,
-                {{"control.flocking", to_string(flocking)}, {"control.avoidance", to_string(avoidance)}}};
+    Variant out{variant_name(flocking_law(flocking), avoidance_law(avoidance)), label,
+                {{"control.flocking", flocking}, {"control.avoidance", avoidance}}};
     if (gains_b) {
       out.name += "/B";
       out.overrides.push_back(gains_b1);
@@ -30,15 +30,13 @@ std::vector<Variant> ablation_variants() {
     }
     return out;
   };
-  using F = FlockingMethod;
-  using A = AvoidanceMethod;
   std::vector<Variant> v{
-      variant(F::normal, A::apf, "normal flocking + basic APF (the paper's normal method)"),
-      variant(F::normal, A::lm_apf, "normal flocking + improved APF"),
-      variant(F::altitude_consensus, A::apf, "altitude consensus + basic APF"),
-      variant(F::altitude_consensus, A::lm_apf, "altitude consensus + improved APF (the paper's method)"),
-      variant(F::altitude_consensus, A::apf, "altitude consensus + basic APF, c_ql = 1, c_pl = 2", true),
-      variant(F::altitude_consensus, A::lm_apf, "the paper's method with c_ql = 1, c_pl = 2", true),
+      variant("normal", "apf", "normal flocking + basic APF (the paper's normal method)"),
+      variant("normal", "lm-apf", "normal flocking + improved APF"),
+      variant("altitude-consensus", "apf", "altitude consensus + basic APF"),
+      variant("altitude-consensus", "lm-apf", "altitude consensus + improved APF (the paper's method)"),
+      variant("altitude-consensus", "apf", "altitude consensus + basic APF, c_ql = 1, c_pl = 2", true),
+      variant("altitude-consensus", "lm-apf", "the paper's method with c_ql = 1, c_pl = 2", true),
   };
   return v;
 }
@@ -68,7 +66,7 @@ Variant law_variant(const std::string& name) {
   }
   // Alone, with the paper's avoidance law, and named as the pairing is everywhere.
   const LawInfo& flocking = law_named(name, LawKind::flocking);
-  const char* avoidance = to_string(AvoidanceMethod::lm_apf);
+  const char* avoidance = avoidance_law("lm-apf").name;
   return {fmt::format("{}+{}", flocking.name, avoidance), fmt::format("{} + {}", flocking.summary, avoidance),
           {{"control.flocking", flocking.name}, {"control.avoidance", avoidance}}};
 }

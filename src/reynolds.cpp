@@ -12,16 +12,16 @@
 #include "laws.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace wingflock::detail {
 
 namespace {
 
-[[gnu::always_inline]] inline Vec3 reynolds(const ControlParams& cp, const Kinematics& kin,
-                                            const NeighborGraph& graph, const LeaderSample& leader,
-                                            std::size_t i) {
-  const ReynoldsParams& g = cp.reynolds;
+[[gnu::always_inline]] inline Vec3 reynolds(const ControlParams& cp, const ReynoldsParams& g,
+                                            const Kinematics& kin, const NeighborGraph& graph,
+                                            const LeaderSample& leader, std::size_t i) {
   const double rs2 = g.separation_radius * g.separation_radius;
   const double floor2 = cp.s_min * cp.s_min;
   const Vec3 qi = kin.q[i], pi = kin.p[i];
@@ -46,13 +46,40 @@ namespace {
 
 [[gnu::flatten]] void accelerate(const FlockingInputs& in, std::size_t from, std::size_t to,
                                  Vec3* __restrict u) {
-  for (std::size_t i = from; i < to; ++i) u[i - from] = reynolds(in.params, in.kin, in.graph, in.leader, i);
+  const ReynoldsParams& g = in.params.law<ReynoldsParams>();
+  for (std::size_t i = from; i < to; ++i) {
+    u[i - from] = reynolds(in.params, g, in.kin, in.graph, in.leader, i);
+  }
 }
 
 }  // namespace
 
+// What the loader, `wingflock laws`, the docs and the step know of the law: its name, one
+// line, its parameters and its functions. src/laws.cpp registers it.
 const FlockingLaw& reynolds_law() {
-  static constexpr FlockingLaw law{nullptr, accelerate};
+  using P = ReynoldsParams;
+  static constexpr std::array fields{
+      param<&P::separation>("separation", checks::nonnegative, "m^2/s^2",
+                            "separation c_s: sum of q_ij / |q_ij|^2 over neighbours closer than r_s"),
+      param<&P::separation_radius>("separation_radius", checks::positive, "m",
+                                   "separation radius r_s; beyond control.r it acts as r, since no UAV farther is seen"),
+      param<&P::alignment>("alignment", checks::nonnegative, "1/s",
+                           "alignment c_a: towards the neighbours' mean velocity"),
+      param<&P::cohesion>("cohesion", checks::nonnegative, "1/s^2",
+                          "cohesion c_c: towards the neighbours' mean position"),
+      param<&P::leader_position>("leader_position", checks::nonnegative, "1/s^2",
+                                 "leader position feedback c_lq"),
+      param<&P::leader_velocity>("leader_velocity", checks::nonnegative, "1/s",
+                                 "leader velocity feedback c_lp"),
+  };
+  static constexpr ParamBlock block = param_block<P>("reynolds", fields);
+  static constexpr FlockingLaw law{
+      {"reynolds",
+       "Reynolds' boids (1987): separation, alignment and cohesion within the interaction "
+       "radius, with leader feedback (docs/laws.md)",
+       &block, {}},
+      nullptr,
+      accelerate};
   return law;
 }
 

@@ -94,9 +94,9 @@ std::string summary_json(const Scenario& scenario, const RunResult& result) {
   const ControlParams& control = scenario.control;
   j["schema"] = 2;
   j["scenario"] = scenario.name;
-  j["flocking"] = to_string(control.flocking);
-  j["avoidance"] = to_string(control.avoidance);
-  if (const char* preset = method_preset(control.flocking, control.avoidance)) {
+  j["flocking"] = control.flocking->name;
+  j["avoidance"] = control.avoidance->name;
+  if (const char* preset = method_preset(*control.flocking, *control.avoidance)) {
     j["preset"] = preset;
   } else {
     j["preset"] = nullptr;

@@ -44,28 +44,6 @@ void scale_geometry(Scenario& s, double factor) {
   }
 }
 
-const char* to_string(FlockingMethod m) {
-  switch (m) {
-    case FlockingMethod::normal: return "normal";
-    case FlockingMethod::altitude_consensus: return "altitude-consensus";
-    case FlockingMethod::reynolds: return "reynolds";
-    case FlockingMethod::olfati_saber: return "olfati-saber";
-    case FlockingMethod::vasarhelyi: return "vasarhelyi";
-    case FlockingMethod::external: return "external";
-  }
-  return "?";
-}
-
-const char* to_string(AvoidanceMethod m) {
-  switch (m) {
-    case AvoidanceMethod::apf: return "apf";
-    case AvoidanceMethod::lm_apf: return "lm-apf";
-    case AvoidanceMethod::beta_agents: return "olfati-saber-beta";
-    case AvoidanceMethod::shill: return "shill";
-  }
-  return "?";
-}
-
 const char* to_string(Integrator m) { return m == Integrator::rk4 ? "rk4" : "euler"; }
 
 const char* to_string(FailureMode m) {
@@ -77,24 +55,23 @@ const char* to_string(FailureMode m) {
   return "?";
 }
 
-const char* method_preset(FlockingMethod flocking, AvoidanceMethod avoidance) {
-  if (flocking == FlockingMethod::normal && avoidance == AvoidanceMethod::apf) return "normal";
-  if (flocking == FlockingMethod::altitude_consensus && avoidance == AvoidanceMethod::lm_apf) {
-    return "proposed";
-  }
+const char* method_preset(const FlockingLaw& flocking, const AvoidanceLaw& avoidance) {
+  const std::string_view f = flocking.name, a = avoidance.name;
+  if (f == "normal" && a == "apf") return "normal";
+  if (f == "altitude-consensus" && a == "lm-apf") return "proposed";
   return nullptr;
 }
 
-std::string variant_name(FlockingMethod flocking, AvoidanceMethod avoidance) {
+std::string variant_name(const FlockingLaw& flocking, const AvoidanceLaw& avoidance) {
   if (const char* preset = method_preset(flocking, avoidance)) return preset;
-  return std::string(to_string(flocking)) + "+" + to_string(avoidance);
+  return std::string(flocking.name) + "+" + avoidance.name;
 }
 
 std::string variant_name(const ControlParams& control) {
-  if (control.flocking == FlockingMethod::external && control.external) {
-    return control.external->name() + "+" + to_string(control.avoidance);
+  if (control.flocking == &external_law() && control.external) {
+    return control.external->name() + "+" + control.avoidance->name;
   }
-  return variant_name(control.flocking, control.avoidance);
+  return variant_name(*control.flocking, *control.avoidance);
 }
 
 }  // namespace wingflock

@@ -5,9 +5,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <any>
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <concepts>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -36,49 +38,23 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Value checks attached to fields. Each knows what it expects, for the message.
 
-struct Check {
-  bool (*ok)(double) = nullptr;
-  const char* expected = "a finite number";
-};
-
-constexpr Check any_number{};
-constexpr Check positive{[](double x) { return x > 0.0; }, "a number > 0"};
-constexpr Check nonnegative{[](double x) { return x >= 0.0; }, "a number >= 0"};
+using checks::any_number;
+using checks::at_least_one;
+using checks::nonnegative;
+using checks::open_unit;
+using checks::positive;
 constexpr Check grid_skin_range{[](double x) { return x >= 0.0 && x <= 10.0; },
                                 "a number in [0, 10]"};
 constexpr Check negative{[](double x) { return x < 0.0; }, "a number < 0"};
-constexpr Check open_unit{[](double x) { return x > 0.0 && x < 1.0; }, "a number in (0, 1)"};
 constexpr Check low_altitude{[](double x) { return x >= 3.0 && x <= 305.0; },
                              "a number in [3, 305] (MIL-F-8785C's low-altitude forms, 10 to 1000 ft)"};
 constexpr Check probability_below_one{[](double x) { return x >= 0.0 && x < 1.0; }, "a number in [0, 1)"};
-constexpr Check at_least_one{[](double x) { return x >= 1.0; }, "an integer >= 1"};
 constexpr Check swarm_size{[](double x) { return x >= 1.0 && x <= 1e7; },
                            "an integer in [1, 10000000]"};
 
 // Names of enumerations as they appear in files.
 template <class E>
 struct EnumNames;
-template <>
-struct EnumNames<FlockingMethod> {
-  static constexpr std::array<std::pair<const char*, FlockingMethod>, 6> values{
-      {{"normal", FlockingMethod::normal},
-       {"altitude-consensus", FlockingMethod::altitude_consensus},
-       {"reynolds", FlockingMethod::reynolds},
-       {"olfati-saber", FlockingMethod::olfati_saber},
-       {"vasarhelyi", FlockingMethod::vasarhelyi},
-       {"external", FlockingMethod::external}}};
-  /// The names a file chooses from: `external` is read (and refused by validate, with why),
-  /// never offered.
-  static constexpr std::size_t offered = 5;
-};
-template <>
-struct EnumNames<AvoidanceMethod> {
-  static constexpr std::array<std::pair<const char*, AvoidanceMethod>, 4> values{
-      {{"apf", AvoidanceMethod::apf},
-       {"lm-apf", AvoidanceMethod::lm_apf},
-       {"olfati-saber-beta", AvoidanceMethod::beta_agents},
-       {"shill", AvoidanceMethod::shill}}};
-};
 template <>
 struct EnumNames<Integrator> {
   static constexpr std::array<std::pair<const char*, Integrator>, 2> values{
@@ -123,13 +99,13 @@ struct VariantNames<Obstacle> {
   static constexpr std::array<const char*, 2> names{"sphere", "cylinder"};
 };
 
-/// How many of an enumeration's names (the first ones) messages offer.
-template <class E>
-constexpr std::size_t offered() {
-  if constexpr (requires { EnumNames<E>::offered; }) {
-    return EnumNames<E>::offered;
+/// The laws of a kind a file can name.
+template <class Law>
+std::span<const Law* const> registered_laws() {
+  if constexpr (std::is_same_v<Law, FlockingLaw>) {
+    return flocking_laws();
   } else {
-    return EnumNames<E>::values.size();
+    return avoidance_laws();
   }
 }
 
@@ -393,13 +369,38 @@ class Reader {
     if (!n) return;
     std::vector<std::string> names;
     for (const auto& [name, v] : EnumNames<E>::values) {
-      if (names.size() < offered<E>()) names.emplace_back(name);
+      names.emplace_back(name);
       if (n.IsScalar() && n.Scalar() == name) {
         value = v;
         return;
       }
     }
     const std::string word = n.IsScalar() ? n.Scalar() : "";
+    ctx_.fail(child_path(path_, key), fmt::format("{} is not a choice here (expected one of {}{})",
+                                                  shown(n), join(names), did_you_mean(word, names)));
+  }
+
+  /// A law, by name: one of those registered (a flocking law may also be `external`).
+  template <class Law>
+    requires std::derived_from<Law, LawDeclaration>
+  void field(const char* key, const Law*& value, Check = any_number) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    const std::string word = n.IsScalar() ? n.Scalar() : "";
+    if constexpr (std::is_same_v<Law, FlockingLaw>) {
+      if (word == external_law().name) {
+        value = &external_law();
+        return;
+      }
+    }
+    std::vector<std::string> names;
+    for (const Law* law : registered_laws<Law>()) {
+      if (word == law->name) {
+        value = law;
+        return;
+      }
+      names.emplace_back(law->name);
+    }
     ctx_.fail(child_path(path_, key), fmt::format("{} is not a choice here (expected one of {}{})",
                                                   shown(n), join(names), did_you_mean(word, names)));
   }
@@ -577,6 +578,9 @@ class Writer {
   template <class E>
     requires std::is_enum_v<E>
   void field(const char* key, E value, Check = any_number) { put(key, enum_name(value)); }
+  template <class Law>
+    requires std::derived_from<Law, LawDeclaration>
+  void field(const char* key, const Law* value, Check = any_number) { put(key, value->name); }
 
   template <class T>
   void section(const char* key, T& value) {
@@ -816,105 +820,28 @@ void io_fields(IO& io, VehicleParams& v) {
   io.field("eq16_rate_term", v.eq16_rate_term);
 }
 
-// The laws' parameter blocks. Each field's unit and meaning (io.doc) are what `wingflock laws`
-// and docs/scenario-format.md show.
+/// A law's parameter block as the field lists see it: its declaration and its struct.
+struct BlockRef {
+  const ParamBlock& declared;
+  void* data;
+};
 
+// A law's fields, from its declaration (ParamBlock). Each field's unit and meaning (io.doc) are
+// what `wingflock laws` and docs/scenario-format.md show.
 template <class IO>
-void io_fields(IO& io, NormalFlockingParams& g) {
-  io.field("c1", g.c1, nonnegative);
-  io.doc("1/s", "velocity consensus c_1 (eq. 9)");
-  io.field("c2", g.c2, nonnegative);
-  io.doc("m^2/s^2", "pair potential c_2 (eq. 9)");
-  io.field("c4", g.c4, nonnegative);
-  io.doc("1/s", "leader velocity feedback c_4 (eq. 13)");
-  io.field("c5", g.c5, nonnegative);
-  io.doc("1/s^2", "leader position feedback c_5 (eq. 13)");
-}
-
-template <class IO>
-void io_fields(IO& io, AltitudeConsensusParams& g) {
-  io.field("c_p", g.c_p, nonnegative);
-  io.doc("1/s", "horizontal velocity consensus c_p (eq. 18)");
-  io.field("c_q", g.c_q, nonnegative);
-  io.doc("m^2/s^2", "horizontal pair potential c_q (eq. 18)");
-  io.field("c_ql", g.c_ql, nonnegative);
-  io.doc("1/s^2", "local-average position tracking c_q^l (eq. 18; Table 2 is ambiguous, docs/model.md §3)");
-  io.field("c_pl", g.c_pl, nonnegative);
-  io.doc("1/s", "local-average velocity tracking c_p^l (eq. 18)");
-  io.field("c_hd", g.c_hd, nonnegative);
-  io.doc("1/s", "climb-rate consensus c_hdot (eq. 21)");
-  io.field("c_h", g.c_h, nonnegative);
-  io.doc("1/s^2", "altitude consensus c_h (eq. 21)");
-  io.field("c_hdl", g.c_hdl, nonnegative);
-  io.doc("1/s", "leader climb-rate feedback c_hdot^l (eq. 21)");
-  io.field("c_hl", g.c_hl, nonnegative);
-  io.doc("1/s^2", "leader altitude feedback c_h^l (eq. 21)");
-}
-
-template <class IO>
-void io_fields(IO& io, ReynoldsParams& g) {
-  io.field("separation", g.separation, nonnegative);
-  io.doc("m^2/s^2", "separation c_s: sum of q_ij / |q_ij|^2 over neighbours closer than r_s");
-  io.field("separation_radius", g.separation_radius, positive);
-  io.doc("m", "separation radius r_s; beyond control.r it acts as r, since no UAV farther is seen");
-  io.field("alignment", g.alignment, nonnegative);
-  io.doc("1/s", "alignment c_a: towards the neighbours' mean velocity");
-  io.field("cohesion", g.cohesion, nonnegative);
-  io.doc("1/s^2", "cohesion c_c: towards the neighbours' mean position");
-  io.field("leader_position", g.leader_position, nonnegative);
-  io.doc("1/s^2", "leader position feedback c_lq");
-  io.field("leader_velocity", g.leader_velocity, nonnegative);
-  io.doc("1/s", "leader velocity feedback c_lp");
-}
-
-template <class IO>
-void io_fields(IO& io, OlfatiSaberParams& g) {
-  io.field("c1_alpha", g.c1_alpha, nonnegative);
-  io.doc("1/s^2", "gain of the gradient term sum phi_a(||q_j - q_i||_sigma) n_ij");
-  io.field("c2_alpha", g.c2_alpha, nonnegative);
-  io.doc("1/s", "gain of the consensus term sum a_ij (p_j - p_i)");
-  io.field("a", g.a, positive);
-  io.doc("m/s^2", "action function phi's a (0 < a <= b)");
-  io.field("b", g.b, positive);
-  io.doc("m/s^2", "action function phi's b");
-  io.field("h", g.h, open_unit);
-  io.doc("", "plateau h of the bump function rho_h");
-  io.field("epsilon", g.epsilon, open_unit);
-  io.doc("1/m", "epsilon of the sigma-norm");
-  io.field("c1_gamma", g.c1_gamma, nonnegative);
-  io.doc("1/s^2", "navigation position gain");
-  io.field("c2_gamma", g.c2_gamma, nonnegative);
-  io.doc("1/s", "navigation velocity gain");
-  io.field("gamma_length", g.gamma_length, positive);
-  io.doc("m", "the navigation's sigma_1 saturates at this distance (Olfati-Saber's: 1 in his units)");
-}
-
-template <class IO>
-void io_fields(IO& io, VasarhelyiParams& g) {
-  io.field("v_flock", g.v_flock, nonnegative);
-  io.doc("m/s", "preferred speed v_flock of the self-propulsion term v_flock p_i / |p_i|");
-  io.field("v_max", g.v_max, positive);
-  io.doc("m/s", "cap on the wanted velocity's magnitude");
-  io.field("r0_rep", g.r0_rep, nonnegative);
-  io.doc("m", "neighbours closer than r0_rep repel (within control.r: no UAV farther is seen)");
-  io.field("p_rep", g.p_rep, nonnegative);
-  io.doc("1/s", "repulsion gain p_rep: p_rep (r0_rep - r_ij) away from the neighbour");
-  io.field("r0_frict", g.r0_frict, nonnegative);
-  io.doc("m", "the alignment's braking curve starts at r0_frict (below it only v_frict is let be)");
-  io.field("c_frict", g.c_frict, nonnegative);
-  io.doc("", "alignment coefficient c_frict, on the velocity difference beyond the allowed one");
-  io.field("v_frict", g.v_frict, nonnegative);
-  io.doc("m/s", "velocity difference the alignment always lets be");
-  io.field("p_frict", g.p_frict, positive);
-  io.doc("1/s", "slope p_frict of the alignment's braking curve near its start");
-  io.field("a_frict", g.a_frict, positive);
-  io.doc("m/s^2", "deceleration a_frict of the alignment's braking curve");
-  io.field("tau", g.tau, positive);
-  io.doc("s", "time constant of the acceleration (v_d - p_i) / tau towards the wanted velocity");
-  io.field("leader_position", g.leader_position, nonnegative);
-  io.doc("1/s^2", "leader position feedback c_lq");
-  io.field("leader_velocity", g.leader_velocity, nonnegative);
-  io.doc("1/s", "leader velocity feedback c_lp");
+void io_fields(IO& io, BlockRef& block) {
+  for (const ParamField& f : block.declared.fields) {
+    if (f.integer) {
+      int value = static_cast<int>(f.get(block.data));
+      io.field(f.key, value, f.check);
+      f.set(block.data, value);
+    } else {
+      double value = f.get(block.data);
+      io.field(f.key, value, f.check);
+      f.set(block.data, value);
+    }
+    io.doc(f.unit, f.doc);
+  }
 }
 
 template <class IO>
@@ -928,54 +855,6 @@ void io_fields(IO& io, ObstaclePotentialParams& p) {
 }
 
 template <class IO>
-void io_fields(IO& io, ApfParams& p) {
-  io.field("c3", p.c3, nonnegative);
-  io.doc("", "gain c_3 of -c_3 grad U_o (eq. 12)");
-}
-
-template <class IO>
-void io_fields(IO& io, LmApfParams& p) {
-  io.field("c_o", p.c_o, nonnegative);
-  io.doc("1/s^2", "gain c_o of the damped Newton step (eq. 22; the paper gives no value, docs/model.md §4)");
-  io.field("nu_init", p.nu_init, positive);
-  io.doc("1/s^2", "damping nu at t = 0 (within [nu_min, nu_max])");
-  io.field("nu_min", p.nu_min, positive);
-  io.doc("1/s^2", "lower bound of nu (Algorithm 1)");
-  io.field("nu_max", p.nu_max, positive);
-  io.doc("1/s^2", "upper bound of nu (Algorithm 1)");
-  io.field("max_iterations", p.max_iterations, at_least_one);
-  io.doc("", "cap on Algorithm 1's steps per call");
-}
-
-template <class IO>
-void io_fields(IO& io, BetaAgentParams& p) {
-  io.field("c1_beta", p.c1_beta, nonnegative);
-  io.doc("1/s^2", "gain of the beta gradient term c1_beta phi_b n_k");
-  io.field("c2_beta", p.c2_beta, nonnegative);
-  io.doc("1/s", "gain of the beta consensus term c2_beta b_k (p_k - p)");
-  io.field("d_beta", p.d_beta, positive);
-  io.doc("m", "distance d' kept from an obstacle's surface (below r_beta)");
-  io.field("r_beta", p.r_beta, positive);
-  io.doc("m", "range r' within which an obstacle's beta-agent is seen");
-  io.field("h", p.h, open_unit);
-  io.doc("", "plateau h of the beta bump function");
-}
-
-template <class IO>
-void io_fields(IO& io, ShillParams& p) {
-  io.field("r0_shill", p.r0_shill, nonnegative);
-  io.doc("m", "the braking curve starts this far from an obstacle's surface");
-  io.field("v_shill", p.v_shill, nonnegative);
-  io.doc("m/s", "the shill's speed, away from the obstacle along the surface's normal");
-  io.field("p_shill", p.p_shill, positive);
-  io.doc("1/s", "slope p_shill of the braking curve near its start");
-  io.field("a_shill", p.a_shill, positive);
-  io.doc("m/s^2", "deceleration a_shill of the braking curve");
-  io.field("tau", p.tau, positive);
-  io.doc("s", "time constant of the acceleration towards the shill's velocity");
-}
-
-template <class IO>
 void io_fields(IO& io, ControlParams& c) {
   io.field("flocking", c.flocking);
   io.field("avoidance", c.avoidance);
@@ -983,16 +862,18 @@ void io_fields(IO& io, ControlParams& c) {
   io.field("d", c.d, positive);
   io.field("s_min", c.s_min, positive);
   io.field("leader_saturation", c.leader_saturation, nonnegative);
-  io.section("normal", c.normal);
-  io.section("altitude_consensus", c.altitude_consensus);
-  io.section("reynolds", c.reynolds);
-  io.section("olfati_saber", c.olfati_saber);
-  io.section("vasarhelyi", c.vasarhelyi);
+  // The laws' blocks in param_blocks()' order: the flocking laws', then the avoidance laws'.
+  std::size_t k = 0;
+  const auto blocks = [&](const auto& laws) {
+    for (const auto* law : laws) {
+      if (!law->block) continue;
+      BlockRef ref{*law->block, law->block->data(c.laws.block(k++))};
+      io.section(law->block->section, ref);
+    }
+  };
+  blocks(flocking_laws());
   io.section("potential", c.potential);
-  io.section("apf", c.apf);
-  io.section("lm_apf", c.lm_apf);
-  io.section("olfati_saber_beta", c.beta);
-  io.section("shill", c.shill);
+  blocks(avoidance_laws());
 }
 
 template <class IO>
@@ -1173,7 +1054,7 @@ void validate(const Scenario& s, const Context& ctx) {
   checker.write(copy);
 
   // A law given in code has no parameters in the file; a file can name it, not give it.
-  require((s.control.flocking == FlockingMethod::external) == (s.control.external != nullptr),
+  require((s.control.flocking == &external_law()) == (s.control.external != nullptr),
           "control.flocking",
           s.control.external ? "a law is given in code, so the flocking law must be `external`"
                              : "`external` is a law given in code (from Python: "
@@ -1193,7 +1074,7 @@ void validate(const Scenario& s, const Context& ctx) {
   }
   if (s.comms || s.failures) {
     const char* block = s.comms ? "comms" : "failures";
-    require(s.control.flocking != FlockingMethod::external, block,
+    require(s.control.flocking != &external_law(), block,
             fmt::format("a law given in code sees the true states; it cannot yet act on what the links "
                         "deliver (remove the {} block, or use a built-in law)", block));
   }
@@ -1266,21 +1147,17 @@ void validate(const Scenario& s, const Context& ctx) {
   require(c.s_min < c.d, "control.s_min",
           fmt::format("{} is not below control.d = {} (expected s_min < d) [m]", num(c.s_min),
                       num(c.d)));
-  require(c.olfati_saber.a <= c.olfati_saber.b, "control.olfati_saber.a",
-          fmt::format("{} exceeds control.olfati_saber.b = {} (expected 0 < a <= b) [m/s^2]",
-                      num(c.olfati_saber.a), num(c.olfati_saber.b)));
-  require(c.beta.d_beta < c.beta.r_beta, "control.olfati_saber_beta.d_beta",
-          fmt::format("{} is not below control.olfati_saber_beta.r_beta = {} (expected d_beta < "
-                      "r_beta) [m]",
-                      num(c.beta.d_beta), num(c.beta.r_beta)));
+  // Each law's relations between its fields.
+  ControlParams laws = c;  // the blocks' data are reached through non-const anys
+  for (std::size_t k = 0; k < param_blocks().size(); ++k) {
+    const ParamBlock& block = *param_blocks()[k];
+    if (!block.relations) continue;
+    const BlockProblem problem = block.relations(block.data(laws.laws.block(k)));
+    if (problem.key) ctx.fail(fmt::format("control.{}.{}", block.section, problem.key), problem.what);
+  }
   require(c.potential.rho_min < c.potential.rho0, "control.potential.rho_min",
           fmt::format("{} is not below control.potential.rho0 = {} (expected rho_min < rho0) [m]",
                       num(c.potential.rho_min), num(c.potential.rho0)));
-  const LmApfParams& lm = c.lm_apf;
-  require(lm.nu_min <= lm.nu_init && lm.nu_init <= lm.nu_max, "control.lm_apf.nu_init",
-          fmt::format("{} is outside [control.lm_apf.nu_min, control.lm_apf.nu_max] = [{}, {}] "
-                      "(expected nu_min <= nu_init <= nu_max)", num(lm.nu_init), num(lm.nu_min),
-                      num(lm.nu_max)));
   require(s.metrics.collision_radius <= c.r, "metrics.collision_radius",
           fmt::format("{} exceeds control.r = {} (expected collision_radius <= r) [m]",
                       num(s.metrics.collision_radius), num(c.r)));
@@ -1523,53 +1400,33 @@ std::string to_yaml(const Scenario& scenario) {
 
 const std::vector<LawInfo>& laws() {
   static const std::vector<LawInfo> all = [] {
-    const auto with = [](std::vector<LawParameter> a, const std::vector<LawParameter>& b) {
-      a.insert(a.end(), b.begin(), b.end());
-      return a;
+    const auto describe_block = [](const ParamBlock& block) {
+      std::any defaults = block.defaults();
+      BlockRef ref{block, block.data(defaults)};
+      Describer describer(fmt::format("control.{}", block.section));
+      io_fields(describer, ref);
+      return std::move(describer).rows();
     };
-    const std::vector<LawParameter> potential = describe<ObstaclePotentialParams>("control.potential");
-    std::vector<LawInfo> v{
-        {enum_name(FlockingMethod::normal), LawKind::flocking,
-         "Olfati-Saber-style 3D flocking: velocity consensus, pair potential and leader feedback "
-         "in 3D (eq. 8-13; the paper's baseline)",
-         describe<NormalFlockingParams>("control.normal")},
-        {enum_name(FlockingMethod::altitude_consensus), LawKind::flocking,
-         "horizontal flocking tracking the local average, with altitude and climb-rate consensus "
-         "(eq. 17-21; the paper's method)",
-         describe<AltitudeConsensusParams>("control.altitude_consensus")},
-        {enum_name(FlockingMethod::reynolds), LawKind::flocking,
-         "Reynolds' boids (1987): separation, alignment and cohesion within the interaction "
-         "radius, with leader feedback (docs/laws.md)",
-         describe<ReynoldsParams>("control.reynolds")},
-        {enum_name(FlockingMethod::olfati_saber), LawKind::flocking,
-         "Olfati-Saber (2006), Algorithm 2: the alpha-lattice's gradient and consensus terms "
-         "over the sigma-norm, with gamma-agent navigation to the leader (docs/laws.md)",
-         describe<OlfatiSaberParams>("control.olfati_saber")},
-        {enum_name(FlockingMethod::vasarhelyi), LawKind::flocking,
-         "Vasarhelyi et al. (2018): self-propulsion at a preferred speed, linear repulsion and "
-         "alignment under a braking curve, towards a wanted velocity, with leader feedback "
-         "(docs/laws.md)",
-         describe<VasarhelyiParams>("control.vasarhelyi")},
-        {enum_name(AvoidanceMethod::apf), LawKind::avoidance,
-         "basic APF: the gradient of the obstacles' repulsive potential (eq. 11-12)",
-         with(potential, describe<ApfParams>("control.apf"))},
-        {enum_name(AvoidanceMethod::lm_apf), LawKind::avoidance,
-         "improved APF: a Levenberg-Marquardt-damped Newton step on the repulsive potential "
-         "(eq. 22, Algorithm 1; the paper's method)",
-         with(potential, describe<LmApfParams>("control.lm_apf"))},
-    };
-    std::vector<LawParameter> epsilon;  // the beta-agents' sigma-norm is the alpha-lattice's
-    for (const LawParameter& p : describe<OlfatiSaberParams>("control.olfati_saber")) {
-      if (p.key.ends_with(".epsilon")) epsilon.push_back(p);
+    // What a law may read besides its own block: the shared potential, or another's keys.
+    std::vector<LawParameter> every = describe<ObstaclePotentialParams>("control.potential");
+    for (const ParamBlock* block : param_blocks()) {
+      for (LawParameter& p : describe_block(*block)) every.push_back(std::move(p));
     }
-    v.push_back({enum_name(AvoidanceMethod::beta_agents), LawKind::avoidance,
-                 "Olfati-Saber (2006), Algorithm 3: each obstacle seen as a beta-agent on its "
-                 "surface, kept at d' with the velocity towards it taken away (docs/laws.md)",
-                 with(describe<BetaAgentParams>("control.olfati_saber_beta"), epsilon)});
-    v.push_back({enum_name(AvoidanceMethod::shill), LawKind::avoidance,
-                 "Vasarhelyi et al. (2018): a shill agent on each obstacle's surface, flying "
-                 "away from it, whose velocity is matched under a braking curve (docs/laws.md)",
-                 describe<ShillParams>("control.shill")});
+    const auto info = [&](const LawDeclaration& law, LawKind kind) {
+      LawInfo out{law.name, kind, law.summary, {}};
+      if (law.block) out.parameters = describe_block(*law.block);
+      for (const std::string_view also : law.also) {
+        for (const LawParameter& p : every) {
+          if (p.key == also || (p.key.starts_with(also) && p.key[also.size()] == '.')) {
+            out.parameters.push_back(p);
+          }
+        }
+      }
+      return out;
+    };
+    std::vector<LawInfo> v;
+    for (const FlockingLaw* law : flocking_laws()) v.push_back(info(*law, LawKind::flocking));
+    for (const AvoidanceLaw* law : avoidance_laws()) v.push_back(info(*law, LawKind::avoidance));
     return v;
   }();
   return all;

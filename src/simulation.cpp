@@ -85,7 +85,7 @@ SwarmState initial_state(const Scenario& scenario, std::uint64_t seed) {
     v.psi = wrap_angle(rng.uniform(init.heading_min, init.heading_max));
     v.hdot = init.climb_rate;
   }
-  s.nu.assign(n, scenario.control.lm_apf.nu_init);
+  s.nu.assign(n, scenario.control.law<LmApfParams>().nu_init);
   s.id.resize(n);
   std::iota(s.id.begin(), s.id.end(), 0);
   s.seed = seed;
@@ -177,7 +177,7 @@ void sense_in_place(const Scenario& scenario, const SwarmState& state, Workspace
     sense_uavs(state.uav, ws, c * detail::reduction_chunk, std::min(n, (c + 1) * detail::reduction_chunk));
   }, detail::parallel_min_chunks);
   if (detail::blows(scenario)) detail::sense_wind(scenario, state, ws);  // before the pairs' sums read p
-  const FlockingLaw& law = flocking_law(scenario.control.flocking);
+  const FlockingLaw& law = *scenario.control.flocking;
   // Under comms the law reads what each UAV heard, row by row (perceive), not the pairs' sums.
   if (n < grid_min_uav && law.pairs && !detail::perceives(scenario)) {
     ws.sums.resize(n);
@@ -303,7 +303,7 @@ class Commander {
  public:
   Commander(const Scenario& scenario, const SwarmState& state, Workspace& ws)
       : scenario_(scenario), state_(state), ws_(ws),
-        law_(flocking_law(scenario.control.flocking)),
+        law_(*scenario.control.flocking),
         inputs_(detail::perceives(scenario) ? FlockingInputs{scenario.control, Kinematics{ws.heard_q, ws.heard_p}, ws.heard,
                                                 ws.sums, ws.leader, {}}
                                : FlockingInputs{scenario.control, Kinematics{ws.q, ws.p}, ws.graph, ws.sums,
@@ -329,12 +329,15 @@ class Commander {
   /// inlined into the step's pass over blocks, where the commands left the law out of line.
   [[gnu::noinline, gnu::flatten]] void operator()(std::size_t from, std::size_t to, Command* command,
                                                   unsigned* clamp_bits) const {
-    const ControlParams& cp = scenario_.control;
     std::array<Vec3, block> u;
     law_.accelerate(inputs_, from, to, u.data());
-    for (std::size_t i = from; i < to; ++i) {
-      ws_.nu_next[i] = state_.nu[i];
-      u[i - from] += avoidance_acceleration(cp, scenario_.obstacles, inputs_.kin.q[i], ws_.p[i], ws_.nu_next[i]);
+    for (std::size_t i = from; i < to; ++i) ws_.nu_next[i] = state_.nu[i];
+    if (!scenario_.obstacles.empty()) {
+      const std::size_t count = to - from;
+      scenario_.control.avoidance->accelerate(scenario_.control, scenario_.obstacles,
+                                              inputs_.kin.q.subspan(from, count),
+                                              std::span<const Vec3>(ws_.p).subspan(from, count),
+                                              std::span<double>(ws_.nu_next).subspan(from, count), u.data());
     }
     for (std::size_t i = from; i < to; ++i) {
       unsigned& bits = clamp_bits[i - from];

@@ -19,16 +19,16 @@
 #include "laws.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace wingflock::detail {
 
 namespace {
 
-[[gnu::always_inline]] inline Vec3 vasarhelyi(const ControlParams& cp, const Kinematics& kin,
-                                              const NeighborGraph& graph, const LeaderSample& leader,
-                                              std::size_t i) {
-  const VasarhelyiParams& g = cp.vasarhelyi;
+[[gnu::always_inline]] inline Vec3 vasarhelyi(const ControlParams& cp, const VasarhelyiParams& g,
+                                              const Kinematics& kin, const NeighborGraph& graph,
+                                              const LeaderSample& leader, std::size_t i) {
   const Vec3 qi = kin.q[i], pi = kin.p[i];
   const double speed = pi.norm();
   Vec3 wanted = speed > 0.0 ? Vec3(g.v_flock / speed * pi) : Vec3::Zero();
@@ -50,13 +50,50 @@ namespace {
 
 [[gnu::flatten]] void accelerate(const FlockingInputs& in, std::size_t from, std::size_t to,
                                  Vec3* __restrict u) {
-  for (std::size_t i = from; i < to; ++i) u[i - from] = vasarhelyi(in.params, in.kin, in.graph, in.leader, i);
+  const VasarhelyiParams& g = in.params.law<VasarhelyiParams>();
+  for (std::size_t i = from; i < to; ++i) {
+    u[i - from] = vasarhelyi(in.params, g, in.kin, in.graph, in.leader, i);
+  }
 }
 
 }  // namespace
 
 const FlockingLaw& vasarhelyi_law() {
-  static constexpr FlockingLaw law{nullptr, accelerate};
+  using P = VasarhelyiParams;
+  static constexpr std::array fields{
+      param<&P::v_flock>("v_flock", checks::nonnegative, "m/s",
+                         "preferred speed v_flock of the self-propulsion term v_flock p_i / |p_i|"),
+      param<&P::v_max>("v_max", checks::positive, "m/s", "cap on the wanted velocity's magnitude"),
+      param<&P::r0_rep>("r0_rep", checks::nonnegative, "m",
+                        "neighbours closer than r0_rep repel (within control.r: no UAV farther is seen)"),
+      param<&P::p_rep>("p_rep", checks::nonnegative, "1/s",
+                       "repulsion gain p_rep: p_rep (r0_rep - r_ij) away from the neighbour"),
+      param<&P::r0_frict>("r0_frict", checks::nonnegative, "m",
+                          "the alignment's braking curve starts at r0_frict (below it only v_frict is let be)"),
+      param<&P::c_frict>("c_frict", checks::nonnegative, "",
+                         "alignment coefficient c_frict, on the velocity difference beyond the allowed one"),
+      param<&P::v_frict>("v_frict", checks::nonnegative, "m/s",
+                         "velocity difference the alignment always lets be"),
+      param<&P::p_frict>("p_frict", checks::positive, "1/s",
+                         "slope p_frict of the alignment's braking curve near its start"),
+      param<&P::a_frict>("a_frict", checks::positive, "m/s^2",
+                         "deceleration a_frict of the alignment's braking curve"),
+      param<&P::tau>("tau", checks::positive, "s",
+                     "time constant of the acceleration (v_d - p_i) / tau towards the wanted velocity"),
+      param<&P::leader_position>("leader_position", checks::nonnegative, "1/s^2",
+                                 "leader position feedback c_lq"),
+      param<&P::leader_velocity>("leader_velocity", checks::nonnegative, "1/s",
+                                 "leader velocity feedback c_lp"),
+  };
+  static constexpr ParamBlock block = param_block<P>("vasarhelyi", fields);
+  static constexpr FlockingLaw law{
+      {"vasarhelyi",
+       "Vasarhelyi et al. (2018): self-propulsion at a preferred speed, linear repulsion and "
+       "alignment under a braking curve, towards a wanted velocity, with leader feedback "
+       "(docs/laws.md)",
+       &block, {}},
+      nullptr,
+      accelerate};
   return law;
 }
 

@@ -495,7 +495,7 @@ TEST_F(Cli, LawsListsEveryLawWithItsParametersAsTheDocsDo) {
   ASSERT_EQ(md.code, 0) << md.err;
   const std::string yaml = to_yaml(Scenario{});
   std::istringstream rows(md.out);
-  int listed = 0;
+  std::size_t listed = 0;
   for (std::string row; std::getline(rows, row);) {
     const std::size_t tick = row.find('`');
     if (tick == std::string::npos) continue;
@@ -504,7 +504,9 @@ TEST_F(Cli, LawsListsEveryLawWithItsParametersAsTheDocsDo) {
     EXPECT_NE(yaml.find(leaf + ": "), std::string::npos) << key;
     ++listed;
   }
-  EXPECT_EQ(listed, 4 + 8 + 6 + 9 + 12 + 3 + 1 + 5 + 5 + 5);
+  std::size_t declared = 3;  // control.potential's, shared by the APFs
+  for (const ParamBlock* block : param_blocks()) declared += block->fields.size();
+  EXPECT_EQ(listed, declared);
   // docs/scenario-format.md holds the same table, so the docs cannot drift from the loader.
   EXPECT_NE(slurp(test::source_dir() / "docs" / "scenario-format.md").find(md.out), std::string::npos)
       << "docs/scenario-format.md lacks `wingflock laws --markdown`'s table:\n" << md.out;

@@ -1,4 +1,4 @@
-// A flocking law given in code (FlockingMethod::external, the Python package's controllers)
+// A flocking law given in code (`external`, the Python package's controllers)
 // runs through the same step as the built-in laws.
 #include "wingflock/run.hpp"
 #include "wingflock/scenario_io.hpp"
@@ -16,7 +16,7 @@ using test::paper_scenario;
 /// Asks the built-in law `method` for every UAV, from the rows it is given, and counts calls.
 class BuiltInByRows : public SwarmLaw {
  public:
-  BuiltInByRows(ControlParams params, FlockingMethod method) : params_(std::move(params)) {
+  BuiltInByRows(ControlParams params, const FlockingLaw* method) : params_(std::move(params)) {
     params_.flocking = method;
     params_.external = nullptr;
   }
@@ -37,7 +37,7 @@ class BuiltInByRows : public SwarmLaw {
 };
 
 Scenario with_external(Scenario sc, std::shared_ptr<const SwarmLaw> law) {
-  sc.control.flocking = FlockingMethod::external;
+  sc.control.flocking = &external_law();
   sc.control.external = std::move(law);
   return sc;
 }
@@ -48,7 +48,7 @@ TEST(ExternalLaw, AskedOnceAStepItGivesTheBitsOfTheLawItComputes) {
   // law's bit for bit: the paper's size (whose built-in laws take the pass over the pairs) and
   // a swarm kept in cell order.
   for (const int n : {20, 400}) {
-    for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+    for (const FlockingLaw* method : {&flocking_law("normal"), &flocking_law("altitude-consensus")}) {
       Scenario sc = load_scenario_file(paper_scenario("case1"),
                                        {{"swarm.n_uav", std::to_string(n)},
                                         {"simulation.duration", "5"}});
@@ -57,12 +57,12 @@ TEST(ExternalLaw, AskedOnceAStepItGivesTheBitsOfTheLawItComputes) {
       const Scenario given = with_external(sc, law);
       validate_scenario(given);
       const RunResult built_in = simulate(sc), external = simulate(given);
-      const std::string what = std::to_string(n) + " UAVs, " + to_string(method);
+      const std::string what = std::to_string(n) + " UAVs, " + method->name;
       EXPECT_EQ(external.state_hash, built_in.state_hash) << what;
       EXPECT_EQ(bits_of(external.series.back()), bits_of(built_in.series.back())) << what;
       EXPECT_EQ(law->calls, sc.simulation.steps()) << what;
       EXPECT_EQ(law->last_step, sc.simulation.steps() - 1) << what;
-      EXPECT_EQ(variant_name(given.control), "by-rows+" + std::string(to_string(sc.control.avoidance)));
+      EXPECT_EQ(variant_name(given.control), "by-rows+" + std::string(sc.control.avoidance->name));
     }
   }
 }

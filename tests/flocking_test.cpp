@@ -47,8 +47,8 @@ std::vector<Vec3> accelerations(const ControlParams& cp, const Swarm& s) {
 
 std::vector<ControlParams> every_pairing() {
   std::vector<ControlParams> out;
-  for (const auto f : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
-    for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
+  for (const auto f : {&flocking_law("normal"), &flocking_law("altitude-consensus")}) {
+    for (const auto a : {&avoidance_law("apf"), &avoidance_law("lm-apf")}) {
       ControlParams cp;
       cp.flocking = f;
       cp.avoidance = a;
@@ -60,10 +60,9 @@ std::vector<ControlParams> every_pairing() {
 
 /// Every flocking law with each APF.
 std::vector<ControlParams> every_law() {
-  std::vector<ControlParams> out = every_pairing();
-  for (const auto f : {FlockingMethod::reynolds, FlockingMethod::olfati_saber, FlockingMethod::vasarhelyi}) {
-    for (const auto a : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf, AvoidanceMethod::beta_agents,
-                         AvoidanceMethod::shill}) {
+  std::vector<ControlParams> out;
+  for (const FlockingLaw* f : flocking_laws()) {
+    for (const AvoidanceLaw* a : avoidance_laws()) {
       ControlParams cp;
       cp.flocking = f;
       cp.avoidance = a;
@@ -134,7 +133,7 @@ TEST(Flocking, TranslationOfEverythingLeavesControlsUnchanged) {
     const auto b = accelerations(cp, moved);
     for (std::size_t i = 0; i < a.size(); ++i) {
       // Positions lose ~1e-13 m to the shift; forces vary over metres: 1e-8 relative is ample.
-      EXPECT_TRUE(test::near_rel(b[i], a[i], 1e-8)) << to_string(cp.flocking) << " " << i;
+      EXPECT_TRUE(test::near_rel(b[i], a[i], 1e-8)) << cp.flocking->name << " " << i;
     }
   }
 }
@@ -154,7 +153,7 @@ TEST(Flocking, RelabellingPermutesControls) {
     const auto b = accelerations(cp, relabelled);
     for (std::size_t k = 0; k < perm.size(); ++k) {
       // Neighbour sums run in another order: round-off only.
-      EXPECT_TRUE(test::near_rel(b[k], a[perm[k]], 1e-12)) << to_string(cp.flocking) << " " << k;
+      EXPECT_TRUE(test::near_rel(b[k], a[perm[k]], 1e-12)) << cp.flocking->name << " " << k;
     }
   }
 }
@@ -163,14 +162,14 @@ TEST(Flocking, PairwiseTermsSumToZero) {
   Swarm s = random_swarm(30, 8);
   s.obstacles.clear();
   ControlParams cp;
-  cp.normal.c4 = cp.normal.c5 = 0.0;
-  AltitudeConsensusParams& ac = cp.altitude_consensus;
+  cp.law<NormalFlockingParams>().c4 = cp.law<NormalFlockingParams>().c5 = 0.0;
+  AltitudeConsensusParams& ac = cp.law<AltitudeConsensusParams>();
   ac.c_ql = ac.c_pl = ac.c_hdl = ac.c_hl = 0.0;
-  for (const auto f : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+  for (const auto f : {&flocking_law("normal"), &flocking_law("altitude-consensus")}) {
     cp.flocking = f;
     Vec3 sum = Vec3::Zero();
     for (const Vec3& u : accelerations(cp, s)) sum += u;
-    EXPECT_TRUE(sum.isZero(1e-10)) << to_string(f) << ": " << sum.transpose();
+    EXPECT_TRUE(sum.isZero(1e-10)) << f->name << ": " << sum.transpose();
   }
 }
 
@@ -182,8 +181,8 @@ TEST(Reynolds, AccelerationByHand) {
   s.p = {{10, 0, 0}, {8, 2, 0}, {12, -2, 1}, {10, 0, 0}};
   s.leader = {{-5, 5, 104}, {10, 1, 0}};
   ControlParams cp;
-  cp.flocking = FlockingMethod::reynolds;
-  cp.reynolds.separation_radius = 10.0;
+  cp.flocking = &flocking_law("reynolds");
+  cp.law<ReynoldsParams>().separation_radius = 10.0;
   const auto u = accelerations(cp, s);
   // separation 40 (0 - 6, 0, 0) / 36; alignment ((8 + 12) / 2 - 10, 0, 0.5); cohesion
   // 0.1 ((3, 10, 100) - (0, 0, 100)); leader -2 (5, -5, -4) - (0, -1, 0).
@@ -200,9 +199,9 @@ TEST(Reynolds, TwoUavsSettleWhereSeparationMeetsCohesion) {
   // x = sqrt(c_s / c_c) (separation c_s / x against cohesion c_c x); nearer they part, farther
   // they close.
   ControlParams cp;
-  cp.flocking = FlockingMethod::reynolds;
-  cp.reynolds.leader_position = cp.reynolds.leader_velocity = 0.0;
-  const double x = std::sqrt(cp.reynolds.separation / cp.reynolds.cohesion);
+  cp.flocking = &flocking_law("reynolds");
+  cp.law<ReynoldsParams>().leader_position = cp.law<ReynoldsParams>().leader_velocity = 0.0;
+  const double x = std::sqrt(cp.law<ReynoldsParams>().separation / cp.law<ReynoldsParams>().cohesion);
   EXPECT_NEAR(x, cp.d, 1e-12) << "the defaults settle at the paper's d";
   const auto pair_at = [&](double distance) {
     Swarm s;
@@ -221,7 +220,7 @@ TEST(Reynolds, TwoUavsSettleWhereSeparationMeetsCohesion) {
 /// term phi_a(||q_j - q_i||_s) n_ij and the consensus term a_ij (p_j - p_i).
 Vec3 olfati_saber_pair(const ControlParams& cp, const Vec3& qi, const Vec3& pi, const Vec3& qj,
                        const Vec3& pj) {
-  const OlfatiSaberParams& g = cp.olfati_saber;
+  const OlfatiSaberParams& g = cp.law<OlfatiSaberParams>();
   const auto sigma_norm = [&](const Vec3& z) { return (std::sqrt(1 + g.epsilon * z.dot(z)) - 1) / g.epsilon; };
   const auto bump = [&](double z) {
     if (z < 0 || z > 1) return 0.0;
@@ -244,13 +243,13 @@ TEST(OlfatiSaber, AccelerationFromTheDefinitions) {
   s.p = {{10, 0, 0}, {9, 1, 0}, {11, -1, 0.5}, {10, 2, -1}, {0, 0, 0}};
   s.leader = {{40, -30, 90}, {10, 1, 0}};
   ControlParams cp;
-  cp.flocking = FlockingMethod::olfati_saber;
-  cp.olfati_saber.a = 3.0;
-  cp.olfati_saber.c1_alpha = 1.5;
+  cp.flocking = &flocking_law("olfati-saber");
+  cp.law<OlfatiSaberParams>().a = 3.0;
+  cp.law<OlfatiSaberParams>().c1_alpha = 1.5;
   const auto u = accelerations(cp, s);
   Vec3 expected = Vec3::Zero();
   for (std::size_t j = 1; j <= 3; ++j) expected += olfati_saber_pair(cp, s.q[0], s.p[0], s.q[j], s.p[j]);
-  const OlfatiSaberParams& g = cp.olfati_saber;
+  const OlfatiSaberParams& g = cp.law<OlfatiSaberParams>();
   const Vec3 e = (s.q[0] - s.leader.q) / g.gamma_length;
   expected += -g.c1_gamma * g.gamma_length * e / std::sqrt(1 + e.squaredNorm()) - g.c2_gamma * (s.p[0] - s.leader.p);
   EXPECT_TRUE(test::near_rel(u[0], expected, 1e-12)) << u[0].transpose() << " vs " << expected.transpose();
@@ -266,8 +265,8 @@ TEST(OlfatiSaber, TwoAgentsSettleAtDAndTheAlphaLatticeIsAnEquilibrium) {
   // r) they close, beyond r nothing. An equilateral triangle and a regular tetrahedron of
   // side d, flying alike, are alpha-lattices: every UAV at rest relative to the others.
   ControlParams cp;
-  cp.flocking = FlockingMethod::olfati_saber;
-  cp.olfati_saber.c1_gamma = cp.olfati_saber.c2_gamma = 0.0;
+  cp.flocking = &flocking_law("olfati-saber");
+  cp.law<OlfatiSaberParams>().c1_gamma = cp.law<OlfatiSaberParams>().c2_gamma = 0.0;
   const double d = cp.d;
   const auto pair_at = [&](double distance) {
     Swarm s;
@@ -319,7 +318,7 @@ TEST(BetaAgents, AccelerationFromTheDefinitions) {
   EXPECT_TRUE(test::near_rel(u, expected, 1e-13)) << u.transpose() << " vs " << expected.transpose();
   // Through the scenario's avoidance switch, the same.
   ControlParams cp;
-  cp.avoidance = AvoidanceMethod::beta_agents;
+  cp.avoidance = &avoidance_law("olfati-saber-beta");
   double nu = 1.0;
   EXPECT_EQ(avoidance_acceleration(cp, obstacles, q, p, nu), u);
   EXPECT_EQ(nu, 1.0) << "no damping to adapt";
@@ -370,8 +369,8 @@ TEST(Vasarhelyi, AccelerationByHand) {
   s.p = {{10, 0, 0}, {8, 2, 0}, {10.3, 0, 0}, {6, 8, 0}};
   s.leader = {{-5, 5, 104}, {10, 1, 0}};
   ControlParams cp;
-  cp.flocking = FlockingMethod::vasarhelyi;
-  cp.vasarhelyi.leader_position = 2.0;
+  cp.flocking = &flocking_law("vasarhelyi");
+  cp.law<VasarhelyiParams>().leader_position = 2.0;
   const auto u = accelerations(cp, s);
   // self-propulsion 10 (1, 0, 0); repulsion 0.03 (20 - 8) (-1, 0, 0); alignment
   // 0.05 (sqrt 8 - 0.63) (-2, 2, 0) / sqrt 8; then (v_d - p_0) / 1 and the leader
@@ -384,12 +383,12 @@ TEST(Vasarhelyi, AccelerationByHand) {
   const Vec3 lone = -2.0 * (s.q[3] - s.leader.q) - (s.p[3] - s.leader.p);
   EXPECT_TRUE(test::near_rel(u[3], lone, 1e-14)) << u[3].transpose();
   // Nearer r0_frict the braking curve lets UAV 1's difference be: D(8 - 5) = 4.82 m/s > 2.83.
-  cp.vasarhelyi.r0_frict = 5.0;
+  cp.law<VasarhelyiParams>().r0_frict = 5.0;
   const Vec3 unaligned = Vec3(10, 0, 0) + Vec3(-0.36, 0, 0) - s.p[0] + Vec3(-10, 10, 8) + Vec3(0, 1, 0);
   EXPECT_TRUE(test::near_rel(accelerations(cp, s)[0], unaligned, 1e-14));
   // The wanted velocity is capped at v_max: a lone UAV wanting 20 m/s gets 15.
-  cp.vasarhelyi.v_flock = 20.0;
-  cp.vasarhelyi.leader_position = cp.vasarhelyi.leader_velocity = 0.0;
+  cp.law<VasarhelyiParams>().v_flock = 20.0;
+  cp.law<VasarhelyiParams>().leader_position = cp.law<VasarhelyiParams>().leader_velocity = 0.0;
   EXPECT_TRUE(test::near_rel(accelerations(cp, s)[3], (15.0 / 10.0 - 1.0) * s.p[3], 1e-14));
 }
 
@@ -398,9 +397,9 @@ TEST(Vasarhelyi, AFlockAtRestBeyondRepulsionAndPartedWithin) {
   // they have: no acceleration. Nearer, they part; and the alignment draws two velocities
   // together.
   ControlParams cp;
-  cp.flocking = FlockingMethod::vasarhelyi;
-  cp.vasarhelyi.leader_position = cp.vasarhelyi.leader_velocity = 0.0;
-  const double r0 = cp.vasarhelyi.r0_rep;
+  cp.flocking = &flocking_law("vasarhelyi");
+  cp.law<VasarhelyiParams>().leader_position = cp.law<VasarhelyiParams>().leader_velocity = 0.0;
+  const double r0 = cp.law<VasarhelyiParams>().r0_rep;
   const auto pair_at = [&](double distance, const Vec3& p1) {
     Swarm s;
     s.q = {{0, 0, 100}, {distance, 0, 100}};
@@ -434,7 +433,7 @@ TEST(Shill, AccelerationByHand) {
   EXPECT_TRUE(test::near_rel(u, expected, 1e-14)) << u.transpose() << " vs " << expected.transpose();
   // Through the scenario's avoidance switch, the same.
   ControlParams cp;
-  cp.avoidance = AvoidanceMethod::shill;
+  cp.avoidance = &avoidance_law("shill");
   double nu = 1.0;
   EXPECT_EQ(avoidance_acceleration(cp, obstacles, q, p, nu), u);
   // Nearer the tower, flown along: pushed out, horizontally only.
@@ -454,11 +453,11 @@ TEST(Flocking, AltitudeConsensusSeparatesTheChannels) {
   s.p = {{10, 0, 0}, {10, 0, 0}};
   s.leader = {{0, 0, 100}, {10, 0, 0}};
   ControlParams cp;
-  cp.flocking = FlockingMethod::normal;
+  cp.flocking = &flocking_law("normal");
   const auto normal = accelerations(cp, s);
-  cp.flocking = FlockingMethod::altitude_consensus;
+  cp.flocking = &flocking_law("altitude-consensus");
   const auto ac = accelerations(cp, s);
-  EXPECT_LT(normal[0].z() - cp.normal.c5 * 5.0, 0.0);  // repelled downward beyond leader pull
+  EXPECT_LT(normal[0].z() - cp.law<NormalFlockingParams>().c5 * 5.0, 0.0);  // repelled downward beyond leader pull
   EXPECT_NEAR(ac[0].x(), 0.0, 1e-12);
   EXPECT_NEAR(ac[0].y(), 0.0, 1e-12);
   // u_z = -c_h (h_0 - h_1) - c_hl (h_0 - h_L) = 2 * 10 + 2 * 5.
@@ -471,10 +470,10 @@ TEST(Flocking, LoneUavTracksTheLeader) {
   s.p = {{5, 0, 1}};
   s.leader = {{0, 0, 100}, {10, 0, 0}};
   ControlParams cp;
-  cp.flocking = FlockingMethod::normal;
+  cp.flocking = &flocking_law("normal");
   // -c4 (p - p_L) - c5 (q - q_L)
   EXPECT_TRUE(test::near_rel(accelerations(cp, s)[0], Vec3(5 - 20, -40, -1 + 20), 1e-15));
-  cp.flocking = FlockingMethod::altitude_consensus;
+  cp.flocking = &flocking_law("altitude-consensus");
   // Local averages of a lone UAV are itself: -c_ql (q - q_L) - c_pl (p - p_L); vertical:
   // -c_hdl hdot - c_hl (h - h_L).
   EXPECT_TRUE(test::near_rel(accelerations(cp, s)[0], Vec3(-20 + 5, -40, -1 + 20), 1e-15));
@@ -485,7 +484,7 @@ TEST(Flocking, SaturatedLeaderFeedbackIsBoundedAndLinearNearTheLeader) {
   s.p = {{0, 0, 0}};
   s.leader = {{0, 0, 100}, {0, 0, 0}};
   ControlParams cp;
-  cp.flocking = FlockingMethod::normal;
+  cp.flocking = &flocking_law("normal");
   cp.leader_saturation = 10.0;
   // Far away: -c5 e / sqrt(1 + (|e| / L)^2), about c5 L = 20 m/s^2 in magnitude, never more.
   s.q = {{3000, 4000, 100}};
@@ -497,7 +496,7 @@ TEST(Flocking, SaturatedLeaderFeedbackIsBoundedAndLinearNearTheLeader) {
   s.q = {{0.1, 0, 100}};
   EXPECT_NEAR(accelerations(cp, s)[0].x(), -2.0 * 0.1, 2.0 * 0.1 * 1e-4);
   // Altitude consensus saturates its horizontal local-average error only.
-  cp.flocking = FlockingMethod::altitude_consensus;
+  cp.flocking = &flocking_law("altitude-consensus");
   s.q = {{3000, 4000, 90}};
   const Vec3 u = accelerations(cp, s)[0];
   EXPECT_LT(std::hypot(u.x(), u.y()), 2.0 * 10.0);

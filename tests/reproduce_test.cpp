@@ -148,11 +148,11 @@ TEST(Reproduce, LawsAreNamedAsPairingsAndCheckedByName) {
     return std::string("accepted");
   };
   EXPECT_EQ(refused({"normal", "proposed", "reynold"}),
-            "`reynold` is not a flocking law (expected one of normal, altitude-consensus, reynolds, "
-            "olfati-saber, vasarhelyi); did you mean `reynolds`?");
+            "`reynold` is not a flocking law (expected one of " + test::names_of(flocking_laws()) +
+                "); did you mean `reynolds`?");
   EXPECT_EQ(refused({"normal", "proposed", "reynolds+apff"}),
-            "`apff` is not an avoidance law (expected one of apf, lm-apf, olfati-saber-beta, shill); did "
-            "you mean `apf`?");
+            "`apff` is not an avoidance law (expected one of " + test::names_of(avoidance_laws()) +
+                "); did you mean `apf`?");
   EXPECT_EQ(refused({"normal", "reynolds"}), "accepted");  // Table 3 is then left out
   EXPECT_EQ(refused({"normal", "proposed", "normal"}), "`normal` is named twice");
 

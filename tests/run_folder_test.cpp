@@ -120,8 +120,8 @@ TEST(RunFolder, ExistingFolderIsNeverOverwritten) {
 TEST(RunFolder, APairingHasOneNameInTheFolderTheSummaryAndReproduce) {
   TempDir tmp;
   Scenario sc = short_case("case1", 0.25);
-  sc.control.flocking = FlockingMethod::altitude_consensus;
-  sc.control.avoidance = AvoidanceMethod::apf;
+  sc.control.flocking = &flocking_law("altitude-consensus");
+  sc.control.avoidance = &avoidance_law("apf");
   const fs::path folder = default_run_folder(tmp.path(), sc);
   EXPECT_EQ(folder.filename(), "case1-altitude-consensus+apf-seed1");
   (void)run_to_folder(sc, folder);
@@ -136,7 +136,7 @@ TEST(RunFolder, APairingHasOneNameInTheFolderTheSummaryAndReproduce) {
   for (const Variant& v : ablation_variants()) names.push_back(v.name);
   EXPECT_EQ(names, (std::vector<std::string>{"normal", "normal+lm-apf", "altitude-consensus+apf",
                                              "proposed", "altitude-consensus+apf/B", "proposed/B"}));
-  sc.control.avoidance = AvoidanceMethod::lm_apf;
+  sc.control.avoidance = &avoidance_law("lm-apf");
   (void)run_to_folder(sc, tmp.path() / "p");
   EXPECT_NE(read(tmp.path() / "p" / "summary.json").find("\"preset\": \"proposed\""),
             std::string::npos);

@@ -40,8 +40,8 @@ TEST(Run, ConstraintsHoldAtEveryStepOfFullPaperRuns) {
           ASSERT_TRUE(test::within_bands(vp, v)) << "UAV " << i << " at t = " << s.t;
           ASSERT_GE(ws.command[i].V_c, vp.v_min);
           ASSERT_LE(ws.command[i].V_c, vp.v_max);
-          ASSERT_GE(s.nu[i], sc.control.lm_apf.nu_min);
-          ASSERT_LE(s.nu[i], sc.control.lm_apf.nu_max);
+          ASSERT_GE(s.nu[i], sc.control.law<LmApfParams>().nu_min);
+          ASSERT_LE(s.nu[i], sc.control.law<LmApfParams>().nu_max);
           if (!previous.empty()) {
             // Turn rate (eq. 3): the airspeeds inside a step lie within ~1e-8 of its ends.
             const double turn = std::abs(wrap_angle(v.psi - previous[i].psi));

@@ -4,6 +4,8 @@
 
 #include "test_support.hpp"
 
+#include <fmt/format.h>
+
 #include <fstream>
 
 #include <filesystem>
@@ -30,7 +32,7 @@ std::string error_of(const std::string& yaml, const std::vector<Override>& overr
 TEST(ScenarioIo, MinimalDocumentTakesThePaperDefaults) {
   const Scenario s = load_scenario_text(doc(""), "t.yaml");
   EXPECT_EQ(s.vehicle.tau_v, 5.0);
-  EXPECT_EQ(s.control.altitude_consensus.c_ql, 2.0);
+  EXPECT_EQ(s.control.law<AltitudeConsensusParams>().c_ql, 2.0);
   EXPECT_EQ(s.simulation.steps(), 3200);
   EXPECT_TRUE(s.obstacles.empty());
   EXPECT_EQ(std::get<PolylineTrajectory>(s.leader).waypoints.size(), 2u);
@@ -76,8 +78,8 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
       {"separation radius not positive", doc("control:\n  reynolds:\n    separation_radius: 0\n"),
        "t.yaml:5:24: control.reynolds.separation_radius: 0 is out of range (expected a number > 0)"},
       {"a law misspelt", doc("control:\n  flocking: reynold\n"),
-       "t.yaml:4:13: control.flocking: `reynold` is not a choice here (expected one of normal, "
-       "altitude-consensus, reynolds, olfati-saber, vasarhelyi; did you mean `reynolds`?)"},
+       "t.yaml:4:13: control.flocking: `reynold` is not a choice here (expected one of " +
+           test::names_of(flocking_laws()) + "; did you mean `reynolds`?)"},
       {"a > b", doc("control:\n  olfati_saber:\n    a: 6\n"),
        "t.yaml:5:8: control.olfati_saber.a: 6 exceeds control.olfati_saber.b = 5 (expected 0 < a "
        "<= b) [m/s^2]"},
@@ -97,8 +99,8 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
        "t.yaml:1:9: leader: the leader starts at [0, 0, 100], inside obstacles.0 (expected a "
        "start outside every obstacle)"},
       {"unknown choice", doc("control:\n  flocking: altitude_consensus\n"),
-       "t.yaml:4:13: control.flocking: `altitude_consensus` is not a choice here (expected one "
-       "of normal, altitude-consensus, reynolds, olfati-saber, vasarhelyi; did you mean `altitude-consensus`?)"},
+       "t.yaml:4:13: control.flocking: `altitude_consensus` is not a choice here (expected one of " +
+           test::names_of(flocking_laws()) + "; did you mean `altitude-consensus`?)"},
       {"unknown type", "leader: {type: polyfine, waypoints: [[0, 0], [1, 0]]}\nobstacles: []\n",
        "t.yaml:1:16: leader.type: `polyfine` is not a known type (expected one of polyline, "
        "harmonic; did you mean `polyline`?)"},
@@ -179,7 +181,7 @@ TEST(ScenarioIo, OverridesApplyAndTheirErrorsNameTheFlag) {
        {"leader.waypoints", "[[0, 0], [10, 0], [10, 10]]"}});
   EXPECT_EQ(s.swarm.n_uav, 7);
   EXPECT_EQ(std::get<Sphere>(s.obstacles[0]).radius, 4.5);
-  EXPECT_EQ(s.control.flocking, FlockingMethod::normal);
+  EXPECT_EQ(s.control.flocking, &flocking_law("normal"));
   EXPECT_EQ(std::get<PolylineTrajectory>(s.leader).waypoints.size(), 3u);
 
   EXPECT_EQ(error_of(doc(""), {{"vehicle.tau_vv", "3"}}),
@@ -217,7 +219,7 @@ TEST(ScenarioIo, ScenariosBuiltInCodeGetEveryFieldCheck) {
   };
   EXPECT_EQ(error_of_code(Scenario{}), "(accepted)");
   Scenario gain;
-  gain.control.normal.c1 = -1.0;
+  gain.control.law<NormalFlockingParams>().c1 = -1.0;
   EXPECT_EQ(error_of_code(gain), "control.normal.c1: -1 is out of range (expected a number >= 0)");
   Scenario nan;
   nan.vehicle.tau_v = std::numeric_limits<double>::quiet_NaN();
@@ -228,6 +230,52 @@ TEST(ScenarioIo, ScenariosBuiltInCodeGetEveryFieldCheck) {
   Scenario point;
   std::get<PolylineTrajectory>(point.leader).waypoints[2].x() = std::numeric_limits<double>::infinity();
   EXPECT_EQ(error_of_code(point), "leader.waypoints.2: inf is not finite (expected a finite number)");
+}
+
+TEST(ScenarioIo, EveryLawParameterIsReadCheckedAndWrittenBack) {
+  // Each field a law declares: a value set in the file reaches the law's struct, survives the
+  // resolved scenario.yaml, and one out of its range is refused at its key.
+  const std::string base = to_yaml(Scenario{});
+  std::size_t fields = 0;
+  for (std::size_t k = 0; k < param_blocks().size(); ++k) {
+    const ParamBlock& block = *param_blocks()[k];
+    for (const ParamField& f : block.fields) {
+      ++fields;
+      const std::string key = std::string("control.") + block.section + "." + f.key;
+      std::any defaults = block.defaults();
+      const double was = f.get(block.data(defaults));
+      // Another value the field and its block's relations take.
+      double value = was;
+      for (const double v : {f.integer ? was + 1.0 : (was == 0.0 ? 0.5 : 0.9 * was), 1.1 * was}) {
+        std::any trial = block.defaults();
+        f.set(block.data(trial), v);
+        if ((!f.check.ok || f.check.ok(v)) && (!block.relations || !block.relations(block.data(trial)).key)) {
+          value = v;
+          break;
+        }
+      }
+      ASSERT_NE(value, was) << key;
+      Scenario s = load_scenario_text(base, "t.yaml", {{key, fmt::format("{}", value)}});
+      ControlParams& cp = s.control;
+      EXPECT_EQ(f.get(block.data(cp.laws.block(k))), value) << key;
+      const Scenario back = load_scenario_text(to_yaml(s), "resolved.yaml");
+      ControlParams read_back = back.control;
+      EXPECT_EQ(f.get(block.data(read_back.laws.block(k))), value) << key;
+      ControlParams copy = cp;  // a copy holds blocks of its own
+      f.set(block.data(copy.laws.block(k)), was);
+      EXPECT_EQ(f.get(block.data(cp.laws.block(k))), value) << key;
+      if (f.check.ok && !f.check.ok(-1.0)) {
+        try {
+          (void)load_scenario_text(base, "t.yaml", {{key, "-1"}});
+          ADD_FAILURE() << key << " took -1";
+        } catch (const ScenarioError& e) {
+          EXPECT_EQ(std::string(e.what()),
+                    fmt::format("--set {0}=-1: {0}: -1 is out of range (expected {1})", key, f.check.expected));
+        }
+      }
+    }
+  }
+  EXPECT_GT(fields, 50u);
 }
 
 TEST(ScenarioIo, MissingFileIsNamed) {

@@ -171,7 +171,7 @@ TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
   // A small swarm (the pass over the pairs) and a large one (the grid's search), both
   // flocking laws, a few steps in: ws.nearest2 is the smallest squared distance over the UAV's
   // row of the step's graph, infinity for a UAV without neighbours.
-  for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
+  for (const FlockingLaw* method : {&flocking_law("normal"), &flocking_law("altitude-consensus")}) {
     for (const int n : {20, 5000}) {
       Scenario sc = large_swarm(n);
       sc.control.flocking = method;
@@ -183,10 +183,10 @@ TEST(Step, LeavesEachUavsNearestNeighbourForTheMetrics) {
       EXPECT_EQ(ws.graph_bits.empty(), n != 20);
       NeighborGraph graph;
       find_neighbors_brute_force(ws.q, sc.control.r, graph);
-      EXPECT_EQ(ws.nearest2, test::nearest_of(ws.q, graph)) << to_string(method);
+      EXPECT_EQ(ws.nearest2, test::nearest_of(ws.q, graph)) << method->name;
       std::size_t alone = 0;
       for (std::size_t i = 0; i < s.uav.size(); ++i) alone += static_cast<std::size_t>(graph.degree(i) == 0);
-      EXPECT_GE(alone, 1u) << to_string(method);
+      EXPECT_GE(alone, 1u) << method->name;
     }
   }
 }
@@ -253,12 +253,12 @@ TEST(Step, AgreesWithTheReferenceStep) {
   // side of a clamp's edge, 1e-8 off after it, and its neighbours (1 % of 5000 UAVs under
   // altitude consensus); all within 1e-6.
   for (const int n : {20, 300, 5000}) {
-    for (const FlockingMethod flocking : {FlockingMethod::normal, FlockingMethod::altitude_consensus}) {
-      for (const AvoidanceMethod avoidance : {AvoidanceMethod::apf, AvoidanceMethod::lm_apf}) {
+    for (const FlockingLaw* flocking : {&flocking_law("normal"), &flocking_law("altitude-consensus")}) {
+      for (const AvoidanceLaw* avoidance : {&avoidance_law("apf"), &avoidance_law("lm-apf")}) {
         Scenario sc = large_swarm(n);
         sc.control.flocking = flocking;
         sc.control.avoidance = avoidance;
-        const std::string what = std::to_string(n) + " UAVs, " + to_string(flocking) + " + " + to_string(avoidance);
+        const std::string what = std::to_string(n) + " UAVs, " + flocking->name + " + " + avoidance->name;
         SwarmState fast = initial_state(sc, 9), plain = fast;
         Workspace ws = make_workspace(sc);
         for (int k = 0; k < 50; ++k) {
@@ -360,12 +360,10 @@ TEST(Step, AStateCopiedMidRunGoesOnWithAFreshWorkspaceBitForBit) {
   // pairs, or the grid for a law without one) and large (re-sorted into cells) swarms; a
   // workspace that served another state serves it too.
   for (const int n : {20, 5000, 50000}) {
-    for (const FlockingMethod method : {FlockingMethod::normal, FlockingMethod::altitude_consensus,
-                                        FlockingMethod::reynolds, FlockingMethod::olfati_saber,
-                                        FlockingMethod::vasarhelyi}) {
+    for (const FlockingLaw* method : flocking_laws()) {
       Scenario sc = large_swarm(n);
       sc.control.flocking = method;
-      const std::string what = std::to_string(n) + " UAVs, " + to_string(method);
+      const std::string what = std::to_string(n) + " UAVs, " + method->name;
       SwarmState run = initial_state(sc, 3);
       Workspace ws = make_workspace(sc);
       const int steps = n > 5000 ? 24 : 60;
@@ -427,8 +425,7 @@ TEST(Step, ComputeCommandsGivesTheCommandsTheStepApplied) {
 TEST(CellOrder, LargeRunsAreTheSameForOneTwoAndFourThreads) {
   Scenario sc = large_swarm();
   sc.simulation.duration = 0.25;  // 10 steps, each re-sorted
-  for (const FlockingMethod method : {FlockingMethod::altitude_consensus, FlockingMethod::reynolds,
-                                      FlockingMethod::olfati_saber, FlockingMethod::vasarhelyi}) {
+  for (const FlockingLaw* method : flocking_laws()) {
     sc.control.flocking = method;
     expect_same_for_one_two_and_four_threads([&] {
       const RunResult r = simulate(sc);

@@ -87,6 +87,14 @@ inline SwarmState expect_the_same_bits_on_threads_and_resume(const Scenario& sce
 }
 
 inline std::filesystem::path source_dir() { return WINGFLOCK_SOURCE_DIR; }
+
+/// The registered laws' names as messages list them: "normal, altitude-consensus, ...".
+template <class Law>
+std::string names_of(std::span<const Law* const> laws) {
+  std::string out;
+  for (const Law* law : laws) out += (out.empty() ? "" : ", ") + std::string(law->name);
+  return out;
+}
 inline std::filesystem::path paper_scenario(const std::string& name) {
   return source_dir() / "scenarios" / "paper" / (name + ".yaml");
 }

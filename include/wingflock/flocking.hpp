@@ -3,6 +3,7 @@
 /// flocking (eq. 17-21, docs/model.md §3), with the obstacle-avoidance term of either APF.
 
 #include "wingflock/avoidance.hpp"
+#include "wingflock/law.hpp"
 #include "wingflock/leader.hpp"
 #include "wingflock/neighbors.hpp"
 
@@ -10,27 +11,10 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace wingflock {
-
-/// Which flocking law computes the acceleration (docs/laws.md).
-enum class FlockingMethod {
-  normal,              ///< Olfati-Saber-style 3D flocking, eq. 8-13 (the paper's baseline)
-  altitude_consensus,  ///< horizontal flocking + altitude consensus, eq. 18-21 (the paper's)
-  reynolds,            ///< Reynolds' boids (1987) with leader feedback
-  olfati_saber,        ///< Olfati-Saber (2006), Algorithm 2: alpha-lattice + gamma navigation
-  vasarhelyi,          ///< Vasarhelyi et al. (2018): self-propulsion, repulsion, braking-curve alignment
-  external,            ///< a law given in code, ControlParams::external (a Python function)
-};
-
-/// Which obstacle-avoidance term is added.
-enum class AvoidanceMethod {
-  apf,          ///< basic APF, eq. 12
-  lm_apf,       ///< Levenberg-Marquardt-damped Newton APF, eq. 22 and Algorithm 1
-  beta_agents,  ///< Olfati-Saber's obstacle beta-agents (2006, Algorithm 3)
-  shill,        ///< Vasarhelyi et al.'s (2018) shill agents on the obstacles' surfaces
-};
 
 /// Gains of normal 3D flocking (eq. 9 and 13). Defaults are Table 2.
 struct NormalFlockingParams {
@@ -101,13 +85,22 @@ struct VasarhelyiParams {
 };
 
 class SwarmLaw;
+struct FlockingLaw;
+struct AvoidanceLaw;
 
-/// Everything the controller of one UAV needs besides the snapshot. Both flocking gain sets
-/// and both avoidance parameter sets are kept, so a scenario holds all of Table 2 and a method
-/// switch needs no other edit; `flocking` and `avoidance` pick the active ones.
+/// The flocking law a file or program names (flocking_laws(), and `external`); throws
+/// std::invalid_argument for another name.
+[[nodiscard]] const FlockingLaw& flocking_law(std::string_view name);
+/// The avoidance law a file or program names (avoidance_laws()); throws std::invalid_argument
+/// for another name.
+[[nodiscard]] const AvoidanceLaw& avoidance_law(std::string_view name);
+
+/// Everything the controller of one UAV needs besides the snapshot: the active laws, what they
+/// share, and every law's parameters, so a scenario holds all of Table 2 and a law switch
+/// needs no other edit.
 struct ControlParams {
-  FlockingMethod flocking = FlockingMethod::altitude_consensus;  ///< active flocking law
-  AvoidanceMethod avoidance = AvoidanceMethod::lm_apf;           ///< active avoidance term
+  const FlockingLaw* flocking = &flocking_law("altitude-consensus");  ///< active flocking law
+  const AvoidanceLaw* avoidance = &avoidance_law("lm-apf");           ///< active avoidance law
   double r = 25.0;     ///< interaction (communication) radius r [m] (eq. 6)
   double d = 20.0;     ///< desired inter-UAV distance d [m] (eq. 7, 10)
   double s_min = 0.5;  ///< pair-potential singularity guard s_min [m] (docs/model.md §3)
@@ -115,19 +108,17 @@ struct ControlParams {
   /// With L > 0 the position error e enters as e / sqrt(1 + (|e| / L)^2) (the sigma_1 of
   /// Olfati-Saber 2006, scaled): linear near the leader, at most L in magnitude far from it.
   double leader_saturation = 0.0;
-  NormalFlockingParams normal;                  ///< gains of eq. 9 and 13
-  AltitudeConsensusParams altitude_consensus;   ///< gains of eq. 18 and 21
-  ReynoldsParams reynolds;                      ///< gains of Reynolds' boids
-  OlfatiSaberParams olfati_saber;               ///< Olfati-Saber's Algorithm 2
-  ObstaclePotentialParams potential;            ///< U_o of eq. 11 (both APFs)
-  ApfParams apf;                                ///< basic APF gain (eq. 12)
-  LmApfParams lm_apf;                           ///< improved APF (eq. 22, Algorithm 1)
-  BetaAgentParams beta;                         ///< Olfati-Saber's beta-agents
-  VasarhelyiParams vasarhelyi;                  ///< Vasarhelyi et al.'s flocking
-  ShillParams shill;                            ///< Vasarhelyi et al.'s shill agents
-  /// The law of FlockingMethod::external (null otherwise): given by the program that runs
-  /// the scenario, never by a file.
+  ObstaclePotentialParams potential;  ///< U_o of eq. 11 (both APFs)
+  LawParams laws;                     ///< every law's parameter block
+  /// The law `external` names (null otherwise): given by the program that runs the scenario,
+  /// never by a file.
   std::shared_ptr<const SwarmLaw> external;
+
+  /// The parameters of a law, by their struct: `control.law<ReynoldsParams>().cohesion`.
+  template <class P>
+  [[nodiscard]] const P& law() const { return laws.get<P>(); }
+  template <class P>
+  [[nodiscard]] P& law() { return laws.get<P>(); }
 };
 
 /// Read-only kinematic snapshot of the swarm at time t in double-integrator form (docs/model.md §2).
@@ -187,8 +178,17 @@ struct FlockingInputs {
   std::span<const Vec3> given;           ///< (n_uav) an external law's accelerations; else empty
 };
 
+/// What every law declares: its name, one line on it, its parameters, and the keys of others'
+/// it reads as well (listed with it by `wingflock laws`).
+struct LawDeclaration {
+  const char* name;               ///< as a scenario names it, e.g. "reynolds"
+  const char* summary;            ///< one line
+  const ParamBlock* block;        ///< its parameters; null: none
+  std::span<const char* const> also;  ///< e.g. "control.potential" (a section) or one key
+};
+
 /// How the step computes a flocking law, a block of UAVs at a time.
-struct FlockingLaw {
+struct FlockingLaw : LawDeclaration {
   /// The graph as bits, every UAV's sums and nearest neighbour in one pass over the pairs (as
   /// neighbours_and_sums), for swarms that step on one thread; nullptr: the law reads rows.
   void (*pairs)(const ControlParams&, const Kinematics&, std::span<NeighbourSums>, BitGraph&,
@@ -197,8 +197,12 @@ struct FlockingLaw {
   void (*accelerate)(const FlockingInputs& in, std::size_t from, std::size_t to, Vec3* u);
 };
 
-/// The law `method` names.
-[[nodiscard]] const FlockingLaw& flocking_law(FlockingMethod method);
+/// The flocking laws a scenario file can name, in the order docs list them.
+[[nodiscard]] std::span<const FlockingLaw* const> flocking_laws();
+
+/// The law of a program's own SwarmLaw (ControlParams::external), named `external`: a file can
+/// name it but not give it.
+[[nodiscard]] const FlockingLaw& external_law();
 
 /// What a law given in code reads at a step: the snapshot by slot, as the built-in laws see it.
 struct SwarmInputs {
@@ -211,7 +215,7 @@ struct SwarmInputs {
   std::span<const Obstacle> obstacles;   ///< the scenario's obstacles
 };
 
-/// A flocking law given in code (FlockingMethod::external): asked once a step for every UAV's
+/// A flocking law given in code (`external`): asked once a step for every UAV's
 /// flocking acceleration, to which the step adds the avoidance law's term, then commands the
 /// autopilot under the vehicle's limits as for any law. The Python package's controllers are
 /// such laws. An exception it throws ends the step, and the run, unchanged.
@@ -223,6 +227,18 @@ class SwarmLaw {
   /// Every UAV's flocking acceleration [m/s^2] into u (n_uav, by slot).
   virtual void accelerate(const SwarmInputs& in, std::span<Vec3> u) const = 0;
 };
+
+/// How the step computes an avoidance law, a block of UAVs at a time.
+struct AvoidanceLaw : LawDeclaration {
+  /// Adds the obstacle terms of the UAVs at q with velocities p to u (all of one length);
+  /// nu holds each UAV's Levenberg-Marquardt damping, updated in place by the improved APF.
+  /// Not called without obstacles.
+  void (*accelerate)(const ControlParams&, std::span<const Obstacle> obstacles,
+                     std::span<const Vec3> q, std::span<const Vec3> p, std::span<double> nu, Vec3* u);
+};
+
+/// The avoidance laws a scenario file can name, in the order docs list them.
+[[nodiscard]] std::span<const AvoidanceLaw* const> avoidance_laws();
 
 /// Obstacle-avoidance part f_o of the acceleration of a UAV at q with velocity p [m/s^2], by
 /// the active avoidance law. nu is the UAV's Levenberg-Marquardt damping (controller memory),

@@ -98,20 +98,18 @@ struct Scenario {
 /// (harmonic frequencies and altitude-step times); altitudes, dt and the duration stay.
 void scale_geometry(Scenario& scenario, double factor);
 
-/// Names of the methods and the paper's two pairings (docs/model.md §5).
-[[nodiscard]] const char* to_string(FlockingMethod m);   ///< "normal" or "altitude-consensus"
-[[nodiscard]] const char* to_string(AvoidanceMethod m);  ///< "apf" or "lm-apf"
+/// Names of the settings and the paper's two pairings (docs/model.md §5).
 [[nodiscard]] const char* to_string(Integrator m);       ///< "rk4" or "euler"
 [[nodiscard]] const char* to_string(FailureMode m);      ///< "silent" or "frozen"
 
 /// The paper's method whose pairing this is: "normal" (normal flocking + basic APF) or
 /// "proposed" (altitude consensus + improved APF); nullptr for the two other pairings.
-[[nodiscard]] const char* method_preset(FlockingMethod flocking, AvoidanceMethod avoidance);
+[[nodiscard]] const char* method_preset(const FlockingLaw& flocking, const AvoidanceLaw& avoidance);
 
 /// The name of a pairing wherever one is shown or becomes a path (run folders, summary.json's
 /// `variant`, reproduce's rows, the replay): its preset where it is one, else
 /// "<flocking>+<avoidance>", e.g. "altitude-consensus+apf".
-[[nodiscard]] std::string variant_name(FlockingMethod flocking, AvoidanceMethod avoidance);
+[[nodiscard]] std::string variant_name(const FlockingLaw& flocking, const AvoidanceLaw& avoidance);
 [[nodiscard]] std::string variant_name(const ControlParams& control);
 
 }  // namespace wingflock

@@ -67,7 +67,7 @@ struct LawInfo {
   std::string name;      ///< as the scenario names it
   LawKind kind;
   std::string summary;   ///< one line
-  std::vector<LawParameter> parameters;  ///< in file order (an APF's shared potential first)
+  std::vector<LawParameter> parameters;  ///< its own in file order, then those it reads besides
 };
 
 /// Every law, the flocking laws first.

@@ -207,7 +207,7 @@ class PythonLaw final : public SwarmLaw {
 Scenario with_law(const Scenario& scenario, const py::object& law, const std::string& name) {
   Scenario sc = scenario;
   if (!law.is_none()) {
-    sc.control.flocking = FlockingMethod::external;
+    sc.control.flocking = &external_law();
     sc.control.external = std::make_shared<PythonLaw>(law, name, scenario);
   }
   return sc;
