@@ -980,7 +980,9 @@ StepMetrics measure_graph_step(const Scenario& scenario, double t,
   mean /= static_cast<double>(n);
   m.e_q = std::hypot(mean.x() - leader.q.x(), mean.y() - leader.q.y());
   m.e_h = std::abs(mean.z() - leader.q.z());
-  m.kappa = n == 0 ? 0.0 : kappa_sum / static_cast<double>(n);
+  const bool over_uavs = scenario.metrics.kappa == KappaReading::mean ||
+                         scenario.metrics.kappa == KappaReading::time_sum;
+  m.kappa = n == 0 ? 0.0 : over_uavs ? kappa_sum / static_cast<double>(n) : kappa_sum;
 
   // Spacing: the nearest-neighbour distances' mean and coefficient of variation (population).
   if (spaced > 0) {
@@ -1173,11 +1175,11 @@ void RunMetricsAccumulator::add(const StepMetrics& m, const StepEvents& events,
   sum_.links += links;
 }
 
-RunMetrics RunMetricsAccumulator::result() const {
+RunMetrics RunMetricsAccumulator::result(KappaReading kappa) const {
   RunMetrics r = sum_;
   if (r.steps == 0) return r;
   const auto steps = static_cast<double>(r.steps);
-  r.kappa_bar /= steps;
+  if (kappa == KappaReading::mean || kappa == KappaReading::uav_sum) r.kappa_bar /= steps;
   r.e_q_bar /= steps;
   r.e_h_bar /= steps;
   r.lambda2_samples = lambda2_steps_;

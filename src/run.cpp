@@ -209,7 +209,7 @@ class alignas(cache_line) StepMeasurer {
     held_.clear();
   }
 
-  [[nodiscard]] RunMetrics result() const { return accumulator_.result(); }
+  [[nodiscard]] RunMetrics result() const { return accumulator_.result(scenario_.metrics.kappa); }
   [[nodiscard]] const std::vector<ObstacleIncursions>& incursions() const {
     return accumulator_.incursions();
   }

@@ -66,6 +66,12 @@ struct EnumNames<RateTermReading> {
       {{"exact", RateTermReading::exact}, {"one", RateTermReading::one}, {"none", RateTermReading::none}}};
 };
 template <>
+struct EnumNames<KappaReading> {
+  static constexpr std::array<std::pair<const char*, KappaReading>, 4> values{
+      {{"mean", KappaReading::mean}, {"uav-sum", KappaReading::uav_sum},
+       {"time-sum", KappaReading::time_sum}, {"printed", KappaReading::printed}}};
+};
+template <>
 struct EnumNames<LossModel> {
   static constexpr std::array<std::pair<const char*, LossModel>, 2> values{
       {{"independent", LossModel::independent}, {"range-power", LossModel::range_power}}};
@@ -930,6 +936,7 @@ void io_fields(IO& io, Cylinder& c) {
 
 template <class IO>
 void io_fields(IO& io, MetricsParams& m) {
+  io.field("kappa", m.kappa);
   io.field("collision_radius", m.collision_radius, positive);
   io.field("lambda2_max_n", m.lambda2_max_n, nonnegative);
   io.field("lambda2_sparse_every", m.lambda2_sparse_every, nonnegative);

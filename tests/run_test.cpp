@@ -85,6 +85,30 @@ TEST(Run, SameScenarioAndSeedGiveTheSameRun) {
   EXPECT_NE(a.state_hash, simulate(paper("case1", "altitude-consensus", "lm-apf", 6)).state_hash);
 }
 
+TEST(Run, KappaReadingsScaleTheSameSumsByTheUavsAndTheSteps) {
+  // Eq. 26 as printed sums over the UAVs and the text sums kappa over t; the readings differ
+  // by those factors only, and nothing else in the run moves.
+  Scenario sc = paper("case1", "altitude-consensus", "lm-apf", 5);
+  sc.simulation.duration = 4.0;
+  const RunResult mean = simulate(sc);
+  const double n = static_cast<double>(sc.swarm.n_uav);
+  const double steps = static_cast<double>(sc.simulation.steps());
+  ASSERT_GT(mean.metrics.kappa_bar, 0.0);
+  for (const auto& [reading, factor] : {std::pair{KappaReading::uav_sum, n},
+                                        std::pair{KappaReading::time_sum, steps},
+                                        std::pair{KappaReading::printed, n * steps}}) {
+    sc.metrics.kappa = reading;
+    const RunResult r = simulate(sc);
+    EXPECT_NEAR(r.metrics.kappa_bar, factor * mean.metrics.kappa_bar, 1e-12 * factor * mean.metrics.kappa_bar);
+    const bool per_uav = reading == KappaReading::time_sum;
+    for (std::size_t k = 0; k < r.series.size(); k += 40) {
+      EXPECT_NEAR(r.series[k].kappa, (per_uav ? 1.0 : n) * mean.series[k].kappa, 1e-12 * n) << k;
+    }
+    EXPECT_EQ(r.state_hash, mean.state_hash);
+    EXPECT_EQ(r.metrics.e_q_bar, mean.metrics.e_q_bar);
+  }
+}
+
 /// Runs with the metrics measured in line and on a thread of their own (two OpenMP threads,
 /// so even a one-core machine takes the second path).
 template <class Check>

@@ -101,6 +101,9 @@ TEST(ScenarioIo, EveryBadInputGivesItsLocatedMessage) {
       {"unknown choice", doc("control:\n  flocking: altitude_consensus\n"),
        "t.yaml:4:13: control.flocking: `altitude_consensus` is not a choice here (expected one of " +
            test::names_of(flocking_laws()) + "; did you mean `altitude-consensus`?)"},
+      {"unknown kappa reading", doc("metrics:\n  kappa: sum\n"),
+       "t.yaml:4:10: metrics.kappa: `sum` is not a choice here (expected one of mean, uav-sum, "
+       "time-sum, printed)"},
       {"unknown type", "leader: {type: polyfine, waypoints: [[0, 0], [1, 0]]}\nobstacles: []\n",
        "t.yaml:1:16: leader.type: `polyfine` is not a known type (expected one of polyline, "
        "harmonic; did you mean `polyline`?)"},

@@ -70,7 +70,7 @@ struct StepMetrics {
   std::int64_t uavs = 0;        ///< UAVs measured: those that fly the step (none lost)
   double e_q = 0.0;             ///< ||mean_i [x_i, y_i] - [x_L, y_L]|| [m]
   double e_h = 0.0;             ///< |mean_i h_i - h_L| [m]
-  double kappa = 0.0;           ///< maneuvering index over [t_k, t_k + dt] [-]
+  double kappa = 0.0;           ///< maneuvering index over [t_k, t_k + dt] [-], as metrics.kappa reads it
   double lambda2 = 0.0;         ///< algebraic connectivity [-]; NaN: not computed at this step
   double lambda2_largest = 0.0; ///< lambda2 of the largest component [-] (= lambda2 when connected); NaN: not computed
   bool connected = false;       ///< the graph is connected (graph search)
@@ -215,7 +215,7 @@ inline constexpr double steady_from_s = 20.0;
 struct RunMetrics {
   std::int64_t steps = 0;          ///< steps measured
   std::int64_t uav_steps = 0;      ///< UAV-steps measured: each step's UAVs, summed
-  double kappa_bar = 0.0;          ///< mean of kappa(t) over the steps
+  double kappa_bar = 0.0;          ///< mean of kappa(t) over the steps (their sum: metrics.kappa time-sum, printed)
   double e_q_bar = 0.0;            ///< mean of e_q(t)
   double e_h_bar = 0.0;            ///< mean of e_h(t)
   double Lambda = 0.0;             ///< fraction of steps with a connected graph, in [0, 1]
@@ -270,7 +270,9 @@ class RunMetricsAccumulator {
   /// Folds a step in, with its events (UAVs by number).
   void add(const StepMetrics& m, const StepEvents& events, const ClampCounts& clamps,
            const LinkCounts& links = {});
-  [[nodiscard]] RunMetrics result() const;
+  /// The run's metrics, kappa_bar over the steps as `kappa` reads it (the steps' kappa are
+  /// already over the UAVs as it reads them).
+  [[nodiscard]] RunMetrics result(KappaReading kappa = KappaReading::mean) const;
   [[nodiscard]] Sums sums() const;
   /// The obstacles UAVs entered, ascending.
   [[nodiscard]] const std::vector<ObstacleIncursions>& incursions() const { return incursions_; }

@@ -57,7 +57,17 @@ struct SwarmParams {
 };
 
 /// Parameters of the metrics that are not the paper's (docs/model.md §6).
+/// How eq. 26's maneuvering index is normalised (docs/model.md §6). The paper prints sums over
+/// the UAVs and over t, and reports values near 0.3, which only means over both give.
+enum class KappaReading {
+  mean,      ///< (1/N) sum_i at each step, mean over the steps (the default)
+  uav_sum,   ///< sum_i at each step, as eq. 26 prints it; mean over the steps
+  time_sum,  ///< (1/N) sum_i at each step; sum over the steps, as the text prints kappa_bar
+  printed,   ///< sum_i and sum over the steps: eq. 26 and the text as printed
+};
+
 struct MetricsParams {
+  KappaReading kappa = KappaReading::mean;  ///< eq. 26's normalisation
   double collision_radius = 1.0;  ///< two UAVs closer than this collide [m], <= r
   /// lambda2 at every step, by the dense solver (O(N^3)), up to this many UAVs: the paper's 20
   /// and up to 50, where it costs at most a third of a step; above, it would dominate.
