@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 
 namespace wingflock::cli {
 
@@ -74,6 +75,25 @@ int run_reproduce(const ReproduceOptions& options) {
     r = run_reproduction(files, variants, options.seeds, options.first_seed, options.jobs,
                          std::ref(progress), common);
   }
+  // Another setup of the paper's cases (a folder of case1.yaml, case2.yaml other than the
+  // canonical one, as scenarios/paper-fit) is shown beside the canonical scenarios, run over
+  // the same seeds with the paper's two methods.
+  std::optional<Reproduction> canonical;
+  const fs::path paper_folder = fs::path(WINGFLOCK_SOURCE_DIR) / "scenarios" / "paper";
+  std::vector<fs::path> paper_files;
+  for (const fs::path& file : files) paper_files.push_back(paper_folder / file.filename());
+  std::error_code same_error;
+  if (r.has_paper_methods() && !fs::equivalent(folder, paper_folder, same_error) &&
+      std::all_of(paper_files.begin(), paper_files.end(), [](const fs::path& f) { return fs::exists(f); })) {
+    std::vector<Variant> paper_methods;
+    for (const Variant& v : ablation_variants()) {
+      if (v.name == "normal" || v.name == "proposed") paper_methods.push_back(v);
+    }
+    Progress progress("canonical runs");
+    canonical = run_reproduction(paper_files, paper_methods, options.seeds, options.first_seed, options.jobs,
+                                 std::ref(progress), common);
+  }
+  const Reproduction* canonical_runs = canonical ? &*canonical : nullptr;
   const double run_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -89,7 +109,7 @@ int run_reproduce(const ReproduceOptions& options) {
   if (table3) {
     write_text_file(out / "table3.csv", table3_csv(r));
     write_text_file(out / "table3_paired.csv", table3_paired_csv(r));
-    write_text_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r));
+    write_text_file(out / "table3.md", "# Table 3, reproduced\n\n" + preface + table3_markdown(r, canonical_runs));
   }
   const std::string compared = (options.laws.empty() ? "# Ablation\n\n" : "# The laws compared\n\n") +
                                preface + ablation_markdown(r);
@@ -154,7 +174,7 @@ int run_reproduce(const ReproduceOptions& options) {
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // The files keep the Markdown. Without the paper's two methods there is no Table 3.
-  fmt::print("{}\n", plain_text(table3 ? table3_markdown(r) : ablation_markdown(r)));
+  fmt::print("{}\n", plain_text(table3 ? table3_markdown(r, canonical_runs) : ablation_markdown(r)));
   fmt::print("{} runs ({} seeds x {} variants x {} cases) in {:.1f} s, {:.1f} s in all.\n",
              r.runs.size(), r.seeds.size(), r.variants.size(), r.cases.size(), run_seconds, total);
   fmt::print("{}, representative runs{}: {}\n", table3 ? "Tables, ablation" : "The laws compared",

@@ -285,13 +285,14 @@ std::string table3_paired_csv(const Reproduction& r) {
   return out;
 }
 
-std::string table3_markdown(const Reproduction& r) {
+std::string table3_markdown(const Reproduction& r, const Reproduction* canonical) {
   const auto [vn, vp] = paper_methods(r);
   std::string out = fmt::format(
       "Mean over {} seeds ({} .. {}) with its 95% confidence interval (Student t; bootstrap "
       "for Lambda, which stays within [0, 100] %), the "
-      "standard deviation after ±, and the paper's single run in the last row of each cell.\n\n",
-      r.seeds.size(), r.seeds.front(), r.seeds.back());
+      "standard deviation after ±, {}and the paper's single run in the last row of each cell.\n\n",
+      r.seeds.size(), r.seeds.front(), r.seeds.back(),
+      canonical ? "the canonical scenarios' mean over the same seeds (scenarios/paper), " : "");
   out += "| case | method |";
   for (const MetricColumn& m : table3_metrics()) out += fmt::format(" {} |", m.heading);
   out += "\n|---|---|";
@@ -303,8 +304,17 @@ std::string table3_markdown(const Reproduction& r) {
       out += fmt::format("| {} | {} |", r.cases[c], r.variants[v].name);
       for (const MetricColumn& m : table3_metrics()) {
         const SampleSummary s = r.summary(c, v, m);
-        out += fmt::format(" {} ± {:.{}f}<br>paper {} |", md_interval(s, m), m.scale * s.sd,
-                           m.digits,
+        std::string beside;
+        if (canonical) {
+          const auto cc = std::find(canonical->cases.begin(), canonical->cases.end(), r.cases[c]);
+          if (cc != canonical->cases.end()) {
+            const SampleSummary k = canonical->summary(static_cast<std::size_t>(cc - canonical->cases.begin()),
+                                                       canonical->variant(r.variants[v].name), m);
+            beside = fmt::format("<br>canonical {:.{}f}", m.scale * k.mean, m.digits);
+          }
+        }
+        out += fmt::format(" {} ± {:.{}f}{}<br>paper {} |", md_interval(s, m), m.scale * s.sd,
+                           m.digits, beside,
                            p ? fmt::format("{:.{}f}", m.scale * paper_value(*p, m.key), m.digits)
                              : "—");
       }

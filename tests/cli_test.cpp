@@ -122,6 +122,9 @@ TEST_F(Cli, ReproduceWritesTablesRunsAndFiguresTheSameForAnyJobCount) {
   EXPECT_EQ(one.out.find("<br>"), std::string::npos) << one.out;
   EXPECT_EQ(one.out.find("|---"), std::string::npos) << one.out;
   EXPECT_NE(slurp(dir_ / "one" / "table3.md").find("| case1 | normal |"), std::string::npos);
+  // The folder is another setup of the paper's cases: the canonical scenarios' means are beside.
+  EXPECT_NE(slurp(dir_ / "one" / "table3.md").find("<br>canonical "), std::string::npos);
+  EXPECT_NE(one.out.find(" / canonical "), std::string::npos) << one.out;
   std::size_t runs = 0;
   for (const auto& e : fs::directory_iterator(dir_ / "one" / "runs")) {
     EXPECT_TRUE(fs::exists(e.path() / "summary.json")) << e.path();

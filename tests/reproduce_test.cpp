@@ -2,6 +2,8 @@
 
 #include "test_support.hpp"
 
+#include <fmt/format.h>
+
 #include <fstream>
 #include <sstream>
 #include <unistd.h>
@@ -70,6 +72,11 @@ TEST(Reproduce, Table3FilesAreWellFormed) {
   EXPECT_NE(md.find("| case1 | normal |"), std::string::npos);
   EXPECT_NE(md.find("paper 4.57"), std::string::npos);
   EXPECT_NE(md.find("| case2 | Lambda [%] |"), std::string::npos);
+  EXPECT_EQ(md.find("canonical"), std::string::npos);
+  // Beside another reproduction of the same cases, each cell shows that one's mean too.
+  const std::string beside = table3_markdown(r, &r);
+  const SampleSummary mean = r.summary(0, r.variant("normal"), table3_metrics()[1]);
+  EXPECT_NE(beside.find(fmt::format("<br>canonical {:.2f}<br>paper 4.57", mean.mean)), std::string::npos) << beside;
 }
 
 TEST(Reproduce, AblationFilesAreWellFormed) {

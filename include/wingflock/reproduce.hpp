@@ -119,8 +119,10 @@ struct Reproduction {
 [[nodiscard]] std::string table3_csv(const Reproduction& r);
 /// table3_paired.csv: the paired comparison proposed - normal per case and metric.
 [[nodiscard]] std::string table3_paired_csv(const Reproduction& r);
-/// table3.md: both, for reading.
-[[nodiscard]] std::string table3_markdown(const Reproduction& r);
+/// table3.md: both, for reading; with `canonical` (the canonical scenarios' reproduction over
+/// the same seeds, for a folder of other setups of the paper's cases), its mean in each cell,
+/// beside the paper's.
+[[nodiscard]] std::string table3_markdown(const Reproduction& r, const Reproduction* canonical = nullptr);
 /// ablation.csv: case,variant,metric,n,mean,sd,ci95_low,ci95_high.
 [[nodiscard]] std::string ablation_csv(const Reproduction& r);
 /// ablation.md.
