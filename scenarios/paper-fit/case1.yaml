@@ -1,8 +1,9 @@
-# Paper case 1 with the unstated details that fit Table 3 best (studies/paper_fit.py, 120 Optuna
-# trials of 20 seeds; docs/reproduction.md, "What the paper's setup would have to be"). Every
-# other key is the canonical scenarios/paper/case1.yaml's; the fitted ones say where they come from.
+# Paper case 1 with the unstated details that fit Table 3 best: studies/paper_fit.py, trial 90,
+# distance 0.197, 7 of the paper's 8 claims (docs/reproduction.md, "What the paper's
+# setup would have to be"). Every other key is the canonical scenarios/paper/'s;
+# the fitted ones say so.
 name: case1
-description: "Case 1 fitted to Table 3: steps 100/133/100/67 m, towers at the first corner, eq. 16 without its rate term"
+description: "Case 1 fitted to Table 3 by studies/paper_fit.py"
 
 simulation:
   dt: 0.025          # step Delta t [s] (paper: 0.025 s)
@@ -24,14 +25,14 @@ swarm:
 vehicle:             # Table 1
   tau_v: 5           # airspeed time constant tau_v [s]
   tau_psi: 0.75      # heading time constant tau_psi [s]
-  tau_hd: 0.3        # altitude-rate time constant tau_hdot [s]
-  tau_h: 1           # altitude time constant tau_h [s]
+  tau_hd: 0.3        # fitted: Table 1's pair as-printed
+  tau_h: 1           # fitted: Table 1's pair as-printed
   v_min: 5           # minimum airspeed v_min [m/s] (eq. 2)
   v_max: 15          # maximum airspeed v_max [m/s] (eq. 2)
   n_max: 5           # maximum lateral overload n_max [g] (eq. 3)
   climb_max: 5       # maximum climb rate lambda_climb [m/s] (eq. 4)
   glide_max: -5      # maximum glide rate lambda_glide [m/s] (eq. 4; Table 1 prints the pair swapped)
-  eq16_rate_term: none    # fitted: eq. 16 read without its hdot term (the paper's tau_i is undefined; docs/model.md §2)
+  eq16_rate_term: one     # fitted: eq. 16's tau_i is undefined (docs/model.md §2)
   g: 9.81            # gravitational acceleration g [m/s^2]
 
 control:             # Table 2
@@ -48,8 +49,8 @@ control:             # Table 2
   altitude_consensus:  # eq. 18 and 21
     c_p: 1           # horizontal velocity consensus c_p [1/s]
     c_q: 4           # horizontal pair potential c_q [m^2/s^2]
-    c_ql: 1          # fitted: Table 2 read by its symbol list (docs/model.md §3)
-    c_pl: 2          # fitted: Table 2 read by its symbol list
+    c_ql: 1          # fitted: Table 2 symbol-list (docs/model.md §3)
+    c_pl: 2          # fitted: Table 2 symbol-list (docs/model.md §3)
     c_hd: 1          # climb-rate consensus c_hdot [1/s]
     c_h: 2           # altitude consensus c_h [1/s^2]
     c_hdl: 1         # leader climb-rate c_hdot^l [1/s]
@@ -61,7 +62,7 @@ control:             # Table 2
   apf:               # basic APF, eq. 12
     c3: 1            # gain c_3 [-]
   lm_apf:            # improved APF, eq. 22 and Algorithm 1
-    c_o: 12          # fitted: the paper gives no value (docs/model.md §4) [1/s^2]
+    c_o: 0.28        # fitted: the paper gives no value (docs/model.md §4)
     nu_init: 1       # damping nu at t = 0 [1/s^2]
     nu_min: 1.0e-6   # lower bound of nu [1/s^2]
     nu_max: 1.0e+6   # upper bound of nu [1/s^2]
@@ -74,14 +75,13 @@ leader:              # virtual leader, q_L(0) = [20, 0, 100]
   speed: 10          # ground speed [m/s]
   altitude: 100      # h_L before the first step [m]
   altitude_steps:    # h_L from time t on [s, m]; hdot_L = 0
-    - {t: 25, h: 133}   # fitted: the paper draws the steps without their size (33 m, not 20)
+    - {t: 25, h: 135.4}  # fitted: the steps' size, drawn in the paper's figure, not given
     - {t: 40, h: 100}
-    - {t: 65, h: 67}
+    - {t: 65, h: 64.6}  # fitted: as the first step
 
 obstacles:           # two towers, unbounded in height
-  # fitted: at the first corner, where the paper's captions place the encounter (t = 25 s); radius not given
-  - {type: cylinder, axis: [260, 30], radius: 11.5}    # axis [x, y] [m], radius [m]
-  - {type: cylinder, axis: [260, -30], radius: 11.5}
+  - {type: cylinder, axis: [226, 33], radius: 14.7}  # fitted: the paper gives no obstacles; its captions place the encounter at t = 25 s
+  - {type: cylinder, axis: [226, -33], radius: 14.7}  # fitted: as the first
 
 metrics:
   collision_radius: 1   # two UAVs closer than this collide [m]
@@ -89,3 +89,7 @@ metrics:
 output:
   states_every: 4       # states.csv keeps every k-th step, here every 0.1 s (1: every step; 0: none)
   states_max_uav: 1000  # no states.csv above this many UAVs
+
+comms:               # fitted: links as a real system runs them; the paper does not say
+  period: 0.1        # seconds between broadcasts
+  delay: 0.025        # latency of every message [s]
