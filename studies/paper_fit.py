@@ -64,10 +64,13 @@ FACTORS = {
     "table1": Factor("as-printed", tuple(TABLE1), meaning="Table 1's [tau_hdot, tau_h]"),
     "table2": Factor("as-read", tuple(TABLE2), meaning="Table 2's (c_ql, c_pl)"),
     "step_height": Factor(20.0, admits=(0.0, 80.0), meaning="case 1's altitude steps [m]"),
+    "step_shift": Factor(0.0, admits=(-20.0, 14.0), meaning="the shift of case 1's step times from 25, 40, 65 s [s]"),
     "case1_towers_x": Factor(200.0, admits=(40.0, 260.0), meaning="case 1's towers' x [m]"),
     "case1_towers_y": Factor(30.0, admits=(0.0, 75.0), meaning="their offset from the first leg [m]"),
     "tower_radius": Factor(8.0, admits=(0.5, 30.0), meaning="case 1's towers' radius [m]"),
     "c_o": Factor(1.0, admits=(1e-3, 1e3), meaning="the improved APF's gain [1/s^2]"),
+    "eta": Factor(100.0, admits=(1.0, 1e4), meaning="the obstacles' potential scale eta [m^4/s^2]"),
+    "rho0": Factor(20.0, admits=(5.0, 50.0), meaning="the obstacles' detection range rho_0 [m]"),
     "comms_period": Factor(0.0, admits=(0.0, 2.0), meaning="seconds between broadcasts"),
     "comms_delay": Factor(0.0, admits=(0.0, 1.0), meaning="latency of every message [s]"),
 }
@@ -180,13 +183,16 @@ def overrides_of(params, case):
         "control.altitude_consensus.c_ql": c_ql,
         "control.altitude_consensus.c_pl": c_pl,
         "control.lm_apf.c_o": params["c_o"],
+        "control.potential.eta": params["eta"],
+        "control.potential.rho0": params["rho0"],
     }
     if params["comms_period"] > 0 or params["comms_delay"] > 0:
         o["comms.period"] = params["comms_period"]
         o["comms.delay"] = params["comms_delay"]
     if case == "case1":
-        h = params["step_height"]
-        o["leader.altitude_steps"] = [{"t": 25, "h": 100 + h}, {"t": 40, "h": 100}, {"t": 65, "h": 100 - h}]
+        h, dt = params["step_height"], params["step_shift"]
+        o["leader.altitude_steps"] = [{"t": 25 + dt, "h": 100 + h}, {"t": 40 + dt, "h": 100},
+                                      {"t": 65 + dt, "h": 100 - h}]
         for k, sign in ((0, 1.0), (1, -1.0)):
             o[f"obstacles.{k}.radius"] = params["tower_radius"]
             o[f"obstacles.{k}.axis"] = [params["case1_towers_x"], sign * params["case1_towers_y"]]
@@ -265,11 +271,18 @@ def fitted_lines(params, case, searched):
         edits["control.altitude_consensus.c_pl"] = (number(c_pl), f"fitted: Table 2 {params['table2']} (docs/model.md §3)")
     if "c_o" in searched:
         edits["control.lm_apf.c_o"] = (number(params["c_o"]), "fitted: the paper gives no value (docs/model.md §4)")
-    if case == "case1" and "step_height" in searched:
-        h = params["step_height"]
-        edits["leader.altitude_steps.0"] = (f"{{t: 25, h: {number(100 + h)}}}",
-                                            "fitted: the steps' size, drawn in the paper's figure, not given")
-        edits["leader.altitude_steps.2"] = (f"{{t: 65, h: {number(100 - h)}}}", "fitted: as the first step")
+    if "eta" in searched:
+        edits["control.potential.eta"] = (number(params["eta"]), "fitted, against Table 2's 100")
+    if "rho0" in searched:
+        edits["control.potential.rho0"] = (number(params["rho0"]), "fitted, against Table 2's 20")
+    if case == "case1" and searched & {"step_height", "step_shift"}:
+        h, dt = params["step_height"], params["step_shift"]
+        steps = [(25 + dt, 100 + h), (40 + dt, 100), (65 + dt, 100 - h)]
+        for k, (t, height) in enumerate(steps):
+            edits[f"leader.altitude_steps.{k}"] = (
+                f"{{t: {number(t)}, h: {number(height)}}}",
+                "fitted: the steps' size and times, drawn in the paper's figure, not given" if k == 0
+                else "fitted: as the first step")
     if case == "case1" and searched & {"case1_towers_x", "case1_towers_y", "tower_radius"}:
         for k, sign, comment in ((0, 1, "fitted: the paper gives no obstacles; its captions place the encounter "
                                           "at t = 25 s"), (1, -1, "fitted: as the first")):

@@ -60,7 +60,8 @@ def test_a_search_space_of_one_factor_holds_the_others_at_their_defaults(tmp_pat
 @pytest.mark.parametrize("space, message", [
     ("c_oo: {low: 1, high: 2}\n",
      "space.yaml:1:1: c_oo: not a factor of the fit (expected one of eq16_rate_term, table1, table2, "
-     "step_height, case1_towers_x, case1_towers_y, tower_radius, c_o, comms_period, comms_delay); "
+     "step_height, step_shift, case1_towers_x, case1_towers_y, tower_radius, c_o, eta, rho0, comms_period, "
+     "comms_delay); "
      "did you mean `c_o`?"),
     ("step_height: {low: 40, high: 10}\n",
      "space.yaml:1:14: step_height: the range [40, 10] is empty (expected low < high)"),

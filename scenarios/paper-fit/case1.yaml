@@ -1,4 +1,4 @@
-# Paper case 1 with the unstated details that fit Table 3 best: studies/paper_fit.py, trial 90,
+# Paper case 1 with the unstated details that fit Table 3 best: studies/paper_fit.py, trial 61,
 # distance 0.197, 7 of the paper's 8 claims (docs/reproduction.md, "What the paper's
 # setup would have to be"). Every other key is the canonical scenarios/paper/'s;
 # the fitted ones say so.
@@ -62,7 +62,7 @@ control:             # Table 2
   apf:               # basic APF, eq. 12
     c3: 1            # gain c_3 [-]
   lm_apf:            # improved APF, eq. 22 and Algorithm 1
-    c_o: 0.28        # fitted: the paper gives no value (docs/model.md §4)
+    c_o: 0.296       # fitted: the paper gives no value (docs/model.md §4)
     nu_init: 1       # damping nu at t = 0 [1/s^2]
     nu_min: 1.0e-6   # lower bound of nu [1/s^2]
     nu_max: 1.0e+6   # upper bound of nu [1/s^2]
@@ -75,13 +75,13 @@ leader:              # virtual leader, q_L(0) = [20, 0, 100]
   speed: 10          # ground speed [m/s]
   altitude: 100      # h_L before the first step [m]
   altitude_steps:    # h_L from time t on [s, m]; hdot_L = 0
-    - {t: 25, h: 135.4}  # fitted: the steps' size, drawn in the paper's figure, not given
-    - {t: 40, h: 100}
-    - {t: 65, h: 64.6}  # fitted: as the first step
+    - {t: 25.867, h: 135.7}  # fitted: the steps' size and times, drawn in the paper's figure, not given
+    - {t: 40.867, h: 100}  # fitted: as the first step
+    - {t: 65.867, h: 64.3}  # fitted: as the first step
 
 obstacles:           # two towers, unbounded in height
-  - {type: cylinder, axis: [226, 33], radius: 14.7}  # fitted: the paper gives no obstacles; its captions place the encounter at t = 25 s
-  - {type: cylinder, axis: [226, -33], radius: 14.7}  # fitted: as the first
+  - {type: cylinder, axis: [258, 39], radius: 4.86}  # fitted: the paper gives no obstacles; its captions place the encounter at t = 25 s
+  - {type: cylinder, axis: [258, -39], radius: 4.86}  # fitted: as the first
 
 metrics:
   collision_radius: 1   # two UAVs closer than this collide [m]

@@ -1,4 +1,4 @@
-# Paper case 2 with the unstated details that fit Table 3 best: studies/paper_fit.py, trial 90,
+# Paper case 2 with the unstated details that fit Table 3 best: studies/paper_fit.py, trial 61,
 # distance 0.197, 7 of the paper's 8 claims (docs/reproduction.md, "What the paper's
 # setup would have to be"). Every other key is the canonical scenarios/paper/'s;
 # the fitted ones say so.
@@ -62,7 +62,7 @@ control:             # Table 2
   apf:               # basic APF, eq. 12
     c3: 1            # gain c_3 [-]
   lm_apf:            # improved APF, eq. 22 and Algorithm 1
-    c_o: 0.28        # fitted: the paper gives no value (docs/model.md §4)
+    c_o: 0.296       # fitted: the paper gives no value (docs/model.md §4)
     nu_init: 1       # damping nu at t = 0 [1/s^2]
     nu_min: 1.0e-6   # lower bound of nu [1/s^2]
     nu_max: 1.0e+6   # upper bound of nu [1/s^2]
