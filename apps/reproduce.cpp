@@ -85,13 +85,9 @@ int run_reproduce(const ReproduceOptions& options) {
   std::error_code same_error;
   if (r.has_paper_methods() && !fs::equivalent(folder, paper_folder, same_error) &&
       std::all_of(paper_files.begin(), paper_files.end(), [](const fs::path& f) { return fs::exists(f); })) {
-    std::vector<Variant> paper_methods;
-    for (const Variant& v : ablation_variants()) {
-      if (v.name == "normal" || v.name == "proposed") paper_methods.push_back(v);
-    }
     Progress progress("canonical runs");
-    canonical = run_reproduction(paper_files, paper_methods, options.seeds, options.first_seed, options.jobs,
-                                 std::ref(progress), common);
+    canonical = run_reproduction(paper_files, law_variants({"normal", "proposed"}), options.seeds,
+                                 options.first_seed, options.jobs, std::ref(progress), common);
   }
   const Reproduction* canonical_runs = canonical ? &*canonical : nullptr;
   const double run_seconds =

@@ -1155,11 +1155,11 @@ void validate(const Scenario& s, const Context& ctx) {
           fmt::format("{} is not below control.d = {} (expected s_min < d) [m]", num(c.s_min),
                       num(c.d)));
   // Each law's relations between its fields.
-  ControlParams laws = c;  // the blocks' data are reached through non-const anys
   for (std::size_t k = 0; k < param_blocks().size(); ++k) {
     const ParamBlock& block = *param_blocks()[k];
     if (!block.relations) continue;
-    const BlockProblem problem = block.relations(block.data(laws.laws.block(k)));
+    // Through the checker's copy: a block's data is reached through its non-const any.
+    const BlockProblem problem = block.relations(block.data(copy.control.laws.block(k)));
     if (problem.key) ctx.fail(fmt::format("control.{}.{}", block.section, problem.key), problem.what);
   }
   require(c.potential.rho_min < c.potential.rho0, "control.potential.rho_min",
